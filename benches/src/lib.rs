@@ -1,0 +1,2 @@
+//! Criterion benchmarks for the workspace; see `benches/`. Run them from the
+//! workspace root with `cargo bench -p benches`.
