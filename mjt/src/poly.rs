@@ -1,0 +1,325 @@
+//! Small dense polynomials on an interval: evaluation, products, exact real
+//! roots, exact extrema, and cheap Bernstein range bounds.
+//!
+//! Everything the feasibility checks need is a polynomial of degree at most
+//! 15 in time (products of the quintic's derivatives), so a polynomial is a
+//! fixed array and nothing here allocates.
+
+/// Largest degree held: the exact roll/pitch-rate test needs degree 15.
+pub const MAX_DEGREE: usize = 16;
+const CAP: usize = MAX_DEGREE + 1;
+
+/// Iteration cap of the bracketed root search. Illinois steps converge
+/// superlinearly (a handful of steps); each fallback bisection halves the
+/// bracket, so 100 steps reach ulp resolution from any bracket of up to ~1e3 s.
+const ROOT_ITERATIONS: usize = 100;
+
+/// `c[0] + c[1] t + ... + c[deg] t^deg`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Poly {
+    c: [f64; CAP],
+    deg: usize,
+}
+
+impl Poly {
+    /// The polynomial with these coefficients, lowest order first (at most 13).
+    pub fn new(coeffs: &[f64]) -> Self {
+        let mut c = [0.0; CAP];
+        let n = coeffs.len().clamp(1, CAP);
+        c[..n].copy_from_slice(&coeffs[..n]);
+        Self { c, deg: n - 1 }
+    }
+
+    /// The constant polynomial.
+    pub fn constant(v: f64) -> Self {
+        Self::new(&[v])
+    }
+
+    /// Degree bound (leading coefficients may be zero).
+    pub fn degree(&self) -> usize {
+        self.deg
+    }
+
+    /// Coefficients, lowest order first.
+    pub fn coeffs(&self) -> &[f64] {
+        &self.c[..=self.deg]
+    }
+
+    /// Value at `t` (Horner).
+    pub fn eval(&self, t: f64) -> f64 {
+        self.c[..=self.deg]
+            .iter()
+            .rev()
+            .fold(0.0, |acc, &c| acc * t + c)
+    }
+
+    /// The derivative.
+    pub fn derivative(&self) -> Self {
+        let mut c = [0.0; CAP];
+        for i in 1..=self.deg {
+            c[i - 1] = self.c[i] * i as f64;
+        }
+        Self {
+            c,
+            deg: self.deg.saturating_sub(1),
+        }
+    }
+
+    /// Sum.
+    pub fn add(&self, o: &Self) -> Self {
+        let mut c = self.c;
+        for i in 0..=o.deg {
+            c[i] += o.c[i];
+        }
+        Self {
+            c,
+            deg: self.deg.max(o.deg),
+        }
+    }
+
+    /// `self * k`.
+    pub fn scale(&self, k: f64) -> Self {
+        let mut c = self.c;
+        c.iter_mut().for_each(|x| *x *= k);
+        Self { c, deg: self.deg }
+    }
+
+    /// Product; the degrees must add up to at most [`MAX_DEGREE`]
+    /// (higher terms are dropped, which no caller in this crate reaches).
+    pub fn mul(&self, o: &Self) -> Self {
+        let mut c = [0.0; CAP];
+        let deg = (self.deg + o.deg).min(MAX_DEGREE);
+        for i in 0..=self.deg {
+            for j in 0..=o.deg.min(MAX_DEGREE - i) {
+                c[i + j] += self.c[i] * o.c[j];
+            }
+        }
+        Self { c, deg }
+    }
+
+    /// Real roots in `[lo, hi]`, ascending, written into `out`; returns how many.
+    ///
+    /// Exact to a few ulps: the roots of `p'` split `[lo, hi]` into intervals
+    /// on which `p` is monotone, found recursively down to degree 1, and each
+    /// sign change is then bracketed and bisected. Roots of even multiplicity
+    /// (touching zero without crossing) are found only where `p` vanishes at a
+    /// critical point exactly; extrema, not roots, settle those cases.
+    pub fn roots_in(&self, lo: f64, hi: f64, out: &mut [f64; MAX_DEGREE]) -> usize {
+        let deg = self.effective_degree();
+        match deg {
+            0 => 0,
+            1 => {
+                let r = -self.c[0] / self.c[1];
+                if (lo..=hi).contains(&r) {
+                    out[0] = r;
+                    1
+                } else {
+                    0
+                }
+            }
+            2 => {
+                // Closed form, in the cancellation-free arrangement.
+                let (a, b, c) = (self.c[2], self.c[1], self.c[0]);
+                let disc = b * b - 4.0 * a * c;
+                if disc < 0.0 {
+                    return 0;
+                }
+                let q = -0.5 * (b + b.signum() * disc.sqrt());
+                let (r1, r2) = if q == 0.0 { (0.0, 0.0) } else { (q / a, c / q) };
+                let (r1, r2) = (r1.min(r2), r1.max(r2));
+                let mut n = 0;
+                for r in [r1, r2] {
+                    if (lo..=hi).contains(&r) {
+                        push_unique(out, &mut n, r);
+                    }
+                }
+                n
+            }
+            _ => {
+                let mut crit = [0.0; MAX_DEGREE];
+                let nc = self.derivative().roots_in(lo, hi, &mut crit);
+                let mut n = 0;
+                let mut a = lo;
+                let mut fa = self.eval(a);
+                for k in 0..=nc {
+                    let b = if k < nc { crit[k] } else { hi };
+                    let fb = self.eval(b);
+                    if fa == 0.0 {
+                        push_unique(out, &mut n, a);
+                    } else if fa * fb < 0.0 {
+                        push_unique(out, &mut n, self.bisect(a, b, fa));
+                    }
+                    a = b;
+                    fa = fb;
+                }
+                if fa == 0.0 {
+                    push_unique(out, &mut n, hi);
+                }
+                n
+            }
+        }
+    }
+
+    fn effective_degree(&self) -> usize {
+        let scale = self.c[..=self.deg]
+            .iter()
+            .fold(0.0f64, |m, c| m.max(c.abs()));
+        let mut d = self.deg;
+        // Coefficients 1e-14 below the largest are rounding residue of the
+        // products that built them, not a higher degree.
+        while d > 0 && self.c[d].abs() <= 1e-14 * scale {
+            d -= 1;
+        }
+        d
+    }
+
+    /// Root of `p` in `[a, b]` where `p(a)` and `p(b)` have opposite signs:
+    /// Illinois (modified regula falsi), safeguarded by bisection.
+    fn bisect(&self, mut a: f64, mut b: f64, mut fa: f64) -> f64 {
+        let mut fb = self.eval(b);
+        let mut side = 0i8;
+        let mut prev = f64::NAN;
+        for k in 0..ROOT_ITERATIONS {
+            let mut c = (fa * b - fb * a) / (fa - fb);
+            // Every fourth step bisects, so the bracket shrinks whatever the shape.
+            if !(c > a && c < b) || k % 4 == 3 {
+                c = 0.5 * (a + b);
+            }
+            let fc = self.eval(c);
+            if fc == 0.0 || (c - prev).abs() <= 1e-15 * (1.0 + c.abs()) {
+                return c;
+            }
+            prev = c;
+            if fc * fb > 0.0 {
+                b = c;
+                fb = fc;
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            } else {
+                a = c;
+                fa = fc;
+                if side == 1 {
+                    fb *= 0.5;
+                }
+                side = 1;
+            }
+            if b - a <= 1e-15 * (1.0 + a.abs().max(b.abs())) {
+                break;
+            }
+        }
+        0.5 * (a + b)
+    }
+
+    /// Exact minimum and maximum over `[lo, hi]` with where they occur:
+    /// `((min, t_min), (max, t_max))`.
+    pub fn extrema(&self, lo: f64, hi: f64) -> ((f64, f64), (f64, f64)) {
+        let mut crit = [0.0; MAX_DEGREE];
+        let n = self.derivative().roots_in(lo, hi, &mut crit);
+        let (mut min, mut max) = ((self.eval(lo), lo), (self.eval(lo), lo));
+        for &t in crit[..n].iter().chain(core::iter::once(&hi)) {
+            let v = self.eval(t);
+            if v < min.0 {
+                min = (v, t);
+            }
+            if v > max.0 {
+                max = (v, t);
+            }
+        }
+        (min, max)
+    }
+
+    /// Bounds `(lower, upper)` on the polynomial over `[0, t_end]` from its
+    /// Bernstein coefficients: guaranteed to enclose the range, exact at the
+    /// ends, and tight when the polynomial is nearly monotone — the cheap
+    /// test that settles most feasibility questions without root finding.
+    pub fn bernstein_bounds(&self, t_end: f64) -> (f64, f64) {
+        let mut b = [0.0; CAP];
+        self.bernstein_coefficients(t_end, &mut b);
+        b[..=self.deg]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                (lo.min(x), hi.max(x))
+            })
+    }
+}
+
+/// Deepest subdivision of [`Poly::nonpositive_on`]: intervals of T / 2^12.
+const MAX_SPLIT_DEPTH: usize = 12;
+
+impl Poly {
+    /// Decides `p(t) <= 0` for all `t` in `[0, t_end]` by Bernstein
+    /// subdivision: `Some(true)` proven, `Some(false)` a point with `p > 0`
+    /// exists, `None` undecided after splitting to `t_end / 4096` (the
+    /// polynomial grazes zero; use [`Poly::extrema`]).
+    ///
+    /// Much cheaper than root isolation for high degrees: each piece costs
+    /// one de Casteljau split, and most pieces are settled at once.
+    pub fn nonpositive_on(&self, t_end: f64) -> Option<bool> {
+        let n = self.deg;
+        let mut root = [0.0; CAP];
+        self.bernstein_coefficients(t_end, &mut root);
+        let mut stack = [([0.0; CAP], 0usize); MAX_SPLIT_DEPTH + 2];
+        stack[0] = (root, 0);
+        let mut top = 1;
+        let mut undecided = false;
+        while top > 0 {
+            top -= 1;
+            let (b, depth) = stack[top];
+            if b[..=n].iter().all(|&x| x <= 0.0) {
+                continue;
+            }
+            // End coefficients are values of p: a positive one is a witness.
+            if b[0] > 0.0 || b[n] > 0.0 {
+                return Some(false);
+            }
+            if depth == MAX_SPLIT_DEPTH {
+                undecided = true;
+                continue;
+            }
+            let (mut left, mut right) = ([0.0; CAP], b);
+            for k in 0..=n {
+                left[k] = right[0];
+                for i in 0..n - k {
+                    right[i] = 0.5 * (right[i] + right[i + 1]);
+                }
+            }
+            // De Casteljau at u = 1/2 leaves left[k] = b^k_0 and
+            // right[k] = b^(n-k)_k: the two halves' Bernstein coefficients.
+            stack[top] = (right, depth + 1);
+            stack[top + 1] = (left, depth + 1);
+            top += 2;
+        }
+        if undecided { None } else { Some(true) }
+    }
+
+    /// Bernstein coefficients on `[0, t_end]` (see [`Poly::bernstein_bounds`]).
+    fn bernstein_coefficients(&self, t_end: f64, out: &mut [f64; CAP]) {
+        let n = self.deg;
+        let mut a = [0.0; CAP];
+        let mut tp = 1.0;
+        for j in 0..=n {
+            a[j] = self.c[j] * tp;
+            tp *= t_end;
+        }
+        for i in 0..=n {
+            let mut b = 0.0;
+            let mut ratio = 1.0;
+            for j in 0..=i {
+                b += ratio * a[j];
+                if j < n {
+                    ratio *= (i - j) as f64 / (n - j) as f64;
+                }
+            }
+            out[i] = b;
+        }
+    }
+}
+
+fn push_unique(out: &mut [f64; MAX_DEGREE], n: &mut usize, r: f64) {
+    if *n < MAX_DEGREE && (*n == 0 || out[*n - 1] != r) {
+        out[*n] = r;
+        *n += 1;
+    }
+}
