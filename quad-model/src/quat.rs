@@ -108,7 +108,8 @@ pub fn exp(delta: &Vector3<f64>) -> Vector4<f64> {
     let (s, c) = if angle < SMALL_ANGLE_RAD {
         (0.5 - angle * angle / 48.0, 1.0 - angle * angle / 8.0)
     } else {
-        (half.sin() / angle, half.cos())
+        let (sin, cos) = half.sin_cos();
+        (sin / angle, cos)
     };
     Vector4::new(c, s * delta[0], s * delta[1], s * delta[2])
 }

@@ -1,0 +1,569 @@
+//! The filter: unscented (UKF / adaptive UKF) or extended (EKF), on one
+//! model trait, with per-sensor updates.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::sigma::{SigmaWeights, sqrt_covariance};
+use crate::{
+    Adaptation, FilterError, MeasurementModel, ProcessModel, Sensor, SigmaParams, UpdateReport,
+};
+
+/// Unscented or extended propagation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// The unscented transform with these sigma-point parameters.
+    Unscented(SigmaParams),
+    /// First-order linearisation with the models' analytic Jacobians.
+    Extended,
+}
+
+/// Filter settings. Plain data; [`Filter::new`] validates it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterConfig<const D: usize> {
+    /// Unscented (default, with [`SigmaParams::default`]) or extended.
+    pub method: Method,
+    /// Noise adaptation (default [`Adaptation::FadingMemory`]).
+    pub adaptation: Adaptation,
+    /// Process-noise covariance per step (D x D, symmetric positive
+    /// semi-definite), the adaptive estimate's start.
+    pub process_noise: SMatrix<f64, D, D>,
+}
+
+/// A Kalman filter on a (possibly manifold) state with `X` stored numbers,
+/// a `D`-dimensional tangent space and `U` inputs.
+///
+/// Construction allocates the sigma-point buffer (`2 D + 1` states); a
+/// predict or update allocates nothing. Every step validates its input and,
+/// on error, leaves the filter as it was.
+#[derive(Debug, Clone)]
+pub struct Filter<P, const X: usize, const D: usize, const U: usize> {
+    model: P,
+    config: FilterConfig<D>,
+    weights: Option<SigmaWeights>,
+    x: SVector<f64, X>,
+    p: SMatrix<f64, D, D>,
+    /// Lower Cholesky factor of `p`, kept in step with it: every step
+    /// validates its covariance by factoring it, and the next step reuses it.
+    p_sqrt: SMatrix<f64, D, D>,
+    q: SMatrix<f64, D, D>,
+    sigmas: Vec<SVector<f64, X>>,
+    updates: u64,
+    // The paper's MAP process statistics: sums of corrections x_k ⊟ x_k|k-1.
+    map_count: u64,
+    map_sum: SVector<f64, D>,
+    map_sum_outer: SMatrix<f64, D, D>,
+}
+
+impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> Filter<P, X, D, U> {
+    /// A filter starting from mean `x0` and covariance `p0` (D x D, symmetric
+    /// positive definite).
+    pub fn new(
+        model: P,
+        config: FilterConfig<D>,
+        x0: SVector<f64, X>,
+        p0: SMatrix<f64, D, D>,
+    ) -> Result<Self, FilterError> {
+        if x0.iter().any(|v| !v.is_finite()) {
+            return Err(FilterError::NonFinite("initial state"));
+        }
+        check_spd(&p0, "initial covariance")?;
+        check_psd(&config.process_noise, "process noise")?;
+        let weights = match config.method {
+            Method::Unscented(params) => Some(SigmaWeights::new(&params, D)?),
+            Method::Extended => None,
+        };
+        if let Adaptation::FadingMemory(fm) = config.adaptation {
+            fm.validate()?;
+        }
+        let (p_sqrt, p0) = sqrt_covariance(&p0, "initial covariance")?;
+        Ok(Self {
+            model,
+            config,
+            weights,
+            x: x0,
+            p: p0,
+            p_sqrt,
+            q: config.process_noise,
+            sigmas: vec![SVector::zeros(); 2 * D + 1],
+            updates: 0,
+            map_count: 0,
+            map_sum: SVector::zeros(),
+            map_sum_outer: SMatrix::zeros(),
+        })
+    }
+
+    /// The state estimate.
+    pub fn state(&self) -> &SVector<f64, X> {
+        &self.x
+    }
+
+    /// Its covariance, in the tangent space.
+    pub fn covariance(&self) -> &SMatrix<f64, D, D> {
+        &self.p
+    }
+
+    /// The process-noise covariance in use (the estimate, when adapting Q).
+    pub fn process_noise(&self) -> &SMatrix<f64, D, D> {
+        &self.q
+    }
+
+    /// The paper's MAP estimate of the process-noise mean `q`, if any.
+    pub fn process_noise_mean(&self) -> Option<SVector<f64, D>> {
+        (self.map_count > 0).then(|| self.map_sum / self.map_count as f64)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &FilterConfig<D> {
+        &self.config
+    }
+
+    /// The process model.
+    pub fn model(&self) -> &P {
+        &self.model
+    }
+
+    /// Accepted measurement updates so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// Replaces mean and covariance (re-initialisation), keeping noise estimates.
+    pub fn reset(&mut self, x: SVector<f64, X>, p: SMatrix<f64, D, D>) -> Result<(), FilterError> {
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(FilterError::NonFinite("state"));
+        }
+        check_spd(&p, "covariance")?;
+        let (p_sqrt, p) = sqrt_covariance(&p, "covariance")?;
+        self.x = x;
+        self.p = p;
+        self.p_sqrt = p_sqrt;
+        Ok(())
+    }
+
+    /// Propagates the estimate over `dt_s` with input `u`.
+    pub fn predict(&mut self, u: &SVector<f64, U>, dt_s: f64) -> Result<(), FilterError> {
+        check_step(u, dt_s)?;
+        let bias = self.map_bias();
+        let (x, p) = match self.weights {
+            Some(w) => unscented_predict(
+                &self.model,
+                &w,
+                &self.x,
+                &self.p_sqrt,
+                &self.q,
+                u,
+                dt_s,
+                Some(&mut self.sigmas),
+            )?,
+            None => extended_predict(&self.model, &self.x, &self.p, &self.q, u, dt_s)?,
+        };
+        let x = match bias {
+            Some(b) => self.model.boxplus(&x, &b),
+            None => x,
+        };
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(FilterError::ModelDiverged("process"));
+        }
+        // Strongly negative w0_c (the paper's alpha) can make P- indefinite:
+        // repaired here or refused before anything is committed.
+        let (p_sqrt, p) = sqrt_covariance(&p, "predicted covariance")?;
+        self.x = x;
+        self.p = p;
+        self.p_sqrt = p_sqrt;
+        Ok(())
+    }
+
+    /// Predicted means `steps` ahead (`out[k]` is `k + 1` steps of `dt_s`),
+    /// input held, the filter untouched. Allocation-free: `out` is the
+    /// caller's. This is what a predictive controller needs over its horizon.
+    pub fn lookahead_mean(
+        &self,
+        u: &SVector<f64, U>,
+        dt_s: f64,
+        out: &mut [SVector<f64, X>],
+    ) -> Result<(), FilterError> {
+        check_step(u, dt_s)?;
+        let mut x = self.x;
+        for slot in out.iter_mut() {
+            x = self.model.propagate(&x, u, dt_s);
+            if x.iter().any(|v| !v.is_finite()) {
+                return Err(FilterError::ModelDiverged("process"));
+            }
+            *slot = x;
+        }
+        Ok(())
+    }
+
+    /// Predicted means and covariances ahead by the filter's own method
+    /// (process noise added every step), the filter untouched.
+    pub fn lookahead(
+        &self,
+        u: &SVector<f64, U>,
+        dt_s: f64,
+        means: &mut [SVector<f64, X>],
+        covariances: &mut [SMatrix<f64, D, D>],
+    ) -> Result<(), FilterError> {
+        check_step(u, dt_s)?;
+        let (mut x, mut p) = (self.x, self.p);
+        for (m, c) in means.iter_mut().zip(covariances.iter_mut()) {
+            (x, p) = match self.weights {
+                Some(w) => unscented_predict(
+                    &self.model,
+                    &w,
+                    &x,
+                    &sqrt_covariance(&p, "covariance")?.0,
+                    &self.q,
+                    u,
+                    dt_s,
+                    None,
+                )?,
+                None => extended_predict(&self.model, &x, &p, &self.q, u, dt_s)?,
+            };
+            *m = x;
+            *c = p;
+        }
+        Ok(())
+    }
+
+    fn map_bias(&self) -> Option<SVector<f64, D>> {
+        match self.config.adaptation {
+            Adaptation::PaperMap => self.process_noise_mean(),
+            _ => None,
+        }
+    }
+
+    /// Corrects the estimate with one measurement of `sensor`.
+    ///
+    /// A measurement the gate rejects changes nothing and is reported.
+    pub fn update<M, const Z: usize, const R: usize>(
+        &mut self,
+        sensor: &mut Sensor<M, Z, R>,
+        z: &SVector<f64, Z>,
+    ) -> Result<UpdateReport<R>, FilterError>
+    where
+        M: MeasurementModel<X, D, Z, R>,
+    {
+        if z.iter().any(|v| !v.is_finite()) {
+            return Err(FilterError::NonFinite("measurement"));
+        }
+        let map_r = match self.config.adaptation {
+            Adaptation::PaperMap => sensor.innovation_mean(),
+            _ => None,
+        };
+        let lin = match self.weights {
+            Some(w) => unscented_measurement(
+                &self.model,
+                &w,
+                &self.x,
+                &self.p_sqrt,
+                &sensor.model,
+                &mut self.sigmas,
+            )?,
+            None => extended_measurement(&self.model, &self.x, &self.p, &sensor.model)?,
+        };
+        let z_pred = match map_r {
+            Some(r) => sensor.model.boxplus(&lin.z_mean, &r),
+            None => lin.z_mean,
+        };
+        let innovation = sensor.model.residual(z, &z_pred);
+        let s = lin.pzz + sensor.noise();
+        let (s_chol, s) = sqrt_covariance(&s, "innovation covariance")?;
+        let s_inv = cholesky_inverse(&s_chol);
+        let nis = innovation.dot(&(s_inv * innovation));
+        if !nis.is_finite() {
+            return Err(FilterError::ModelDiverged("measurement"));
+        }
+        if nis > sensor.threshold() {
+            return Ok(UpdateReport {
+                innovation,
+                nis,
+                rejected: true,
+            });
+        }
+        let k = lin.pxz * s_inv;
+        let correction = k * innovation;
+        let x_new = self.model.boxplus(&self.x, &correction);
+        let p_new = self.p - k * s * k.transpose();
+        let (p_sqrt, p_new) = sqrt_covariance(&p_new, "posterior covariance")?;
+        if x_new.iter().any(|v| !v.is_finite()) {
+            return Err(FilterError::ModelDiverged("update"));
+        }
+        // Noise adaptation from this update (all validated above; infallible).
+        match self.config.adaptation {
+            Adaptation::None => {}
+            Adaptation::PaperMap => {
+                // Corrections x_k ⊟ x_k|k-1 and innovations z_k ⊟ h-mean, as printed.
+                let corr = self.model.boxminus(&x_new, &self.x);
+                self.map_count += 1;
+                self.map_sum += corr;
+                self.map_sum_outer.ger(1.0, &corr, &corr, 1.0);
+                let n = self.map_count as f64;
+                let mean = self.map_sum / n;
+                self.q = self.map_sum_outer / n - mean * mean.transpose();
+                if sensor.adapts() {
+                    let e = sensor.model.residual(z, &lin.z_mean);
+                    sensor.count += 1;
+                    sensor.sum += e;
+                    sensor.sum_outer += e * e.transpose();
+                    let n = sensor.count as f64;
+                    let r = sensor.sum / n;
+                    sensor.set_noise(sensor.sum_outer / n - r * r.transpose());
+                }
+            }
+            Adaptation::FadingMemory(fm) => {
+                if self.updates >= fm.warmup_updates {
+                    let d = fm.weight(self.updates - fm.warmup_updates);
+                    if fm.adapt_r && sensor.adapts() {
+                        // H P+ H' ~ C - C S^-1 C with C the state's share of S.
+                        let c = lin.pzz;
+                        let hph = c - c * s_inv * c;
+                        let post = sensor.model.residual(z, &sensor.model.measure(&x_new));
+                        let mut r =
+                            sensor.noise() * (1.0 - d) + (post * post.transpose() + hph) * d;
+                        guard(&mut r, fm.floor * d, fm.ceiling);
+                        sensor.set_noise(r);
+                    }
+                    if fm.adapt_q {
+                        let mut q = self.q * (1.0 - d) + correction * correction.transpose() * d;
+                        guard(&mut q, fm.floor * d, fm.ceiling);
+                        self.q = q;
+                    }
+                }
+            }
+        }
+        self.x = x_new;
+        self.p = p_new;
+        self.p_sqrt = p_sqrt;
+        self.updates += 1;
+        Ok(UpdateReport {
+            innovation,
+            nis,
+            rejected: false,
+        })
+    }
+}
+
+/// Symmetrises, adds `floor I` and scales back below `ceiling` on the diagonal.
+fn guard<const N: usize>(m: &mut SMatrix<f64, N, N>, floor: f64, ceiling: f64) {
+    *m = (*m + m.transpose()) * 0.5;
+    for i in 0..N {
+        m[(i, i)] += floor;
+    }
+    let top = (0..N).map(|i| m[(i, i)]).fold(0.0, f64::max);
+    if top > ceiling {
+        *m *= ceiling / top;
+    }
+}
+
+fn check_step<const U: usize>(u: &SVector<f64, U>, dt_s: f64) -> Result<(), FilterError> {
+    if !(dt_s.is_finite() && dt_s > 0.0) {
+        return Err(FilterError::InvalidTimeStep(dt_s));
+    }
+    if u.iter().any(|v| !v.is_finite()) {
+        return Err(FilterError::NonFinite("input"));
+    }
+    Ok(())
+}
+
+fn check_spd<const D: usize>(
+    p: &SMatrix<f64, D, D>,
+    what: &'static str,
+) -> Result<(), FilterError> {
+    if p.iter().any(|v| !v.is_finite()) {
+        return Err(FilterError::NonFinite(what));
+    }
+    let scale = p.abs().max();
+    if (p - p.transpose()).abs().max() > 1e-9 * scale || p.cholesky().is_none() {
+        return Err(FilterError::NotPositiveDefinite(what));
+    }
+    Ok(())
+}
+
+/// Symmetric positive semi-definite: a rank-deficient Q (white-noise
+/// acceleration, say) is normal. Tested as positive definiteness after the
+/// jitter ladder's top rung.
+fn check_psd<const D: usize>(
+    q: &SMatrix<f64, D, D>,
+    what: &'static str,
+) -> Result<(), FilterError> {
+    if q.iter().any(|v| !v.is_finite()) {
+        return Err(FilterError::NonFinite(what));
+    }
+    let scale = q.abs().max();
+    if (q - q.transpose()).abs().max() > 1e-9 * scale {
+        return Err(FilterError::NotPositiveDefinite(what));
+    }
+    let mut j = *q;
+    for i in 0..D {
+        j[(i, i)] +=
+            crate::JITTER_LADDER[crate::JITTER_LADDER.len() - 1] * scale.max(f64::MIN_POSITIVE);
+    }
+    j.cholesky()
+        .map(|_| ())
+        .ok_or(FilterError::NotPositiveDefinite(what))
+}
+
+fn cholesky_inverse<const N: usize>(l: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    // (L L')^-1 = L'^-1 L^-1, by two triangular solves against I.
+    let mut inv = SMatrix::<f64, N, N>::identity();
+    l.solve_lower_triangular_mut(&mut inv);
+    l.transpose().solve_upper_triangular_mut(&mut inv);
+    inv
+}
+
+/// The sigma points' i-th tangent offset: `+/- spread L_j`.
+fn offset<const D: usize>(l: &SMatrix<f64, D, D>, w: &SigmaWeights, i: usize) -> SVector<f64, D> {
+    match i {
+        0 => SVector::zeros(),
+        i if i <= D => l.column(i - 1) * w.spread,
+        i => -l.column(i - 1 - D) * w.spread,
+    }
+}
+
+fn weight_m(w: &SigmaWeights, i: usize) -> f64 {
+    if i == 0 { w.mean0 } else { w.other }
+}
+
+fn weight_c(w: &SigmaWeights, i: usize) -> f64 {
+    if i == 0 { w.cov0 } else { w.other }
+}
+
+/// Unscented prediction of `(x, P)`. With a buffer the propagated points are
+/// stored once; without, they are recomputed for the covariance pass.
+#[allow(clippy::type_complexity)]
+fn unscented_predict<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize>(
+    model: &P,
+    w: &SigmaWeights,
+    x: &SVector<f64, X>,
+    l: &SMatrix<f64, D, D>,
+    q: &SMatrix<f64, D, D>,
+    u: &SVector<f64, U>,
+    dt_s: f64,
+    mut buf: Option<&mut Vec<SVector<f64, X>>>,
+) -> Result<(SVector<f64, X>, SMatrix<f64, D, D>), FilterError> {
+    let point = |i: usize| model.propagate(&model.boxplus(x, &offset(l, w, i)), u, dt_s);
+    let y0 = point(0);
+    // Mean as one Gauss-Newton step from the central point: exact for vectors.
+    let mut dmean = SVector::<f64, D>::zeros();
+    for i in 0..=2 * D {
+        let yi = if i == 0 { y0 } else { point(i) };
+        if let Some(b) = buf.as_deref_mut() {
+            b[i] = yi;
+        }
+        dmean += model.boxminus(&yi, &y0) * weight_m(w, i);
+    }
+    let mean = model.boxplus(&y0, &dmean);
+    let mut cov = *q;
+    for i in 0..=2 * D {
+        let yi = match buf.as_deref() {
+            Some(b) => b[i],
+            None => point(i),
+        };
+        let e = model.boxminus(&yi, &mean);
+        cov.ger(weight_c(w, i), &e, &e, 1.0);
+    }
+    if cov.iter().chain(mean.iter()).any(|v| !v.is_finite()) {
+        return Err(FilterError::ModelDiverged("process"));
+    }
+    Ok((mean, (cov + cov.transpose()) * 0.5))
+}
+
+fn extended_predict<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize>(
+    model: &P,
+    x: &SVector<f64, X>,
+    p: &SMatrix<f64, D, D>,
+    q: &SMatrix<f64, D, D>,
+    u: &SVector<f64, U>,
+    dt_s: f64,
+) -> Result<(SVector<f64, X>, SMatrix<f64, D, D>), FilterError> {
+    let f = model
+        .jacobian(x, u, dt_s)
+        .ok_or(FilterError::MissingJacobian("process"))?;
+    let mean = model.propagate(x, u, dt_s);
+    let cov = f * p * f.transpose() + q;
+    if cov.iter().chain(mean.iter()).any(|v| !v.is_finite()) {
+        return Err(FilterError::ModelDiverged("process"));
+    }
+    Ok((mean, (cov + cov.transpose()) * 0.5))
+}
+
+/// The measurement's predicted mean, its covariance without noise, and the
+/// state-measurement cross-covariance.
+struct Linearised<const D: usize, const Z: usize, const R: usize> {
+    z_mean: SVector<f64, Z>,
+    pzz: SMatrix<f64, R, R>,
+    pxz: SMatrix<f64, D, R>,
+}
+
+fn unscented_measurement<
+    P,
+    M,
+    const X: usize,
+    const D: usize,
+    const U: usize,
+    const Z: usize,
+    const R: usize,
+>(
+    model: &P,
+    w: &SigmaWeights,
+    x: &SVector<f64, X>,
+    l: &SMatrix<f64, D, D>,
+    sensor: &M,
+    points: &mut [SVector<f64, X>],
+) -> Result<Linearised<D, Z, R>, FilterError>
+where
+    P: ProcessModel<X, D, U>,
+    M: MeasurementModel<X, D, Z, R>,
+{
+    // Points are redrawn from (x, P): the prediction's points do not carry Q.
+    for (i, point) in points.iter_mut().enumerate() {
+        *point = model.boxplus(x, &offset(l, w, i));
+    }
+    let g0 = sensor.measure(&points[0]);
+    let mut dz = SVector::<f64, R>::zeros();
+    for point in &points[1..] {
+        dz += sensor.residual(&sensor.measure(point), &g0) * w.other;
+    }
+    let z_mean = sensor.boxplus(&g0, &dz);
+    let mut pzz = SMatrix::<f64, R, R>::zeros();
+    let mut pxz = SMatrix::<f64, D, R>::zeros();
+    for (i, point) in points.iter().enumerate() {
+        let e = sensor.residual(&sensor.measure(point), &z_mean);
+        let wc = weight_c(w, i);
+        pzz.ger(wc, &e, &e, 1.0);
+        pxz.ger(wc, &offset(l, w, i), &e, 1.0);
+    }
+    if pzz.iter().chain(z_mean.iter()).any(|v| !v.is_finite()) {
+        return Err(FilterError::ModelDiverged("measurement"));
+    }
+    Ok(Linearised { z_mean, pzz, pxz })
+}
+
+fn extended_measurement<
+    P,
+    M,
+    const X: usize,
+    const D: usize,
+    const U: usize,
+    const Z: usize,
+    const R: usize,
+>(
+    _model: &P,
+    x: &SVector<f64, X>,
+    p: &SMatrix<f64, D, D>,
+    sensor: &M,
+) -> Result<Linearised<D, Z, R>, FilterError>
+where
+    P: ProcessModel<X, D, U>,
+    M: MeasurementModel<X, D, Z, R>,
+{
+    let h = sensor
+        .jacobian(x)
+        .ok_or(FilterError::MissingJacobian("measurement"))?;
+    let pxz = p * h.transpose();
+    Ok(Linearised {
+        z_mean: sensor.measure(x),
+        pzz: h * pxz,
+        pxz,
+    })
+}

@@ -1,0 +1,174 @@
+//! Noise adaptation on a stream whose measurement noise steps from
+//! sigma = 0.02 m to 0.2 m and back: the fading-memory estimate follows it,
+//! and beats a fixed filter tuned for the first level. The paper's 1/k MAP
+//! estimator runs on the same stream; what it does is asserted as measured.
+
+use aukf::{
+    Adaptation, FadingMemory, Filter, FilterConfig, Gate, MeasurementModel, Method, ProcessModel,
+    Sensor, SigmaParams,
+};
+use nalgebra::{SMatrix, SVector, Vector3};
+
+type V6 = SVector<f64, 6>;
+const DT: f64 = 0.01;
+const ACCEL_SIGMA: f64 = 0.05;
+
+/// Constant velocity in 3-D: [p, v].
+struct Cv;
+
+impl ProcessModel<6, 6, 0> for Cv {
+    fn propagate(&self, x: &V6, _u: &SVector<f64, 0>, dt: f64) -> V6 {
+        let mut y = *x;
+        for i in 0..3 {
+            y[i] += dt * x[i + 3];
+        }
+        y
+    }
+}
+
+struct Position;
+
+impl MeasurementModel<6, 6, 3, 3> for Position {
+    fn measure(&self, x: &V6) -> Vector3<f64> {
+        x.fixed_rows::<3>(0).into_owned()
+    }
+}
+
+/// xorshift64* with Box-Muller: deterministic, dependency-free normals.
+struct Normal(u64);
+
+impl Normal {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn sample(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+fn process_noise() -> SMatrix<f64, 6, 6> {
+    // Discrete white-noise acceleration per axis.
+    let (q11, q12, q22) = (DT.powi(4) / 4.0, DT.powi(3) / 2.0, DT * DT);
+    let mut q = SMatrix::<f64, 6, 6>::zeros();
+    for i in 0..3 {
+        q[(i, i)] = q11;
+        q[(i, i + 3)] = q12;
+        q[(i + 3, i)] = q12;
+        q[(i + 3, i + 3)] = q22;
+    }
+    q * ACCEL_SIGMA * ACCEL_SIGMA
+}
+
+fn sigma_at(t: f64) -> f64 {
+    if (20.0..40.0).contains(&t) { 0.2 } else { 0.02 }
+}
+
+struct Run {
+    /// Mean estimated sigma (sqrt of mean diagonal of R) over the last 5 s of each 20 s phase.
+    sigma_est: [f64; 3],
+    velocity_rmse: f64,
+    failed: Option<String>,
+}
+
+fn run(adaptation: Adaptation) -> Run {
+    let config = FilterConfig {
+        method: Method::Unscented(SigmaParams::default()),
+        adaptation,
+        process_noise: process_noise(),
+    };
+    let mut truth = V6::new(0.0, 0.0, 1.0, 0.3, -0.2, 0.0);
+    let mut filter = Filter::new(Cv, config, truth, SMatrix::identity() * 0.1).unwrap();
+    let mut sensor =
+        Sensor::new(Position, SMatrix::identity() * 0.02f64.powi(2), Gate::Off).unwrap();
+    let mut rng = Normal(0x9E37_79B9_7F4A_7C15);
+    let (mut sq, mut n) = (0.0, 0usize);
+    let mut sigma_sums = [(0.0, 0usize); 3];
+    for k in 0..6000 {
+        let t = k as f64 * DT;
+        let a = Vector3::new(rng.sample(), rng.sample(), rng.sample()) * ACCEL_SIGMA;
+        for i in 0..3 {
+            truth[i] += DT * truth[i + 3] + 0.5 * DT * DT * a[i];
+            truth[i + 3] += DT * a[i];
+        }
+        let sigma = sigma_at(t);
+        let z = truth.fixed_rows::<3>(0)
+            + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * sigma;
+        if let Err(e) = filter
+            .predict(&SVector::zeros(), DT)
+            .and_then(|_| filter.update(&mut sensor, &z).map(|_| ()))
+        {
+            return Run {
+                sigma_est: [f64::NAN; 3],
+                velocity_rmse: f64::NAN,
+                failed: Some(format!("at t = {t:.2} s: {e}")),
+            };
+        }
+        let ev = filter.state().fixed_rows::<3>(3) - truth.fixed_rows::<3>(3);
+        sq += ev.norm_squared();
+        n += 1;
+        let phase = (t / 20.0) as usize;
+        if t % 20.0 >= 15.0 {
+            let r = sensor.noise();
+            sigma_sums[phase].0 += ((r[(0, 0)] + r[(1, 1)] + r[(2, 2)]) / 3.0).max(0.0).sqrt();
+            sigma_sums[phase].1 += 1;
+        }
+    }
+    Run {
+        sigma_est: sigma_sums.map(|(s, c)| s / c as f64),
+        velocity_rmse: (sq / n as f64).sqrt(),
+        failed: None,
+    }
+}
+
+#[test]
+fn fading_memory_follows_a_step_in_measurement_noise() {
+    let fixed = run(Adaptation::None);
+    let fading = run(Adaptation::FadingMemory(FadingMemory {
+        warmup_updates: 200,
+        ..FadingMemory::default()
+    }));
+    let paper = run(Adaptation::PaperMap);
+    eprintln!(
+        "fixed:  sigma {:?}, velocity RMSE {:.4} m/s",
+        fixed.sigma_est, fixed.velocity_rmse
+    );
+    eprintln!(
+        "fading: sigma {:?}, velocity RMSE {:.4} m/s",
+        fading.sigma_est, fading.velocity_rmse
+    );
+    eprintln!(
+        "paper:  sigma {:?}, velocity RMSE {:.4} m/s, failed {:?}",
+        paper.sigma_est, paper.velocity_rmse, paper.failed
+    );
+    assert!(fading.failed.is_none() && fixed.failed.is_none());
+    // The estimate follows each level. With b = 0.98 the estimate averages
+    // ~50 samples of 3 axes: a relative spread of sqrt(2 / 150) ~ 12 % in
+    // variance, 6 % in sigma, per tick; the 5 s average holds ~10
+    // independent memories, ~2 % (measured: 1-2 %). 8 % is four of those.
+    for (est, truth) in fading.sigma_est.iter().zip([0.02, 0.2, 0.02]) {
+        assert!(
+            (est - truth).abs() < 0.08 * truth,
+            "estimated sigma {est} against {truth}"
+        );
+    }
+    assert!(
+        fading.velocity_rmse < 0.9 * fixed.velocity_rmse,
+        "{} vs {}",
+        fading.velocity_rmse,
+        fixed.velocity_rmse
+    );
+    // The paper's 1/k estimator weights all history alike: after the noise
+    // returns to 0.02 m it still believes in a level far above it (or fails).
+    match paper.failed {
+        Some(_) => {}
+        None => assert!(
+            paper.sigma_est[2] > 2.0 * 0.02,
+            "paper MAP sigma at 60 s: {}",
+            paper.sigma_est[2]
+        ),
+    }
+}
