@@ -1,0 +1,240 @@
+//! Controller configuration: plain data with documented defaults.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::NmpcError;
+
+/// How the optimal-control QP is handed to the solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Condensing {
+    /// Sparse multiple shooting: every state and input is a variable.
+    None,
+    /// States eliminated inside blocks of this many stages; the states at
+    /// block boundaries stay variables (HPIPM's partial condensing).
+    Partial(usize),
+    /// All states eliminated: N x nu input variables, a dense Hessian.
+    Full,
+}
+
+/// How many SQP iterations a tick runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SqpMode {
+    /// One QP per tick, warm from the shifted previous solution (real-time iteration).
+    RealTime,
+    /// Iterate until the largest input step is below `tol` or `max_iterations`
+    /// QPs have run: for validation, and for the first tick.
+    Converge {
+        /// Iteration cap.
+        max_iterations: usize,
+        /// Stop when `max |du| < tol`.
+        tol: f64,
+    },
+}
+
+/// QP solver settings (Clarabel).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverSettings {
+    /// Interior-point iteration cap. Default 50.
+    pub max_iterations: u32,
+    /// Absolute and relative gap and feasibility tolerance. Default 1e-7.
+    pub tolerance: f64,
+    /// Wall-clock limit for one QP, s; past it the tick falls back. Default 8 ms
+    /// (a 100 Hz loop keeps 2 ms for everything else).
+    pub time_limit_s: f64,
+    /// Clarabel's iterative refinement: off by default, it costs a third of
+    /// the solve time for accuracy these QPs do not need.
+    pub iterative_refinement: bool,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 50,
+            tolerance: 1e-7,
+            time_limit_s: 8e-3,
+            iterative_refinement: false,
+        }
+    }
+}
+
+/// `lower <= C u <= upper` at every stage (e.g. rotor thrusts `G^-1 u`).
+/// `NC = 0` means none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputConstraint<const NC: usize, const NU: usize> {
+    /// The matrix C.
+    pub matrix: SMatrix<f64, NC, NU>,
+    /// Lower bounds.
+    pub lower: SVector<f64, NC>,
+    /// Upper bounds.
+    pub upper: SVector<f64, NC>,
+}
+
+impl<const NC: usize, const NU: usize> InputConstraint<NC, NU> {
+    /// No constraint (for `NC = 0`), or all rows unbounded.
+    pub fn none() -> Self {
+        Self {
+            matrix: SMatrix::zeros(),
+            lower: SVector::repeat(f64::NEG_INFINITY),
+            upper: SVector::repeat(f64::INFINITY),
+        }
+    }
+}
+
+/// Soft constraints `lower_k <= S e_k <= upper_k` on the state error
+/// `e_k = x_k ⊟ r_k` at stages 1..=N, with one slack per row and stage
+/// penalised by `linear s + quadratic s^2`, so the QP is always feasible.
+/// Per-stage bounds are set on the controller (they move with the deck).
+/// `NS = 0` means none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SoftConstraint<const NS: usize, const NE: usize> {
+    /// The selector S.
+    pub matrix: SMatrix<f64, NS, NE>,
+    /// Exact-penalty weight (per unit slack). Default-free: choose it above
+    /// the constraint's multiplier so the constraint holds when it can.
+    pub linear_penalty: f64,
+    /// Quadratic weight, > 0 keeps the QP strictly convex in the slacks.
+    pub quadratic_penalty: f64,
+}
+
+impl<const NS: usize, const NE: usize> SoftConstraint<NS, NE> {
+    /// No soft constraint (for `NS = 0`).
+    pub fn none() -> Self {
+        Self {
+            matrix: SMatrix::zeros(),
+            linear_penalty: 0.0,
+            quadratic_penalty: 1.0,
+        }
+    }
+}
+
+/// Everything a controller is built from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NmpcConfig<const NE: usize, const NU: usize, const NC: usize, const NS: usize> {
+    /// Number of stages N.
+    pub horizon: usize,
+    /// Stage weight Q_e on the state error.
+    pub state_weight: SMatrix<f64, NE, NE>,
+    /// Stage weight Q_u on the input's deviation from its reference.
+    pub input_weight: SMatrix<f64, NU, NU>,
+    /// Terminal weight on the last state's error.
+    pub terminal_weight: SMatrix<f64, NE, NE>,
+    /// Input box, lower.
+    pub input_min: SVector<f64, NU>,
+    /// Input box, upper.
+    pub input_max: SVector<f64, NU>,
+    /// General linear input constraints.
+    pub input_constraint: InputConstraint<NC, NU>,
+    /// Soft state constraints.
+    pub soft_constraint: SoftConstraint<NS, NE>,
+    /// Condensing mode.
+    pub condensing: Condensing,
+    /// SQP iterations per tick.
+    pub sqp: SqpMode,
+    /// QP solver settings.
+    pub solver: SolverSettings,
+}
+
+impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
+    NmpcConfig<NE, NU, NC, NS>
+{
+    /// Checks dimensions, weights, bounds and settings.
+    pub fn validate(&self) -> Result<(), NmpcError> {
+        if self.horizon == 0 {
+            return Err(NmpcError::EmptyHorizon(0));
+        }
+        psd(&self.state_weight, "state weight Q_e")?;
+        psd(&self.terminal_weight, "terminal weight")?;
+        psd(&self.input_weight, "input weight Q_u")?;
+        // Strict convexity in the inputs keeps every QP's solution unique.
+        if self.input_weight.cholesky().is_none() {
+            return Err(NmpcError::InvalidWeight(
+                "input weight Q_u (positive definite)",
+            ));
+        }
+        let box_ok = self
+            .input_min
+            .iter()
+            .zip(self.input_max.iter())
+            .all(|(lo, hi)| !lo.is_nan() && !hi.is_nan() && lo < hi);
+        if !box_ok {
+            return Err(NmpcError::InvalidConstraint(
+                "input box needs input_min < input_max",
+            ));
+        }
+        let c = &self.input_constraint;
+        if c.matrix.iter().any(|v| !v.is_finite())
+            || !c
+                .lower
+                .iter()
+                .zip(c.upper.iter())
+                .all(|(lo, hi)| !lo.is_nan() && !hi.is_nan() && lo < hi)
+        {
+            return Err(NmpcError::InvalidConstraint(
+                "input constraint needs a finite matrix and lower < upper",
+            ));
+        }
+        let s = &self.soft_constraint;
+        if NS > 0
+            && (s.matrix.iter().any(|v| !v.is_finite())
+                || !(s.linear_penalty.is_finite() && s.linear_penalty >= 0.0)
+                || !(s.quadratic_penalty.is_finite() && s.quadratic_penalty > 0.0))
+        {
+            return Err(NmpcError::InvalidConstraint(
+                "soft constraint needs a finite matrix, linear penalty >= 0, quadratic penalty > 0",
+            ));
+        }
+        match self.condensing {
+            Condensing::Partial(m) if m == 0 || m > self.horizon => {
+                return Err(NmpcError::InvalidSetting(
+                    "partial condensing block length must lie in 1..=N",
+                ));
+            }
+            _ => {}
+        }
+        if let SqpMode::Converge {
+            max_iterations,
+            tol,
+        } = self.sqp
+            && (max_iterations == 0 || !(tol.is_finite() && tol > 0.0))
+        {
+            return Err(NmpcError::InvalidSetting(
+                "SQP convergence needs max_iterations >= 1 and tol > 0",
+            ));
+        }
+        let sv = &self.solver;
+        if sv.max_iterations == 0
+            || !(sv.tolerance.is_finite() && sv.tolerance > 0.0)
+            || sv.time_limit_s.is_nan()
+            || sv.time_limit_s <= 0.0
+        {
+            return Err(NmpcError::InvalidSetting(
+                "solver needs max_iterations >= 1, tolerance > 0, time limit > 0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Block length of the condensing mode.
+    pub(crate) fn block_length(&self) -> usize {
+        match self.condensing {
+            Condensing::None => 1,
+            Condensing::Partial(m) => m,
+            Condensing::Full => self.horizon,
+        }
+    }
+}
+
+fn psd<const N: usize>(w: &SMatrix<f64, N, N>, what: &'static str) -> Result<(), NmpcError> {
+    if w.iter().any(|v| !v.is_finite()) || (w - w.transpose()).abs().max() > 1e-9 * w.abs().max() {
+        return Err(NmpcError::InvalidWeight(what));
+    }
+    // Semi-definite: positive definite once nudged by a relative 1e-10.
+    let nudge = 1e-10 * w.abs().max().max(f64::MIN_POSITIVE);
+    let mut j = *w;
+    for i in 0..N {
+        j[(i, i)] += nudge;
+    }
+    j.cholesky()
+        .map(|_| ())
+        .ok_or(NmpcError::InvalidWeight(what))
+}
