@@ -1,2 +1,85 @@
-//! Criterion benchmarks for the workspace; see `benches/`. Run them from the
-//! workspace root with `cargo bench -p benches`.
+//! Criterion benchmarks for the workspace (see `benches/`), and the
+//! scenarios they replay. Run them from the workspace root with
+//! `cargo bench -p benches`.
+
+use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
+use nalgebra::Vector3;
+use nmpc::{Condensing, Nmpc, NmpcConfig, Reference};
+use quad_model::{Input, Plant, PlantConfig, QuadParams, Quadrotor, State};
+
+/// Controller sample time of the paper, s.
+pub const TS: f64 = 0.01;
+/// Ticks in the tracking scenario: its first 4 s.
+pub const TRACKING_TICKS: usize = 400;
+
+/// The paper's controller for the tracking scenario: rotor thrusts in
+/// [0.5, 11.5] N (the paper preset), paper weights.
+pub fn tracking_controller(
+    horizon: usize,
+    condensing: Condensing,
+) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0> {
+    let quad = Quadrotor::new(QuadParams::paper()).expect("valid preset");
+    let config: NmpcConfig<12, 4, 4, 0> = paper_nmpc_config(&quad, horizon, condensing);
+    let hover = quad.hover_input();
+    Nmpc::new(
+        QuadNmpcModel { quad, dt_s: TS },
+        config,
+        Quadrotor::hover_state(&Vector3::zeros()),
+        hover,
+    )
+    .expect("valid config")
+}
+
+/// The tracking scenario's references at tick `k`: the reference moves
+/// along +x at 0.5 m/s from (2, 0, -1), level, with hover inputs.
+pub fn tracking_reference(
+    k: usize,
+    horizon: usize,
+    states: &mut [State],
+    inputs: &mut [Input],
+    hover: Input,
+) {
+    for (j, s) in states.iter_mut().enumerate().take(horizon + 1) {
+        let t = (k + j) as f64 * TS;
+        *s = reference_state(
+            &Vector3::new(2.0 + 0.5 * t, 0.0, -1.0),
+            &Vector3::new(0.5, 0.0, 0.0),
+        );
+    }
+    inputs.iter_mut().for_each(|u| *u = hover);
+}
+
+/// Flies the scenario once in closed loop on the plant and returns the
+/// state measured at every tick, so a benchmark can replay exactly the QPs
+/// a controller meets. The vehicle starts hovering at the origin.
+pub fn record_tracking_run(horizon: usize, condensing: Condensing) -> Vec<State> {
+    let mut nmpc = tracking_controller(horizon, condensing);
+    let quad = nmpc.model().quad.clone();
+    let hover = quad.hover_input();
+    let mut plant = Plant::new(
+        quad.clone(),
+        Quadrotor::hover_state(&Vector3::zeros()),
+        PlantConfig::default(),
+    )
+    .expect("valid");
+    let mut states = vec![State::zeros(); horizon + 1];
+    let mut inputs = vec![hover; horizon];
+    let mut out = Vec::with_capacity(TRACKING_TICKS);
+    for k in 0..TRACKING_TICKS {
+        out.push(*plant.state());
+        tracking_reference(k, horizon, &mut states, &mut inputs, hover);
+        let u = nmpc
+            .tick(
+                plant.state(),
+                &Reference {
+                    states: &states,
+                    inputs: &inputs,
+                },
+            )
+            .expect("valid input")
+            .input;
+        let thrusts = quad.allocation().saturate(&u).thrusts_n;
+        plant.step(&thrusts, TS).expect("finite");
+    }
+    out
+}

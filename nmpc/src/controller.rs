@@ -25,6 +25,9 @@ pub enum Fallback {
     Limit,
     /// The model or the QP produced a non-finite number.
     NonFinite,
+    /// The linearisation had a nonzero where the model's declared Jacobian
+    /// sparsity (fixed in the QP at construction) has none.
+    StructureChanged,
 }
 
 /// The state of a tick's result.
@@ -91,16 +94,25 @@ where
     M: DiscreteModel<NX, NE, NU>,
 {
     /// Validates the configuration and builds the QP solver once.
-    /// `fallback_input` (e.g. hover thrust) is applied when a tick fails
-    /// before any plan exists.
+    ///
+    /// The QP's sparsity comes from the model's declared Jacobian pattern
+    /// and the weights; its scaling (Clarabel's equilibration, fixed for the
+    /// solver's life) from the linearisation at `(nominal_state,
+    /// nominal_input)`, e.g. hover. `nominal_input` is also the fallback
+    /// applied when a tick fails before any plan exists.
     pub fn new(
         model: M,
         config: NmpcConfig<NE, NU, NC, NS>,
-        fallback_input: SVector<f64, NU>,
+        nominal_state: SVector<f64, NX>,
+        nominal_input: SVector<f64, NU>,
     ) -> Result<Self, NmpcError> {
         config.validate()?;
-        if fallback_input.iter().any(|v| !v.is_finite()) {
-            return Err(NmpcError::NonFinite("fallback input"));
+        if nominal_input
+            .iter()
+            .chain(nominal_state.iter())
+            .any(|v| !v.is_finite())
+        {
+            return Err(NmpcError::NonFinite("nominal state or input"));
         }
         let n = config.horizon;
         let mut ocp = OcpQp::new(n);
@@ -110,23 +122,24 @@ where
             config.soft_constraint.linear_penalty,
             config.soft_constraint.quadratic_penalty,
         );
-        for k in 0..=n {
-            ocp.w[k] = if k == n {
-                config.terminal_weight
-            } else {
-                config.state_weight
-            };
+        let xs = vec![nominal_state; n + 1];
+        let us = vec![nominal_input; n];
+        nominal_linearization(&model, &config, &mut ocp, &xs, &us);
+        if !ocp_finite(&ocp) {
+            return Err(NmpcError::NonFinite("linearisation at the nominal point"));
         }
-        let qp = ClarabelQp::new(&ocp, config.block_length(), &config.solver)?;
+        let pattern = pattern_ocp(&model, &config);
+        let qp = ClarabelQp::new(&pattern, &ocp, config.block_length(), &config.solver)?;
+        let fallback_input = nominal_input;
         Ok(Self {
             model,
             config,
             ocp,
             qp,
-            xs: vec![SVector::zeros(); n + 1],
-            us: vec![fallback_input; n],
-            xs_backup: vec![SVector::zeros(); n + 1],
-            us_backup: vec![fallback_input; n],
+            xs_backup: xs.clone(),
+            us_backup: us.clone(),
+            xs,
+            us,
             dx: vec![SVector::zeros(); n + 1],
             du: vec![SVector::zeros(); n],
             soft_lo: vec![SVector::repeat(f64::NEG_INFINITY); n + 1],
@@ -343,7 +356,9 @@ where
         use clarabel::solver::SolverStatus as S;
         match outcome.status {
             S::Solved | S::AlmostSolved => {}
-            S::MaxIterations | S::MaxTime => return Err(crate::Fallback::Limit),
+            S::MaxIterations | S::MaxTime | S::CallbackTerminated => {
+                return Err(crate::Fallback::Limit);
+            }
             _ => return Err(crate::Fallback::SolverFailed),
         }
         if self
@@ -375,51 +390,183 @@ where
     }
 
     fn linearize(&mut self, x0: &SVector<f64, NX>, reference: &Reference<'_, NX, NU>) {
-        let n = self.config.horizon;
-        let cfg = &self.config;
-        let ocp = &mut self.ocp;
-        ocp.dx0 = self.model.boxminus(x0, &self.xs[0]);
-        for k in 0..n {
-            let (next, a, b) = self.model.linearize(&self.xs[k], &self.us[k]);
-            ocp.a[k] = a;
-            ocp.b[k] = b;
-            ocp.c[k] = self.model.boxminus(&next, &self.xs[k + 1]);
-            ocp.rq[k] = cfg.input_weight * (self.us[k] - reference.inputs[k]);
-            ocp.du_lo[k] = cfg.input_min - self.us[k];
-            ocp.du_hi[k] = cfg.input_max - self.us[k];
-            let cu = cfg.input_constraint.matrix * self.us[k];
-            ocp.cu_lo[k] = cfg.input_constraint.lower - cu;
-            ocp.cu_hi[k] = cfg.input_constraint.upper - cu;
-        }
-        for k in 1..=n {
-            let e = self.model.boxminus(&self.xs[k], &reference.states[k]);
-            let j = self.model.error_jacobian(&self.xs[k], &reference.states[k]);
-            let q: &SMatrix<f64, NE, NE> = if k == n {
-                &cfg.terminal_weight
-            } else {
-                &cfg.state_weight
-            };
-            let jq = j.transpose() * q;
-            ocp.w[k] = jq * j;
-            ocp.wq[k] = jq * e;
-            let s = cfg.soft_constraint.matrix;
-            ocp.s[k] = s * j;
-            let se = s * e;
-            ocp.s_lo[k] = self.soft_lo[k] - se;
-            ocp.s_hi[k] = self.soft_hi[k] - se;
-        }
+        self.ocp.dx0 = self.model.boxminus(x0, &self.xs[0]);
+        linearize_into(
+            &self.model,
+            &self.config,
+            &mut self.ocp,
+            &self.xs,
+            &self.us,
+            reference,
+            &self.soft_lo,
+            &self.soft_hi,
+        );
     }
 
     fn ocp_is_finite(&self) -> bool {
-        let o = &self.ocp;
-        let m = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        m(o.dx0.as_slice())
-            && o.a.iter().all(|a| m(a.as_slice()))
-            && o.b.iter().all(|b| m(b.as_slice()))
-            && o.c.iter().all(|c| m(c.as_slice()))
-            && o.wq.iter().all(|w| m(w.as_slice()))
-            && o.w.iter().all(|w| m(w.as_slice()))
+        ocp_finite(&self.ocp)
     }
+}
+
+/// Linearises along `(xs, us)` against `reference` into the stage data.
+#[allow(clippy::too_many_arguments)]
+fn linearize_into<
+    M,
+    const NX: usize,
+    const NE: usize,
+    const NU: usize,
+    const NC: usize,
+    const NS: usize,
+>(
+    model: &M,
+    cfg: &NmpcConfig<NE, NU, NC, NS>,
+    ocp: &mut OcpQp<NE, NU, NC, NS>,
+    xs: &[SVector<f64, NX>],
+    us: &[SVector<f64, NU>],
+    reference: &Reference<'_, NX, NU>,
+    soft_lo: &[SVector<f64, NS>],
+    soft_hi: &[SVector<f64, NS>],
+) where
+    M: DiscreteModel<NX, NE, NU>,
+{
+    let n = cfg.horizon;
+    for k in 0..n {
+        let (next, a, b) = model.linearize(&xs[k], &us[k]);
+        ocp.a[k] = a;
+        ocp.b[k] = b;
+        ocp.c[k] = model.boxminus(&next, &xs[k + 1]);
+        ocp.rq[k] = cfg.input_weight * (us[k] - reference.inputs[k]);
+        ocp.du_lo[k] = cfg.input_min - us[k];
+        ocp.du_hi[k] = cfg.input_max - us[k];
+        let cu = cfg.input_constraint.matrix * us[k];
+        ocp.cu_lo[k] = cfg.input_constraint.lower - cu;
+        ocp.cu_hi[k] = cfg.input_constraint.upper - cu;
+    }
+    for k in 1..=n {
+        let e = model.boxminus(&xs[k], &reference.states[k]);
+        let j = model.error_jacobian(&xs[k], &reference.states[k]);
+        let q: &SMatrix<f64, NE, NE> = if k == n {
+            &cfg.terminal_weight
+        } else {
+            &cfg.state_weight
+        };
+        let jq = j.transpose() * q;
+        ocp.w[k] = jq * j;
+        ocp.wq[k] = jq * e;
+        let s = cfg.soft_constraint.matrix;
+        ocp.s[k] = s * j;
+        let se = s * e;
+        ocp.s_lo[k] = soft_lo[k] - se;
+        ocp.s_hi[k] = soft_hi[k] - se;
+    }
+}
+
+/// The QP data at a nominal point: the plan sits on it and the reference too.
+fn nominal_linearization<
+    M,
+    const NX: usize,
+    const NE: usize,
+    const NU: usize,
+    const NC: usize,
+    const NS: usize,
+>(
+    model: &M,
+    cfg: &NmpcConfig<NE, NU, NC, NS>,
+    ocp: &mut OcpQp<NE, NU, NC, NS>,
+    xs: &[SVector<f64, NX>],
+    us: &[SVector<f64, NU>],
+) where
+    M: DiscreteModel<NX, NE, NU>,
+{
+    let n = cfg.horizon;
+    // Unit soft bounds: every row takes part in the equilibration.
+    let soft_hi = vec![SVector::<f64, NS>::repeat(1.0); n + 1];
+    let soft_lo = vec![SVector::<f64, NS>::repeat(-1.0); n + 1];
+    let reference = Reference {
+        states: xs,
+        inputs: us,
+    };
+    linearize_into(model, cfg, ocp, xs, us, &reference, &soft_lo, &soft_hi);
+}
+
+fn ocp_finite<const NE: usize, const NU: usize, const NC: usize, const NS: usize>(
+    o: &OcpQp<NE, NU, NC, NS>,
+) -> bool {
+    let m = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    m(o.dx0.as_slice())
+        && o.a.iter().all(|a| m(a.as_slice()))
+        && o.b.iter().all(|b| m(b.as_slice()))
+        && o.c.iter().all(|c| m(c.as_slice()))
+        && o.wq.iter().all(|w| m(w.as_slice()))
+        && o.w.iter().all(|w| m(w.as_slice()))
+}
+
+/// Positive pseudo-random data on the structural sparsity (see `qp::Pattern`).
+fn pattern_ocp<
+    M,
+    const NX: usize,
+    const NE: usize,
+    const NU: usize,
+    const NC: usize,
+    const NS: usize,
+>(
+    model: &M,
+    cfg: &NmpcConfig<NE, NU, NC, NS>,
+) -> OcpQp<NE, NU, NC, NS>
+where
+    M: DiscreteModel<NX, NE, NU>,
+{
+    let n = cfg.horizon;
+    // In (1, 2): positive, so no sum of products cancels, and distinct.
+    let val = |k: usize, i: usize, j: usize| {
+        1.0 + ((k * 7919 + i * 104_729 + j * 1_299_709) % 997) as f64 / 997.0
+    };
+    let (pa, pb) = model
+        .jacobian_pattern()
+        .unwrap_or((SMatrix::repeat(1.0), SMatrix::repeat(1.0)));
+    let on = |v: f64| if v != 0.0 { 1.0 } else { 0.0 };
+    let mut o = OcpQp::new(n);
+    for k in 0..n {
+        o.a[k] = SMatrix::from_fn(|i, j| on(pa[(i, j)]) * val(k, i, j));
+        o.b[k] = SMatrix::from_fn(|i, j| on(pb[(i, j)]) * val(k, i + NE, j));
+        o.c[k] = SVector::repeat(1.0);
+        o.rq[k] = SVector::repeat(1.0);
+    }
+    let dense_w = !M::IDENTITY_ERROR_JACOBIAN;
+    for k in 0..=n {
+        let q = if k == n {
+            cfg.terminal_weight
+        } else {
+            cfg.state_weight
+        };
+        o.w[k] = SMatrix::from_fn(|i, j| {
+            if dense_w || q[(i, j)] != 0.0 || q[(j, i)] != 0.0 {
+                val(k, i.min(j), i.max(j))
+            } else {
+                0.0
+            }
+        });
+        o.wq[k] = SVector::repeat(1.0);
+        let s = cfg.soft_constraint.matrix;
+        o.s[k] = SMatrix::from_fn(|i, j| {
+            if dense_w || s.row(i).iter().any(|v| *v != 0.0) && (s[(i, j)] != 0.0) {
+                val(k, i, j)
+            } else {
+                0.0
+            }
+        });
+    }
+    o.r = SMatrix::from_fn(|i, j| {
+        if cfg.input_weight[(i, j)] != 0.0 {
+            cfg.input_weight[(i, j)].abs() + 1.0
+        } else {
+            0.0
+        }
+    });
+    o.cu = cfg.input_constraint.matrix.map(|v| v.abs());
+    o.dx0 = SVector::repeat(1.0);
+    o.slack_penalty = (1.0, 1.0);
+    o
 }
 
 fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), NmpcError> {

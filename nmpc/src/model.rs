@@ -11,6 +11,11 @@ use nalgebra::{SMatrix, SVector};
 /// numbers. For a plain vector state the defaults (`NX == NE`, addition,
 /// subtraction, identity) are right.
 pub trait DiscreteModel<const NX: usize, const NE: usize, const NU: usize> {
+    /// Whether [`DiscreteModel::error_jacobian`] is the identity. A model
+    /// that overrides it must set this to `false`, so that the QP's
+    /// sparsity allows for a full `J' Q J`.
+    const IDENTITY_ERROR_JACOBIAN: bool = true;
+
     /// One step.
     fn step(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, NX>;
 
@@ -30,6 +35,14 @@ pub trait DiscreteModel<const NX: usize, const NE: usize, const NU: usize> {
     /// `a ⊟ b`, the error penalised by the cost. Default: subtraction.
     fn boxminus(&self, a: &SVector<f64, NX>, b: &SVector<f64, NX>) -> SVector<f64, NE> {
         SVector::from_fn(|i, _| if i < NX { a[i] - b[i] } else { 0.0 })
+    }
+
+    /// Which entries of `(A, B)` from [`DiscreteModel::linearize`] can ever
+    /// be nonzero (1.0) and which never are (0.0). Default: all can. The QP's
+    /// sparsity is fixed from this at construction; a linearisation that
+    /// breaks it makes the tick fall back (`Fallback::StructureChanged`).
+    fn jacobian_pattern(&self) -> Option<(SMatrix<f64, NE, NE>, SMatrix<f64, NE, NU>)> {
+        None
     }
 
     /// `d ((x ⊞ dx) ⊟ r) / d dx` at `dx = 0`. Default: identity, exact for

@@ -5,8 +5,14 @@
 //! at each block's start stays a variable, and continuity between blocks is
 //! an equality. M = 1 is sparse multiple shooting, M = N full condensing.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultInfo, DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 use nalgebra::{SMatrix, SVector};
 
 use crate::{NmpcError, OcpQp, SolverSettings};
@@ -45,23 +51,35 @@ trait Sink {
     fn put(&mut self, row: usize, col: usize, v: f64);
 }
 
-struct Pattern(Vec<(usize, usize)>);
+/// Records which emitted entries are structurally nonzero: the pattern run
+/// uses positive pseudo-random data on the declared sparsity, so a zero
+/// there is a structural zero (no cancellation among positive terms).
+struct Pattern(Vec<Option<(usize, usize)>>);
 
 impl Sink for Pattern {
-    fn put(&mut self, row: usize, col: usize, _v: f64) {
-        self.0.push((row, col));
+    fn put(&mut self, row: usize, col: usize, v: f64) {
+        self.0.push((v != 0.0).then_some((row, col)));
     }
 }
+
+/// Not in the pattern.
+const DROPPED: usize = usize::MAX;
 
 struct Values<'a> {
     perm: &'a [usize],
     vals: &'a mut [f64],
     k: usize,
+    /// Largest magnitude emitted where the pattern has no entry: nonzero
+    /// means the model broke its declared sparsity.
+    dropped: f64,
 }
 
 impl Sink for Values<'_> {
     fn put(&mut self, _row: usize, _col: usize, v: f64) {
-        self.vals[self.perm[self.k]] = v;
+        match self.perm[self.k] {
+            DROPPED => self.dropped = self.dropped.max(v.abs()),
+            i => self.vals[i] = v,
+        }
         self.k += 1;
     }
 }
@@ -70,6 +88,8 @@ impl Sink for Values<'_> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct QpOutcome {
     pub status: SolverStatus,
+    /// Whether the data respected the sparsity fixed at construction.
+    pub structure_ok: bool,
     pub iterations: u32,
     pub solve_time_s: f64,
 }
@@ -77,6 +97,10 @@ pub(crate) struct QpOutcome {
 pub(crate) struct ClarabelQp<const NE: usize, const NU: usize, const NC: usize, const NS: usize> {
     asm: Assembly<NE, NU>,
     solver: DefaultSolver<f64>,
+    /// The clock the termination callback reads, and the deadline on it.
+    epoch: Instant,
+    deadline_ns: Arc<AtomicU64>,
+    limit_ns: u64,
 }
 
 /// The QP's layout and data, without the solver.
@@ -106,12 +130,16 @@ struct Scratch<const NE: usize, const NU: usize> {
 impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
     ClarabelQp<NE, NU, NC, NS>
 {
+    /// `pattern` carries positive pseudo-random data on the structural
+    /// sparsity; `nominal` the data at a nominal point, from which Clarabel
+    /// computes its (fixed) equilibration.
     pub(crate) fn new(
-        ocp: &OcpQp<NE, NU, NC, NS>,
+        pattern: &OcpQp<NE, NU, NC, NS>,
+        nominal: &OcpQp<NE, NU, NC, NS>,
         block_len: usize,
         settings: &SolverSettings,
     ) -> Result<Self, NmpcError> {
-        let n = ocp.n;
+        let n = nominal.n;
         let mut blocks = Vec::new();
         let (mut var, mut start) = (0, 0);
         while start < n {
@@ -172,14 +200,14 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
         };
         // Structure from one assembly in pattern mode, then the CSC order.
         let (mut pp, mut pa) = (Pattern(Vec::new()), Pattern(Vec::new()));
-        asm.assemble(ocp, &mut pp, &mut pa);
+        asm.assemble(pattern, &mut pp, &mut pa, true);
         let (p_csc, p_perm) = csc(n_var, &pp.0);
         let (a_csc, a_perm) = csc(n_var, &pa.0);
-        asm.p_vals = vec![0.0; p_perm.len()];
-        asm.a_vals = vec![0.0; a_perm.len()];
+        asm.p_vals = vec![0.0; p_csc.1.len()];
+        asm.a_vals = vec![0.0; a_csc.1.len()];
         asm.p_perm = p_perm;
         asm.a_perm = a_perm;
-        asm.fill(ocp);
+        asm.fill(nominal);
         let p_csc = CscMatrix::new(n_var, n_var, p_csc.0, p_csc.1, asm.p_vals.clone());
         let a_csc = CscMatrix::new(n_rows, n_var, a_csc.0, a_csc.1, asm.a_vals.clone());
         let mut cones = Vec::new();
@@ -192,7 +220,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
             presolve_enable: false,
             input_sparse_dropzeros: false,
             max_iter: settings.max_iterations,
-            time_limit: settings.time_limit_s,
+            time_limit: f64::INFINITY,
             tol_gap_abs: settings.tolerance,
             tol_gap_rel: settings.tolerance,
             tol_feas: settings.tolerance,
@@ -202,7 +230,24 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
         };
         let solver = DefaultSolver::new(&p_csc, &asm.q, &a_csc, &asm.bvec, &cones, s)
             .map_err(|e| NmpcError::Solver(e.to_string()))?;
-        Ok(Self { asm, solver })
+        // The deadline is ours, not Clarabel's: 0.11.1 reports, and limits,
+        // the sum of every timer it ever started, which grows from solve to
+        // solve. A termination callback reads our clock instead.
+        let mut solver = solver;
+        let epoch = Instant::now();
+        let deadline_ns = Arc::new(AtomicU64::new(u64::MAX));
+        let seen = Arc::clone(&deadline_ns);
+        solver.set_termination_callback(move |_info: &DefaultInfo<f64>| {
+            epoch.elapsed().as_nanos() as u64 > seen.load(Ordering::Relaxed)
+        });
+        let limit_ns = (settings.time_limit_s * 1e9).min(u64::MAX as f64 / 2.0) as u64;
+        Ok(Self {
+            asm,
+            solver,
+            epoch,
+            deadline_ns,
+            limit_ns,
+        })
     }
 
     /// Number of QP variables.
@@ -218,13 +263,18 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
         du: &mut [SVector<f64, NU>],
     ) -> Result<QpOutcome, NmpcError> {
         let asm = &mut self.asm;
-        asm.fill(ocp);
+        let dropped = asm.fill(ocp);
         let upd = |e: clarabel::solver::DataUpdateError| NmpcError::Solver(e.to_string());
         self.solver.update_P(&asm.p_vals).map_err(upd)?;
         self.solver.update_A(&asm.a_vals).map_err(upd)?;
         self.solver.update_q(&asm.q).map_err(upd)?;
         self.solver.update_b(&asm.bvec).map_err(upd)?;
+        let started = Instant::now();
+        let now_ns = self.epoch.elapsed().as_nanos() as u64;
+        self.deadline_ns
+            .store(now_ns.saturating_add(self.limit_ns), Ordering::Relaxed);
         self.solver.solve();
+        let solve_time_s = started.elapsed().as_secs_f64();
         let sol = &self.solver.solution;
         for blk in &asm.blocks {
             for i in 0..blk.len {
@@ -234,8 +284,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
         }
         Ok(QpOutcome {
             status: sol.status,
+            structure_ok: dropped == 0.0,
             iterations: sol.iterations,
-            solve_time_s: sol.solve_time,
+            solve_time_s,
         })
     }
 }
@@ -249,7 +300,9 @@ impl<const NE: usize, const NU: usize> Assembly<NE, NU> {
         }
     }
 
-    fn fill<const NC: usize, const NS: usize>(&mut self, ocp: &OcpQp<NE, NU, NC, NS>) {
+    /// Writes the values of `ocp`; returns the largest value that fell
+    /// outside the pattern (0 when the structure held).
+    fn fill<const NC: usize, const NS: usize>(&mut self, ocp: &OcpQp<NE, NU, NC, NS>) -> f64 {
         let (mut p_vals, mut a_vals) = (
             std::mem::take(&mut self.p_vals),
             std::mem::take(&mut self.a_vals),
@@ -258,20 +311,24 @@ impl<const NE: usize, const NU: usize> Assembly<NE, NU> {
             std::mem::take(&mut self.p_perm),
             std::mem::take(&mut self.a_perm),
         );
-        {
+        let dropped = {
             let mut ps = Values {
                 perm: &p_perm,
                 vals: &mut p_vals,
                 k: 0,
+                dropped: 0.0,
             };
             let mut as_ = Values {
                 perm: &a_perm,
                 vals: &mut a_vals,
                 k: 0,
+                dropped: 0.0,
             };
-            self.assemble(ocp, &mut ps, &mut as_);
-        }
+            self.assemble(ocp, &mut ps, &mut as_, false);
+            ps.dropped.max(as_.dropped)
+        };
         (self.p_vals, self.a_vals, self.p_perm, self.a_perm) = (p_vals, a_vals, p_perm, a_perm);
+        dropped
     }
 
     /// Emits P (upper triangle) and A in a fixed order, and fills q and b.
@@ -280,7 +337,16 @@ impl<const NE: usize, const NU: usize> Assembly<NE, NU> {
         ocp: &OcpQp<NE, NU, NC, NS>,
         ps: &mut impl Sink,
         as_: &mut impl Sink,
+        structural: bool,
     ) {
+        // In the pattern run every row is on, whatever its bound.
+        let row_of = |bound: f64| {
+            if structural {
+                (1.0, 0.0)
+            } else {
+                row_of(bound)
+            }
+        };
         let nb = self.blocks.len();
         for bi in 0..nb {
             let blk = self.blocks[bi].clone();
@@ -489,14 +555,16 @@ impl<const NE: usize, const NU: usize> Assembly<NE, NU> {
 /// CSC structure of the entries `(row, col)` and, for each entry in emission
 /// order, its position in the CSC value array.
 #[allow(clippy::type_complexity)]
-fn csc(n: usize, entries: &[(usize, usize)]) -> ((Vec<usize>, Vec<usize>), Vec<usize>) {
-    let mut order: Vec<usize> = (0..entries.len()).collect();
-    order.sort_by_key(|&i| (entries[i].1, entries[i].0));
+fn csc(n: usize, entries: &[Option<(usize, usize)>]) -> ((Vec<usize>, Vec<usize>), Vec<usize>) {
+    let mut order: Vec<usize> = (0..entries.len())
+        .filter(|&i| entries[i].is_some())
+        .collect();
+    order.sort_by_key(|&i| entries[i].map(|(r, c)| (c, r)));
     let mut colptr = vec![0; n + 1];
-    let mut rowval = Vec::with_capacity(entries.len());
-    let mut perm = vec![0; entries.len()];
+    let mut rowval = Vec::with_capacity(order.len());
+    let mut perm = vec![DROPPED; entries.len()];
     for (pos, &i) in order.iter().enumerate() {
-        let (r, c) = entries[i];
+        let (r, c) = entries[i].expect("filtered");
         colptr[c + 1] += 1;
         rowval.push(r);
         perm[i] = pos;
@@ -561,6 +629,7 @@ mod tests {
         let z = h.clone().lu().solve(&(-g)).unwrap();
         for m in 1..=n {
             let mut qp = ClarabelQp::new(
+                &o,
                 &o,
                 m,
                 &SolverSettings {

@@ -8,7 +8,7 @@ use nmpc::{Condensing, Nmpc, Reference, SqpMode, TickStatus};
 
 fn solve(condensing: Condensing, x0: &X, refs: &[X], inputs: &[U]) -> (Vec<U>, f64) {
     let n = inputs.len();
-    let mut c = Nmpc::new(Planar, config(n, condensing), hover()).unwrap();
+    let mut c = Nmpc::new(Planar, config(n, condensing), X::zeros(), hover()).unwrap();
     c.set_first_tick_sqp(SqpMode::RealTime);
     for k in 1..=n {
         // Stay at most 0.3 m below the reference altitude: active mid-horizon.

@@ -36,7 +36,13 @@ fn nlp_cost(u: &[U]) -> f64 {
 }
 
 fn converged() -> Vec<U> {
-    let mut c = Nmpc::new(Planar, config(N, Condensing::Partial(5)), hover()).unwrap();
+    let mut c = Nmpc::new(
+        Planar,
+        config(N, Condensing::Partial(5)),
+        X::zeros(),
+        hover(),
+    )
+    .unwrap();
     c.set_first_tick_sqp(SqpMode::Converge {
         max_iterations: 100,
         tol: 1e-11,

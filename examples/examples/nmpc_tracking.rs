@@ -1,0 +1,98 @@
+//! The paper's NMPC (N = 80, Ts = 0.01 s) tracking a reference that moves
+//! along +x at 0.5 m/s from 2 m ahead and 1 m below, on the plant, for each
+//! condensing mode: the distribution of tick times (release build) and the
+//! tracking error, drawn to `out/nmpc_tracking.svg`.
+//!
+//! Run: `cargo run --release --example nmpc_tracking`
+
+use std::time::Instant;
+
+use benches::{TRACKING_TICKS, TS, tracking_controller, tracking_reference};
+use examples::svg::{Chart, Series};
+use nalgebra::Vector3;
+use nmpc::{Condensing, Reference, TickStatus};
+use quad_model::{Plant, PlantConfig, Quadrotor, State};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let n = 80;
+    let mut chart = Chart::new(
+        "NMPC tracking, N = 80 (reference +x at 0.5 m/s)",
+        "time [s]",
+        "position error [m]",
+    );
+    let mut timing = Chart::new("NMPC tick time per tick, N = 80", "tick", "tick time [ms]");
+    println!(
+        "{:<14} {:>9} {:>9} {:>9} {:>9} {:>11} {:>8}",
+        "condensing", "median", "p99", "max", "cold", "QP iters", "final e"
+    );
+    for (mode, color) in [
+        (Condensing::None, "steelblue"),
+        (Condensing::Partial(4), "darkorange"),
+        (Condensing::Partial(2), "purple"),
+        (Condensing::Full, "seagreen"),
+    ] {
+        let mut nmpc = tracking_controller(n, mode);
+        let quad = nmpc.model().quad.clone();
+        let hover = quad.hover_input();
+        let mut plant = Plant::new(
+            quad.clone(),
+            Quadrotor::hover_state(&Vector3::zeros()),
+            PlantConfig::default(),
+        )?;
+        let mut states = vec![State::zeros(); n + 1];
+        let mut inputs = vec![hover; n];
+        let (mut times, mut errors, mut iters) = (Vec::new(), Vec::new(), 0u32);
+        for k in 0..TRACKING_TICKS {
+            tracking_reference(k, n, &mut states, &mut inputs, hover);
+            let start = Instant::now();
+            let out = nmpc.tick(
+                plant.state(),
+                &Reference {
+                    states: &states,
+                    inputs: &inputs,
+                },
+            )?;
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+            if !matches!(
+                out.status,
+                TickStatus::Solved | TickStatus::SolvedInaccurate
+            ) {
+                println!("  tick {k}: {:?}", out.status);
+            }
+            iters += out.qp_iterations;
+            plant.step(&quad.allocation().saturate(&out.input).thrusts_n, TS)?;
+            let e = plant.state().fixed_rows::<3>(0) - states[1].fixed_rows::<3>(0);
+            errors.push((k as f64 * TS, e.norm()));
+        }
+        let cold = times[0];
+        let mut sorted = times.clone();
+        sorted.sort_by(f64::total_cmp);
+        let q = |p: f64| sorted[((sorted.len() - 1) as f64 * p).round() as usize];
+        println!(
+            "{:<14} {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>11.1} {:>7.3}m",
+            format!("{mode:?}"),
+            q(0.5),
+            q(0.99),
+            sorted[sorted.len() - 1],
+            cold,
+            iters as f64 / TRACKING_TICKS as f64,
+            errors.last().map_or(f64::NAN, |e| e.1)
+        );
+        chart
+            .series
+            .push(Series::line(&format!("{mode:?}"), color, errors));
+        timing.series.push(Series::line(
+            &format!("{mode:?}"),
+            color,
+            times
+                .iter()
+                .enumerate()
+                .map(|(k, &t)| (k as f64, t))
+                .collect(),
+        ));
+    }
+    chart.save("out/nmpc_tracking.svg")?;
+    timing.save("out/nmpc_tick_times.svg")?;
+    println!("wrote out/nmpc_tracking.svg and out/nmpc_tick_times.svg");
+    Ok(())
+}

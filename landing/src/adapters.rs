@@ -1,0 +1,127 @@
+//! The quadrotor of `quad-model` seen through the traits of `nmpc` and `aukf`.
+
+use nalgebra::{SMatrix, SVector, Vector3, Vector4};
+use nmpc::{
+    Condensing, DiscreteModel, InputConstraint, NmpcConfig, SoftConstraint, SolverSettings, SqpMode,
+};
+use quad_model::{Input, Quadrotor, State, Tangent};
+
+/// The vehicle as an NMPC model: one RK4 step of `dt_s`, exact error-state
+/// Jacobians, the attitude error a body-frame rotation vector.
+#[derive(Debug, Clone)]
+pub struct QuadNmpcModel {
+    /// The vehicle.
+    pub quad: Quadrotor,
+    /// Controller sample time, s.
+    pub dt_s: f64,
+}
+
+impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
+    fn step(&self, x: &State, u: &Input) -> State {
+        // A step that cannot be taken (non-finite data) yields NaN, which the
+        // controller detects and answers with its fallback.
+        self.quad
+            .step(x, u, self.dt_s)
+            .unwrap_or(State::repeat(f64::NAN))
+    }
+
+    fn linearize(
+        &self,
+        x: &State,
+        u: &Input,
+    ) -> (State, SMatrix<f64, 12, 12>, SMatrix<f64, 12, 4>) {
+        match self.quad.step_tangent_jacobians(x, u, self.dt_s) {
+            Ok(j) => (j.next, j.a, j.b),
+            Err(_) => (
+                State::repeat(f64::NAN),
+                SMatrix::repeat(f64::NAN),
+                SMatrix::repeat(f64::NAN),
+            ),
+        }
+    }
+
+    /// The structure of the RK4 step in error coordinates `[dp, dtheta, dv, dw]`:
+    /// position feels everything; attitude only attitude and rate; velocity
+    /// attitude, velocity and rate (drag couples v to v); rate only rate.
+    /// Thrust moves velocity and position, torque everything but nothing
+    /// reaches the rate from the thrust.
+    fn jacobian_pattern(&self) -> Option<(SMatrix<f64, 12, 12>, SMatrix<f64, 12, 4>)> {
+        let blocks_a = [[1, 1, 1, 1], [0, 1, 0, 1], [0, 1, 1, 1], [0, 0, 0, 1]];
+        let a = SMatrix::from_fn(|i, j| blocks_a[i / 3][j / 3] as f64);
+        let b = SMatrix::from_fn(|i, j| match (i / 3, j) {
+            (0, _) | (2, _) => 1.0,
+            (1, 0) | (3, 0) => 0.0,
+            _ => 1.0,
+        });
+        Some((a, b))
+    }
+
+    fn boxplus(&self, x: &State, dx: &Tangent) -> State {
+        quad_model::boxplus(x, dx)
+    }
+
+    fn boxminus(&self, a: &State, b: &State) -> Tangent {
+        quad_model::boxminus(a, b)
+    }
+}
+
+/// The paper's NMPC weights in the 12-dimensional error space.
+///
+/// The paper gives `Q_e = 1e3 diag(8, 8, 8, 6, 4, 4.5, 1, 1, 1, 1, 4, 4, 4)`
+/// over `[p, q (w, x, y, z), v, w]`. With a rotation-vector attitude error
+/// `dtheta`, the quaternion's vector part is `dtheta / 2`, so its weights
+/// (4, 4.5, 1) become (4, 4.5, 1) / 4 on `dtheta`; the scalar part's weight
+/// (6) multiplies a second-order term and has no first-order counterpart.
+pub fn paper_state_weight() -> SMatrix<f64, 12, 12> {
+    let d = [
+        8.0, 8.0, 8.0, 1.0, 1.125, 0.25, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0,
+    ];
+    SMatrix::from_diagonal(&SVector::from(d.map(|v| v * 1e3)))
+}
+
+/// Rotor thrust limits `T_min <= G^-1 u <= T_max` as the NMPC's linear input constraint.
+pub fn rotor_constraint(quad: &Quadrotor) -> InputConstraint<4, 4> {
+    let (lo, hi) = quad.allocation().rotor_thrust_limits_n();
+    InputConstraint {
+        matrix: *quad.allocation().inverse(),
+        lower: Vector4::repeat(lo),
+        upper: Vector4::repeat(hi),
+    }
+}
+
+/// The paper's controller: `N` stages, the paper's weights, `Q_u = 100 I`
+/// on the deviation from hover (paper-notes, erratum 6: all four inputs are
+/// weighted), terminal weight `Q_e`, rotor-thrust limits, and the collective
+/// thrust and torque box of the rotor limits as the input box.
+pub fn paper_nmpc_config(
+    quad: &Quadrotor,
+    horizon: usize,
+    condensing: Condensing,
+) -> NmpcConfig<12, 4, 4, 0> {
+    let (f_lo, f_hi) = quad.allocation().collective_thrust_range_n();
+    let torque = Vector3::from_fn(|j, _| {
+        quad.allocation()
+            .torque_authority_nm(0.5 * (f_lo + f_hi), j)
+    });
+    NmpcConfig {
+        horizon,
+        state_weight: paper_state_weight(),
+        input_weight: SMatrix::identity() * 100.0,
+        terminal_weight: paper_state_weight(),
+        input_min: Vector4::new(f_lo, -torque[0], -torque[1], -torque[2]),
+        input_max: Vector4::new(f_hi, torque[0], torque[1], torque[2]),
+        input_constraint: rotor_constraint(quad),
+        soft_constraint: SoftConstraint::none(),
+        condensing,
+        sqp: SqpMode::RealTime,
+        solver: SolverSettings::default(),
+    }
+}
+
+/// A level, motionless reference at `position_m` moving at `velocity_mps`.
+pub fn reference_state(position_m: &Vector3<f64>, velocity_mps: &Vector3<f64>) -> State {
+    let mut s = Quadrotor::hover_state(position_m);
+    s.fixed_rows_mut::<3>(quad_model::VEL)
+        .copy_from(velocity_mps);
+    s
+}
