@@ -8,12 +8,18 @@ use std::time::{Duration, Instant};
 
 use benches::{TRACKING_TICKS, record_tracking_run, tracking_controller, tracking_reference};
 use criterion::{Criterion, criterion_group, criterion_main};
-use nmpc::{Condensing, Reference};
+use nmpc::{Backend, Condensing, Reference};
 use quad_model::State;
 
 fn replay(c: &mut Criterion, id: &str, horizon: usize, condensing: Condensing) {
-    let run = record_tracking_run(horizon, condensing);
-    let mut nmpc = tracking_controller(horizon, condensing);
+    // Ids ending in a Clarabel mode use the Clarabel backend; the others the default.
+    let backend = if id.contains("clarabel") || id.contains("partial") || id.contains("full") {
+        Backend::Clarabel
+    } else {
+        Backend::default()
+    };
+    let run = record_tracking_run(horizon, backend, condensing);
+    let mut nmpc = tracking_controller(horizon, backend, condensing);
     let hover = nmpc.model().quad.hover_input();
     let mut states = vec![State::zeros(); horizon + 1];
     let mut inputs = vec![hover; horizon];
@@ -46,7 +52,8 @@ fn replay(c: &mut Criterion, id: &str, horizon: usize, condensing: Condensing) {
 fn bench(c: &mut Criterion) {
     replay(c, "nmpc/tick_n80", 80, Condensing::default());
     replay(c, "nmpc/tick_n20", 20, Condensing::default());
-    replay(c, "nmpc/tick_n80_none", 80, Condensing::None);
+    replay(c, "nmpc/tick_n80_clarabel", 80, Condensing::default());
+    replay(c, "nmpc/tick_n80_clarabel_none", 80, Condensing::None);
     replay(c, "nmpc/tick_n80_partial8", 80, Condensing::Partial(8));
     replay(c, "nmpc/tick_n80_full", 80, Condensing::Full);
 }

@@ -4,7 +4,7 @@
 
 use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
 use nalgebra::Vector3;
-use nmpc::{Condensing, Nmpc, NmpcConfig, Reference};
+use nmpc::{Backend, Condensing, Nmpc, NmpcConfig, Reference};
 use quad_model::{Input, Plant, PlantConfig, QuadParams, Quadrotor, State};
 
 /// Controller sample time of the paper, s.
@@ -16,10 +16,12 @@ pub const TRACKING_TICKS: usize = 400;
 /// [0.5, 11.5] N (the paper preset), paper weights.
 pub fn tracking_controller(
     horizon: usize,
+    backend: Backend,
     condensing: Condensing,
 ) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0> {
     let quad = Quadrotor::new(QuadParams::paper()).expect("valid preset");
-    let config: NmpcConfig<12, 4, 4, 0> = paper_nmpc_config(&quad, horizon, condensing);
+    let mut config: NmpcConfig<12, 4, 4, 0> = paper_nmpc_config(&quad, horizon, condensing);
+    config.backend = backend;
     let hover = quad.hover_input();
     Nmpc::new(
         QuadNmpcModel { quad, dt_s: TS },
@@ -52,8 +54,8 @@ pub fn tracking_reference(
 /// Flies the scenario once in closed loop on the plant and returns the
 /// state measured at every tick, so a benchmark can replay exactly the QPs
 /// a controller meets. The vehicle starts hovering at the origin.
-pub fn record_tracking_run(horizon: usize, condensing: Condensing) -> Vec<State> {
-    let mut nmpc = tracking_controller(horizon, condensing);
+pub fn record_tracking_run(horizon: usize, backend: Backend, condensing: Condensing) -> Vec<State> {
+    let mut nmpc = tracking_controller(horizon, backend, condensing);
     let quad = nmpc.model().quad.clone();
     let hover = quad.hover_input();
     let mut plant = Plant::new(

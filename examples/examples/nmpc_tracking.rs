@@ -1,6 +1,6 @@
 //! The paper's NMPC (N = 80, Ts = 0.01 s) tracking a reference that moves
 //! along +x at 0.5 m/s from 2 m ahead and 1 m below, on the plant, for each
-//! condensing mode: the distribution of tick times (release build) and the
+//! backend and condensing mode: the distribution of tick times (release build) and the
 //! tracking error, drawn to `out/nmpc_tracking.svg`.
 //!
 //! Run: `cargo run --release --example nmpc_tracking`
@@ -10,7 +10,7 @@ use std::time::Instant;
 use benches::{TRACKING_TICKS, TS, tracking_controller, tracking_reference};
 use examples::svg::{Chart, Series};
 use nalgebra::Vector3;
-use nmpc::{Condensing, Reference, TickStatus};
+use nmpc::{Backend, Condensing, Reference, TickStatus};
 use quad_model::{Plant, PlantConfig, Quadrotor, State};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -25,13 +25,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{:<14} {:>9} {:>9} {:>9} {:>9} {:>11} {:>8}",
         "condensing", "median", "p99", "max", "cold", "QP iters", "final e"
     );
-    for (mode, color) in [
-        (Condensing::None, "steelblue"),
-        (Condensing::Partial(4), "darkorange"),
-        (Condensing::Partial(2), "purple"),
-        (Condensing::Full, "seagreen"),
+    for (name, backend, mode, color) in [
+        ("Riccati", Backend::Riccati, Condensing::None, "crimson"),
+        (
+            "Clarabel none",
+            Backend::Clarabel,
+            Condensing::None,
+            "steelblue",
+        ),
+        (
+            "Clarabel M=4",
+            Backend::Clarabel,
+            Condensing::Partial(4),
+            "darkorange",
+        ),
+        (
+            "Clarabel full",
+            Backend::Clarabel,
+            Condensing::Full,
+            "seagreen",
+        ),
     ] {
-        let mut nmpc = tracking_controller(n, mode);
+        let mut nmpc = tracking_controller(n, backend, mode);
         let quad = nmpc.model().quad.clone();
         let hover = quad.hover_input();
         let mut plant = Plant::new(
@@ -70,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let q = |p: f64| sorted[((sorted.len() - 1) as f64 * p).round() as usize];
         println!(
             "{:<14} {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>11.1} {:>7.3}m",
-            format!("{mode:?}"),
+            name,
             q(0.5),
             q(0.99),
             sorted[sorted.len() - 1],

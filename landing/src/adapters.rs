@@ -112,6 +112,7 @@ pub fn paper_nmpc_config(
         input_max: Vector4::new(f_hi, torque[0], torque[1], torque[2]),
         input_constraint: rotor_constraint(quad),
         soft_constraint: SoftConstraint::none(),
+        backend: nmpc::Backend::default(),
         condensing,
         sqp: SqpMode::RealTime,
         solver: SolverSettings::default(),

@@ -29,6 +29,17 @@ impl Default for Condensing {
     }
 }
 
+/// Which QP solver a tick uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// Interior point with Riccati recursion, warm-started (default): it
+    /// works on the stage structure directly, so condensing does not apply.
+    #[default]
+    Riccati,
+    /// Clarabel on the (partially) condensed QP: the reference solver.
+    Clarabel,
+}
+
 /// How many SQP iterations a tick runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SqpMode {
@@ -139,7 +150,9 @@ pub struct NmpcConfig<const NE: usize, const NU: usize, const NC: usize, const N
     pub input_constraint: InputConstraint<NC, NU>,
     /// Soft state constraints.
     pub soft_constraint: SoftConstraint<NS, NE>,
-    /// Condensing mode.
+    /// QP solver.
+    pub backend: Backend,
+    /// Condensing mode (Clarabel backend only).
     pub condensing: Condensing,
     /// SQP iterations per tick.
     pub sqp: SqpMode,

@@ -4,7 +4,31 @@ use std::time::Instant;
 
 use nalgebra::{SMatrix, SVector};
 
+use crate::Backend;
 use crate::qp::ClarabelQp;
+use crate::riccati::{RiccatiQp, RiccatiStatus};
+
+/// The QP solver behind a controller.
+enum QpSolver<const NE: usize, const NU: usize, const NC: usize, const NS: usize> {
+    Clarabel(Box<ClarabelQp<NE, NU, NC, NS>>),
+    Riccati(Box<RiccatiQp<NE, NU, NC, NS>>),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum QpStatus {
+    Solved,
+    Inaccurate,
+    Limit,
+    Failed,
+    StructureChanged,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct QpResult {
+    status: QpStatus,
+    iterations: u32,
+    solve_time_s: f64,
+}
 use crate::{DiscreteModel, NmpcConfig, NmpcError, OcpQp, SqpMode};
 
 /// References over the horizon: `N + 1` states and `N` inputs.
@@ -74,7 +98,7 @@ pub struct Nmpc<
     model: M,
     config: NmpcConfig<NE, NU, NC, NS>,
     ocp: OcpQp<NE, NU, NC, NS>,
-    qp: ClarabelQp<NE, NU, NC, NS>,
+    qp: QpSolver<NE, NU, NC, NS>,
     xs: Vec<SVector<f64, NX>>,
     us: Vec<SVector<f64, NU>>,
     xs_backup: Vec<SVector<f64, NX>>,
@@ -129,7 +153,15 @@ where
             return Err(NmpcError::NonFinite("linearisation at the nominal point"));
         }
         let pattern = pattern_ocp(&model, &config);
-        let qp = ClarabelQp::new(&pattern, &ocp, config.block_length(), &config.solver)?;
+        let qp = match config.backend {
+            Backend::Clarabel => QpSolver::Clarabel(Box::new(ClarabelQp::new(
+                &pattern,
+                &ocp,
+                config.block_length(),
+                &config.solver,
+            )?)),
+            Backend::Riccati => QpSolver::Riccati(Box::new(RiccatiQp::new(n, &config.solver))),
+        };
         let fallback_input = nominal_input;
         Ok(Self {
             model,
@@ -163,9 +195,12 @@ where
         &self.model
     }
 
-    /// Number of QP variables (depends on the condensing mode).
+    /// Number of QP variables (for Clarabel, depends on the condensing mode).
     pub fn qp_variables(&self) -> usize {
-        self.qp.variables()
+        match &self.qp {
+            QpSolver::Clarabel(q) => q.variables(),
+            QpSolver::Riccati(_) => self.config.horizon * (NE + NU + NS),
+        }
     }
 
     /// SQP iterations on the first tick, when there is no plan to warm from.
@@ -217,6 +252,9 @@ where
     /// Forgets the plan: the next tick starts cold.
     pub fn reset(&mut self) {
         self.initialized = false;
+        if let QpSolver::Riccati(r) = &mut self.qp {
+            r.reset();
+        }
     }
 
     /// One control tick from the measured (estimated) state `x0`.
@@ -282,7 +320,7 @@ where
                     out.sqp_iterations += 1;
                     out.qp_iterations += outcome.iterations;
                     out.qp_time_s += outcome.solve_time_s;
-                    if outcome.status == clarabel::solver::SolverStatus::AlmostSolved {
+                    if outcome.status == QpStatus::Inaccurate {
                         out.status = TickStatus::SolvedInaccurate;
                     }
                     if step < tol {
@@ -327,6 +365,9 @@ where
 
     fn shift(&mut self) {
         let n = self.config.horizon;
+        if let QpSolver::Riccati(r) = &mut self.qp {
+            r.shift();
+        }
         self.xs.rotate_left(1);
         self.us.rotate_left(1);
         // The last input is held (after the rotation it holds the old first one).
@@ -344,22 +385,50 @@ where
         &mut self,
         x0: &SVector<f64, NX>,
         reference: &Reference<'_, NX, NU>,
-    ) -> Result<(crate::qp::QpOutcome, f64), crate::Fallback> {
+    ) -> Result<(QpResult, f64), crate::Fallback> {
         self.linearize(x0, reference);
         if !self.ocp_is_finite() {
             return Err(crate::Fallback::NonFinite);
         }
-        let outcome = self
-            .qp
-            .solve(&self.ocp, &mut self.du)
-            .map_err(|_| crate::Fallback::SolverFailed)?;
-        use clarabel::solver::SolverStatus as S;
-        match outcome.status {
-            S::Solved | S::AlmostSolved => {}
-            S::MaxIterations | S::MaxTime | S::CallbackTerminated => {
-                return Err(crate::Fallback::Limit);
+        let outcome = match &mut self.qp {
+            QpSolver::Clarabel(q) => {
+                let o = q
+                    .solve(&self.ocp, &mut self.du)
+                    .map_err(|_| crate::Fallback::SolverFailed)?;
+                use clarabel::solver::SolverStatus as S;
+                let status = match o.status {
+                    _ if !o.structure_ok => QpStatus::StructureChanged,
+                    S::Solved => QpStatus::Solved,
+                    S::AlmostSolved => QpStatus::Inaccurate,
+                    S::MaxIterations | S::MaxTime | S::CallbackTerminated => QpStatus::Limit,
+                    _ => QpStatus::Failed,
+                };
+                QpResult {
+                    status,
+                    iterations: o.iterations,
+                    solve_time_s: o.solve_time_s,
+                }
             }
-            _ => return Err(crate::Fallback::SolverFailed),
+            QpSolver::Riccati(r) => {
+                let o = r.solve(&self.ocp, &mut self.du);
+                let status = match o.status {
+                    RiccatiStatus::Solved => QpStatus::Solved,
+                    RiccatiStatus::Inaccurate => QpStatus::Inaccurate,
+                    RiccatiStatus::MaxIterations | RiccatiStatus::Deadline => QpStatus::Limit,
+                    RiccatiStatus::Failed => QpStatus::Failed,
+                };
+                QpResult {
+                    status,
+                    iterations: o.iterations,
+                    solve_time_s: o.solve_time_s,
+                }
+            }
+        };
+        match outcome.status {
+            QpStatus::Solved | QpStatus::Inaccurate => {}
+            QpStatus::Limit => return Err(crate::Fallback::Limit),
+            QpStatus::Failed => return Err(crate::Fallback::SolverFailed),
+            QpStatus::StructureChanged => return Err(crate::Fallback::StructureChanged),
         }
         if self
             .du

@@ -20,7 +20,7 @@
 //! ```
 //! use nalgebra::{SMatrix, SVector, Vector1, Vector2};
 //! use nmpc::{DiscreteModel, InputConstraint, Nmpc, NmpcConfig, Reference,
-//!            SoftConstraint, SolverSettings, SqpMode, Condensing};
+//!            SoftConstraint, SolverSettings, SqpMode, Condensing, Backend};
 //!
 //! struct DoubleIntegrator;
 //! impl DiscreteModel<2, 2, 1> for DoubleIntegrator {
@@ -42,6 +42,7 @@
 //!     input_max: Vector1::new(1.0),
 //!     input_constraint: InputConstraint::<0, 1>::none(),
 //!     soft_constraint: SoftConstraint::<0, 2>::none(),
+//!     backend: Backend::default(),
 //!     condensing: Condensing::default(),
 //!     sqp: SqpMode::RealTime,
 //!     // Doc tests run unoptimised: more than the real-time 8 ms budget.
@@ -69,9 +70,10 @@ mod error;
 mod model;
 mod ocp;
 mod qp;
+mod riccati;
 
 pub use config::{
-    Condensing, InputConstraint, NmpcConfig, SoftConstraint, SolverSettings, SqpMode,
+    Backend, Condensing, InputConstraint, NmpcConfig, SoftConstraint, SolverSettings, SqpMode,
 };
 pub use controller::{Fallback, Nmpc, Reference, TickOutput, TickStatus, desired_body_rate};
 pub use error::NmpcError;

@@ -66,3 +66,56 @@ fn all_condensing_modes_give_the_same_qp_solution() {
         approx::assert_relative_eq!(j, j_none, max_relative = 1e-6);
     }
 }
+
+#[test]
+fn riccati_backend_gives_the_same_qp_solution_with_soft_constraints_active() {
+    let n = 30;
+    let x0 = vector![-2.0, -1.0, 0.3, 0.5, 0.0, 0.0];
+    let refs = vec![X::zeros(); n + 1];
+    let inputs = vec![hover(); n];
+    let (u_ref, j_ref) = solve(Condensing::None, &x0, &refs, &inputs);
+    let mut cfg = config(n, Condensing::None);
+    cfg.backend = nmpc::Backend::Riccati;
+    cfg.solver.tolerance = 1e-12;
+    let mut c = Nmpc::new(Planar, cfg, X::zeros(), hover()).unwrap();
+    c.set_first_tick_sqp(SqpMode::RealTime);
+    for k in 1..=n {
+        c.set_soft_bounds(k, SVector::from([-0.3]), SVector::from([f64::INFINITY]))
+            .unwrap();
+    }
+    let out = c
+        .tick(
+            &x0,
+            &Reference {
+                states: &refs,
+                inputs: &inputs,
+            },
+        )
+        .unwrap();
+    assert!(
+        matches!(
+            out.status,
+            TickStatus::Solved | TickStatus::SolvedInaccurate
+        ),
+        "{:?}",
+        out.status
+    );
+    // The plan starts 1 m low: the soft altitude bound (-0.3 m) cannot hold
+    // at once, so slacks are positive on the first stages.
+    assert!(
+        c.predicted_states()[1..].iter().any(|x| x[1] < -0.3 - 1e-3),
+        "the soft constraint must be violated somewhere"
+    );
+    let mut dx = vec![SVector::zeros(); n + 1];
+    let du: Vec<U> = c
+        .predicted_inputs()
+        .iter()
+        .zip(&inputs)
+        .map(|(u, h)| u - h)
+        .collect();
+    c.last_qp().rollout(&du, &mut dx);
+    for (a, b) in c.predicted_inputs().iter().zip(&u_ref) {
+        approx::assert_abs_diff_eq!(a, b, epsilon = 1e-6);
+    }
+    approx::assert_relative_eq!(c.last_qp().cost(&dx, &du), j_ref, max_relative = 1e-6);
+}

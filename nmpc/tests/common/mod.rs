@@ -77,6 +77,7 @@ pub fn config(n: usize, condensing: Condensing) -> NmpcConfig<6, 2, 2, 1> {
             linear_penalty: 100.0,
             quadratic_penalty: 100.0,
         },
+        backend: nmpc::Backend::Clarabel,
         condensing,
         sqp: SqpMode::RealTime,
         solver: SolverSettings {

@@ -1,0 +1,168 @@
+//! The Riccati interior-point backend against Clarabel on the quadrotor's
+//! QPs: random initial states with the rotor limits active, and closed loop.
+
+use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
+use nalgebra::Vector3;
+use nmpc::{Backend, Condensing, Nmpc, Reference, SqpMode, TickStatus};
+use proptest::prelude::*;
+use quad_model::{Plant, PlantConfig, QUAT, QuadParams, Quadrotor, RATE, State, VEL, quat};
+
+fn controller(n: usize, backend: Backend) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0> {
+    let quad = Quadrotor::new(QuadParams::paper()).unwrap();
+    let mut config = paper_nmpc_config(&quad, n, Condensing::None);
+    config.backend = backend;
+    // Both as tight as they go: at 1e-10, Clarabel was measured 2e-5 off its
+    // own 1e-12 answer on these QPs, which are ill-conditioned in yaw.
+    config.solver.tolerance = 1e-12;
+    // Tests are not optimised to release level: no real-time deadline here.
+    config.solver.time_limit_s = 10.0;
+    let hover = quad.hover_input();
+    let mut c = Nmpc::new(
+        QuadNmpcModel { quad, dt_s: 0.01 },
+        config,
+        Quadrotor::hover_state(&Vector3::zeros()),
+        hover,
+    )
+    .unwrap();
+    // One QP from the same cold plan: the comparison is of QP solutions.
+    c.set_first_tick_sqp(SqpMode::RealTime);
+    c
+}
+
+fn rotor_active(c: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>) -> usize {
+    let quad = &c.model().quad;
+    let (lo, hi) = quad.allocation().rotor_thrust_limits_n();
+    c.predicted_inputs()
+        .iter()
+        .filter(|u| {
+            quad.allocation()
+                .thrusts(u)
+                .iter()
+                .any(|&t| t < lo + 1e-4 || t > hi - 1e-4)
+        })
+        .count()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn riccati_equals_clarabel_on_random_quadrotor_qps(
+        p in prop::array::uniform3(-3.0f64..3.0),
+        att in prop::array::uniform3(-0.6f64..0.6),
+        v in prop::array::uniform3(-2.0f64..2.0),
+        w in prop::array::uniform3(-2.0f64..2.0),
+    ) {
+        let n = 30;
+        let mut x0 = Quadrotor::hover_state(&Vector3::from(p));
+        x0.fixed_rows_mut::<4>(QUAT).copy_from(&quat::from_euler(att[0], att[1], att[2]));
+        x0.fixed_rows_mut::<3>(VEL).copy_from(&Vector3::from(v));
+        x0.fixed_rows_mut::<3>(RATE).copy_from(&Vector3::from(w));
+        let states = vec![reference_state(&Vector3::zeros(), &Vector3::zeros()); n + 1];
+        let hover = Quadrotor::new(QuadParams::paper()).unwrap().hover_input();
+        let inputs = vec![hover; n];
+        let r = Reference { states: &states, inputs: &inputs };
+        let mut a = controller(n, Backend::Clarabel);
+        let mut b = controller(n, Backend::Riccati);
+        let oa = a.tick(&x0, &r).unwrap();
+        let ob = b.tick(&x0, &r).unwrap();
+        prop_assert_eq!(oa.status, TickStatus::Solved);
+        prop_assert!(matches!(ob.status, TickStatus::Solved | TickStatus::SolvedInaccurate), "{:?}", ob.status);
+        // Inputs are O(10) N and O(1) N m: agreement to 1e-6 absolute.
+        for (ua, ub) in a.predicted_inputs().iter().zip(b.predicted_inputs()) {
+            prop_assert!((ua - ub).amax() < 1e-6, "{:?} vs {:?}", ua, ub);
+        }
+    }
+}
+
+#[test]
+fn rotor_limits_bind_in_the_comparison() {
+    // A state far off, tilted and spinning: the plan saturates rotors.
+    let n = 30;
+    let mut x0 = Quadrotor::hover_state(&Vector3::new(3.0, -2.0, 1.0));
+    x0.fixed_rows_mut::<4>(QUAT)
+        .copy_from(&quat::from_euler(0.5, -0.4, 0.2));
+    x0.fixed_rows_mut::<3>(RATE)
+        .copy_from(&Vector3::new(2.0, -1.5, 1.0));
+    let states = vec![reference_state(&Vector3::zeros(), &Vector3::zeros()); n + 1];
+    let hover = Quadrotor::new(QuadParams::paper()).unwrap().hover_input();
+    let inputs = vec![hover; n];
+    let r = Reference {
+        states: &states,
+        inputs: &inputs,
+    };
+    let mut a = controller(n, Backend::Clarabel);
+    let mut b = controller(n, Backend::Riccati);
+    a.tick(&x0, &r).unwrap();
+    b.tick(&x0, &r).unwrap();
+    assert!(
+        rotor_active(&a) >= 3,
+        "rotor limits must bind: {} stages",
+        rotor_active(&a)
+    );
+    for (ua, ub) in a.predicted_inputs().iter().zip(b.predicted_inputs()) {
+        assert!((ua - ub).amax() < 1e-6, "{ua:?} vs {ub:?}");
+    }
+}
+
+#[test]
+fn closed_loops_with_either_backend_are_indistinguishable() {
+    let n = 40;
+    let quad = Quadrotor::new(QuadParams::paper()).unwrap();
+    let hover = quad.hover_input();
+    let run = |backend| {
+        let mut c = controller(n, backend);
+        c.set_first_tick_sqp(SqpMode::Converge {
+            max_iterations: 10,
+            tol: 1e-8,
+        });
+        let mut plant = Plant::new(
+            quad.clone(),
+            Quadrotor::hover_state(&Vector3::zeros()),
+            PlantConfig::default(),
+        )
+        .unwrap();
+        let mut states = vec![State::zeros(); n + 1];
+        let inputs = vec![hover; n];
+        let mut track = Vec::new();
+        for k in 0..200 {
+            for (j, s) in states.iter_mut().enumerate() {
+                let t = (k + j) as f64 * 0.01;
+                *s = reference_state(
+                    &Vector3::new(2.0 + 0.5 * t, 0.0, -1.0),
+                    &Vector3::new(0.5, 0.0, 0.0),
+                );
+            }
+            let out = c
+                .tick(
+                    plant.state(),
+                    &Reference {
+                        states: &states,
+                        inputs: &inputs,
+                    },
+                )
+                .unwrap();
+            assert!(
+                matches!(
+                    out.status,
+                    TickStatus::Solved | TickStatus::SolvedInaccurate
+                ),
+                "{backend:?} tick {k}: {:?}",
+                out.status
+            );
+            plant
+                .step(&quad.allocation().saturate(&out.input).thrusts_n, 0.01)
+                .unwrap();
+            track.push(plant.state().fixed_rows::<3>(0).into_owned());
+        }
+        track
+    };
+    let a = run(Backend::Clarabel);
+    let b = run(Backend::Riccati);
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "trajectories differ by {worst} m");
+}

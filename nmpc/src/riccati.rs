@@ -1,0 +1,834 @@
+//! A structure-exploiting QP solver for the optimal-control QP: Mehrotra
+//! predictor-corrector interior point, each Newton system solved by a
+//! Riccati recursion (the approach of HPIPM), warm-started from the
+//! previous tick's shifted multipliers.
+//!
+//! Per stage the inequalities are grouped: input box (upper, lower),
+//! general input rows `C u` (upper, lower) and soft state rows
+//! (`S x - s <= hi`, `-S x - s <= -lo`, `-s <= 0`). The barrier terms of the
+//! input rows enter the input Hessian; those of the soft rows enter the
+//! state Hessian after the slack `s` is eliminated row by row (its block is
+//! diagonal), so the recursion sees a plain LQ problem.
+
+use std::time::Instant;
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::{OcpQp, SolverSettings};
+
+/// Bounds at or beyond this are absent: the row takes no part.
+const UNBOUNDED: f64 = 1e15;
+/// Fraction of the step to the boundary taken (keeps iterates interior).
+const STEP_FRACTION: f64 = 0.995;
+/// Floor on warm-started slacks and multipliers: an iterate on the
+/// boundary cannot move, one this far inside can.
+const WARM_FLOOR: f64 = 1e-4;
+/// An iterate within this factor of the tolerance is kept as a
+/// reduced-accuracy answer when the iteration cannot finish: near the
+/// solution the barrier weights grow as 1/mu, and the Newton steps lose the
+/// accuracy the last digits need.
+const INACCURATE_FACTOR: f64 = 1e3;
+/// Regularisation ladder for a Riccati factor that is not positive definite.
+const REGULARISATION: [f64; 4] = [0.0, 1e-10, 1e-8, 1e-6];
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RiccatiStatus {
+    Solved,
+    /// Stopped (iteration cap, deadline or numerical breakdown near the
+    /// solution) with an iterate within `INACCURATE_FACTOR` of tolerance.
+    Inaccurate,
+    MaxIterations,
+    Deadline,
+    /// A Riccati factor stayed indefinite after regularisation, or NaN appeared.
+    Failed,
+}
+
+/// One group of inequality rows `G z + t = h`, `t >= 0`, with duals `lam`.
+#[derive(Debug, Clone, Copy)]
+struct Rows<const M: usize> {
+    h: SVector<f64, M>,
+    on: SVector<f64, M>,
+    t: SVector<f64, M>,
+    lam: SVector<f64, M>,
+    /// `G z + t - h`, then the step's `dt`, `dlam`.
+    rp: SVector<f64, M>,
+    dt: SVector<f64, M>,
+    dlam: SVector<f64, M>,
+    /// Affine-step products for the corrector.
+    aff: SVector<f64, M>,
+}
+
+impl<const M: usize> Rows<M> {
+    fn new() -> Self {
+        let z = SVector::zeros();
+        Self {
+            h: z,
+            on: z,
+            t: SVector::repeat(1.0),
+            lam: SVector::repeat(1.0),
+            rp: z,
+            dt: z,
+            dlam: z,
+            aff: z,
+        }
+    }
+
+    fn set_bounds(&mut self, h: &SVector<f64, M>) {
+        for i in 0..M {
+            let on = h[i].is_finite() && h[i].abs() < UNBOUNDED;
+            self.on[i] = if on { 1.0 } else { 0.0 };
+            self.h[i] = if on { h[i] } else { 0.0 };
+        }
+    }
+
+    /// Residual `G z + t - h` for the row values `gz = G z`.
+    fn residual(&mut self, gz: &SVector<f64, M>) {
+        self.rp = (gz + self.t - self.h).component_mul(&self.on);
+    }
+
+    /// Barrier weights `lam / t` (0 on absent rows).
+    fn sigma(&self) -> SVector<f64, M> {
+        self.lam.component_div(&self.t).component_mul(&self.on)
+    }
+
+    /// `(lam rp - rc) / t` with `rc = lam t + corr - target`.
+    fn linear(&self, corr: bool, target: f64) -> SVector<f64, M> {
+        SVector::from_fn(|i, _| {
+            if self.on[i] == 0.0 {
+                return 0.0;
+            }
+            let rc = self.lam[i] * self.t[i] + if corr { self.aff[i] } else { 0.0 } - target;
+            (self.lam[i] * self.rp[i] - rc) / self.t[i]
+        })
+    }
+
+    /// Recovers `dt = -rp - G dz` and `dlam` from `G dz`.
+    fn recover(&mut self, gdz: &SVector<f64, M>, corr: bool, target: f64) {
+        for i in 0..M {
+            if self.on[i] == 0.0 {
+                self.dt[i] = 0.0;
+                self.dlam[i] = 0.0;
+                continue;
+            }
+            self.dt[i] = -self.rp[i] - gdz[i];
+            let rc = self.lam[i] * self.t[i] + if corr { self.aff[i] } else { 0.0 } - target;
+            self.dlam[i] = (-rc - self.lam[i] * self.dt[i]) / self.t[i];
+        }
+    }
+
+    fn max_step(&self) -> f64 {
+        let mut a: f64 = 1.0;
+        for i in 0..M {
+            if self.on[i] != 0.0 {
+                if self.dt[i] < 0.0 {
+                    a = a.min(-self.t[i] / self.dt[i]);
+                }
+                if self.dlam[i] < 0.0 {
+                    a = a.min(-self.lam[i] / self.dlam[i]);
+                }
+            }
+        }
+        a
+    }
+
+    fn gap_after(&self, a: f64) -> f64 {
+        ((self.t + self.dt * a).component_mul(&(self.lam + self.dlam * a))).dot(&self.on)
+    }
+
+    fn gap(&self) -> f64 {
+        self.t.component_mul(&self.lam).dot(&self.on)
+    }
+
+    fn count(&self) -> f64 {
+        self.on.sum()
+    }
+
+    fn step(&mut self, a: f64) {
+        self.t += self.dt * a;
+        self.lam += self.dlam * a;
+    }
+
+    fn store_affine(&mut self) {
+        self.aff = self.dt.component_mul(&self.dlam);
+    }
+
+    /// Warm start: slacks from the current residual of `G z`, multipliers
+    /// kept (shifted by the caller), both floored. Cold: both at least
+    /// `cold_start`.
+    fn warm(&mut self, gz: &SVector<f64, M>, cold: bool, cold_start: f64) {
+        for i in 0..M {
+            if self.on[i] == 0.0 {
+                self.t[i] = 1.0;
+                self.lam[i] = 0.0;
+                continue;
+            }
+            self.t[i] = (self.h[i] - gz[i]).max(if cold { cold_start } else { WARM_FLOOR });
+            self.lam[i] = if cold {
+                cold_start
+            } else {
+                self.lam[i].max(WARM_FLOOR)
+            };
+        }
+    }
+}
+
+/// Stage-wise rows and factors.
+#[derive(Debug, Clone)]
+struct Stage<const NE: usize, const NU: usize, const NC: usize, const NS: usize> {
+    ub: Rows<NU>,
+    lb: Rows<NU>,
+    uc: Rows<NC>,
+    lc: Rows<NC>,
+    sh: Rows<NS>,
+    sl: Rows<NS>,
+    sp: Rows<NS>,
+    p: SMatrix<f64, NE, NE>,
+    pv: SVector<f64, NE>,
+    k: SMatrix<f64, NU, NE>,
+    kff: SVector<f64, NU>,
+    /// Lower Cholesky factor of `R + B' P B` (+ barrier).
+    re: SMatrix<f64, NU, NU>,
+    /// `B' P A`.
+    gux: SMatrix<f64, NU, NE>,
+    qx: SMatrix<f64, NE, NE>,
+    gx: SVector<f64, NE>,
+    ru: SMatrix<f64, NU, NU>,
+    gu: SVector<f64, NU>,
+    /// Soft-row elimination: per row `d`, cross, and the slack's linear term.
+    sd: SVector<f64, NS>,
+    sc: SVector<f64, NS>,
+    sb: SVector<f64, NS>,
+}
+
+impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<NE, NU, NC, NS> {
+    fn new() -> Self {
+        Self {
+            ub: Rows::new(),
+            lb: Rows::new(),
+            uc: Rows::new(),
+            lc: Rows::new(),
+            sh: Rows::new(),
+            sl: Rows::new(),
+            sp: Rows::new(),
+            p: SMatrix::zeros(),
+            pv: SVector::zeros(),
+            k: SMatrix::zeros(),
+            kff: SVector::zeros(),
+            re: SMatrix::identity(),
+            gux: SMatrix::zeros(),
+            qx: SMatrix::zeros(),
+            gx: SVector::zeros(),
+            ru: SMatrix::zeros(),
+            gu: SVector::zeros(),
+            sd: SVector::zeros(),
+            sc: SVector::zeros(),
+            sb: SVector::zeros(),
+        }
+    }
+}
+
+/// Outcome of a Riccati solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RiccatiOutcome {
+    pub status: RiccatiStatus,
+    pub iterations: u32,
+    pub solve_time_s: f64,
+}
+
+pub(crate) struct RiccatiQp<const NE: usize, const NU: usize, const NC: usize, const NS: usize> {
+    n: usize,
+    max_iterations: u32,
+    tolerance: f64,
+    time_limit_s: f64,
+    stages: Vec<Stage<NE, NU, NC, NS>>,
+    x: Vec<SVector<f64, NE>>,
+    u: Vec<SVector<f64, NU>>,
+    s: Vec<SVector<f64, NS>>,
+    pi: Vec<SVector<f64, NE>>,
+    dx: Vec<SVector<f64, NE>>,
+    du: Vec<SVector<f64, NU>>,
+    ds: Vec<SVector<f64, NS>>,
+    dpi: Vec<SVector<f64, NE>>,
+    /// Refinement scratch.
+    dx2: Vec<SVector<f64, NE>>,
+    du2: Vec<SVector<f64, NU>>,
+    dpi2: Vec<SVector<f64, NE>>,
+    rdyn: Vec<SVector<f64, NE>>,
+    rx: Vec<SVector<f64, NE>>,
+    ru: Vec<SVector<f64, NU>>,
+    rs: Vec<SVector<f64, NS>>,
+    /// The best iterate's inputs and its merit (KKT error over target).
+    u_best: Vec<SVector<f64, NU>>,
+    merit_best: f64,
+    warm: bool,
+}
+
+impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> RiccatiQp<NE, NU, NC, NS> {
+    pub(crate) fn new(n: usize, settings: &SolverSettings) -> Self {
+        Self {
+            n,
+            max_iterations: settings.max_iterations,
+            tolerance: settings.tolerance,
+            time_limit_s: settings.time_limit_s,
+            stages: vec![Stage::new(); n + 1],
+            x: vec![SVector::zeros(); n + 1],
+            u: vec![SVector::zeros(); n],
+            s: vec![SVector::zeros(); n + 1],
+            pi: vec![SVector::zeros(); n],
+            dx: vec![SVector::zeros(); n + 1],
+            du: vec![SVector::zeros(); n],
+            ds: vec![SVector::zeros(); n + 1],
+            dpi: vec![SVector::zeros(); n],
+            dx2: vec![SVector::zeros(); n + 1],
+            du2: vec![SVector::zeros(); n],
+            dpi2: vec![SVector::zeros(); n],
+            rdyn: vec![SVector::zeros(); n],
+            rx: vec![SVector::zeros(); n + 1],
+            ru: vec![SVector::zeros(); n],
+            rs: vec![SVector::zeros(); n + 1],
+            u_best: vec![SVector::zeros(); n],
+            merit_best: f64::INFINITY,
+            warm: false,
+        }
+    }
+
+    /// Forgets the multipliers: the next solve starts cold.
+    pub(crate) fn reset(&mut self) {
+        self.warm = false;
+    }
+
+    /// Shifts the multipliers one stage, for the next tick's warm start.
+    pub(crate) fn shift(&mut self) {
+        if self.n < 2 {
+            return;
+        }
+        self.stages.rotate_left(1);
+        let last = self.stages[self.n - 1].clone();
+        self.stages[self.n] = last;
+        self.pi.rotate_left(1);
+    }
+
+    /// Solves `ocp`; writes the input steps into `du_out`.
+    pub(crate) fn solve(
+        &mut self,
+        ocp: &OcpQp<NE, NU, NC, NS>,
+        du_out: &mut [SVector<f64, NU>],
+    ) -> RiccatiOutcome {
+        let started = Instant::now();
+        let n = self.n;
+        // Bounds, then a primal start on the dynamics with u = 0.
+        for k in 0..n {
+            let st = &mut self.stages[k];
+            st.ub.set_bounds(&ocp.du_hi[k]);
+            st.lb.set_bounds(&-ocp.du_lo[k]);
+            st.uc.set_bounds(&ocp.cu_hi[k]);
+            st.lc.set_bounds(&-ocp.cu_lo[k]);
+        }
+        for k in 1..=n {
+            let st = &mut self.stages[k];
+            st.sh.set_bounds(&ocp.s_hi[k]);
+            st.sl.set_bounds(&-ocp.s_lo[k]);
+            st.sp.set_bounds(&SVector::zeros());
+        }
+        self.x[0] = ocp.dx0;
+        for k in 0..n {
+            self.u[k] = SVector::zeros();
+            self.x[k + 1] = ocp.a[k] * self.x[k] + ocp.c[k];
+        }
+        let cold = !self.warm;
+        // Scale of the problem's gradients: residuals are judged relative to
+        // it, and a cold start puts complementarity on the same scale (with
+        // unit slacks and multipliers, a problem whose gradients are 1e4
+        // crawls: the first steps are blocked at a few percent).
+        let scale = 1.0 + gradient_scale(ocp);
+        let cold_start = scale.sqrt().min(1e4);
+        for k in 0..=n {
+            // Slack start: just above what the state needs.
+            let v = ocp.s[k] * self.x[k];
+            self.s[k] = if k == 0 {
+                SVector::zeros()
+            } else {
+                SVector::from_fn(|i, _| {
+                    (v[i] - ocp.s_hi[k][i]).max(ocp.s_lo[k][i] - v[i]).max(0.0) + 1.0
+                })
+            };
+        }
+        for k in 0..=n {
+            let (gu, gcu) = if k < n {
+                (self.u[k], ocp.cu * self.u[k])
+            } else {
+                (SVector::zeros(), SVector::zeros())
+            };
+            let v = ocp.s[k] * self.x[k];
+            let s = self.s[k];
+            let st = &mut self.stages[k];
+            if k < n {
+                st.ub.warm(&gu, cold, cold_start);
+                st.lb.warm(&-gu, cold, cold_start);
+                st.uc.warm(&gcu, cold, cold_start);
+                st.lc.warm(&-gcu, cold, cold_start);
+            }
+            if k > 0 {
+                st.sh.warm(&(v - s), cold, cold_start);
+                st.sl.warm(&(-v - s), cold, cold_start);
+                st.sp.warm(&-s, cold, cold_start);
+            }
+        }
+        if cold {
+            self.pi.iter_mut().for_each(|p| *p = SVector::zeros());
+        }
+        let mut status = RiccatiStatus::MaxIterations;
+        let mut it = 0;
+        self.merit_best = f64::INFINITY;
+        while it < self.max_iterations {
+            let (res, mu) = self.residuals(ocp);
+            if !(res.is_finite() && mu.is_finite()) {
+                status = RiccatiStatus::Failed;
+                break;
+            }
+            let merit = res.max(self.max_gap()) / (self.tolerance * scale);
+            if merit <= 1.0 {
+                status = RiccatiStatus::Solved;
+                break;
+            }
+            if merit < self.merit_best {
+                self.merit_best = merit;
+                self.u_best.copy_from_slice(&self.u);
+            }
+            if started.elapsed().as_secs_f64() > self.time_limit_s {
+                status = RiccatiStatus::Deadline;
+                break;
+            }
+            if !self.factor(ocp) {
+                status = RiccatiStatus::Failed;
+                break;
+            }
+            // Predictor.
+            self.direction(ocp, false, 0.0);
+            let a_aff = self.max_step();
+            let m = self.rows();
+            let mu_aff = self.gap_after(a_aff) / m;
+            let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
+            self.store_affine();
+            // Corrector, on the same factorisation.
+            // Never centre below a tenth of the tolerance: complementarity
+            // driven further only collapses slacks, and the multipliers
+            // recovered through 1 / t lose the accuracy the KKT test needs.
+            self.direction(ocp, true, (sigma * mu).max(0.1 * self.tolerance * scale));
+            let a = (STEP_FRACTION * self.max_step()).min(1.0);
+            self.take(a);
+            it += 1;
+        }
+        if status != RiccatiStatus::Solved && self.merit_best <= INACCURATE_FACTOR {
+            status = RiccatiStatus::Inaccurate;
+            self.u.copy_from_slice(&self.u_best);
+        }
+        du_out[..n].copy_from_slice(&self.u[..n]);
+        self.warm = matches!(status, RiccatiStatus::Solved | RiccatiStatus::Inaccurate);
+        RiccatiOutcome {
+            status,
+            iterations: it,
+            solve_time_s: started.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Largest single complementarity product `lam_i t_i`: the mean can be
+    /// small while an active row is still far from converged.
+    fn max_gap(&self) -> f64 {
+        let g = |lam: &[f64], t: &[f64], on: &[f64]| {
+            lam.iter()
+                .zip(t)
+                .zip(on)
+                .map(|((l, t), o)| l * t * o)
+                .fold(0.0, f64::max)
+        };
+        self.stages
+            .iter()
+            .map(|st| {
+                g(
+                    st.ub.lam.as_slice(),
+                    st.ub.t.as_slice(),
+                    st.ub.on.as_slice(),
+                )
+                .max(g(
+                    st.lb.lam.as_slice(),
+                    st.lb.t.as_slice(),
+                    st.lb.on.as_slice(),
+                ))
+                .max(g(
+                    st.uc.lam.as_slice(),
+                    st.uc.t.as_slice(),
+                    st.uc.on.as_slice(),
+                ))
+                .max(g(
+                    st.lc.lam.as_slice(),
+                    st.lc.t.as_slice(),
+                    st.lc.on.as_slice(),
+                ))
+                .max(g(
+                    st.sh.lam.as_slice(),
+                    st.sh.t.as_slice(),
+                    st.sh.on.as_slice(),
+                ))
+                .max(g(
+                    st.sl.lam.as_slice(),
+                    st.sl.t.as_slice(),
+                    st.sl.on.as_slice(),
+                ))
+                .max(g(
+                    st.sp.lam.as_slice(),
+                    st.sp.t.as_slice(),
+                    st.sp.on.as_slice(),
+                ))
+            })
+            .fold(0.0, f64::max)
+    }
+
+    fn rows(&self) -> f64 {
+        let mut m = 0.0;
+        for st in &self.stages {
+            m += st.ub.count()
+                + st.lb.count()
+                + st.uc.count()
+                + st.lc.count()
+                + st.sh.count()
+                + st.sl.count()
+                + st.sp.count();
+        }
+        m.max(1.0)
+    }
+
+    /// KKT residuals; returns `(max |residual|, mu)`.
+    fn residuals(&mut self, ocp: &OcpQp<NE, NU, NC, NS>) -> (f64, f64) {
+        let n = self.n;
+        let (rho1, rho2) = ocp.slack_penalty;
+        let mut worst: f64 = 0.0;
+        let mut gap = 0.0;
+        for k in 0..n {
+            self.rdyn[k] = ocp.a[k] * self.x[k] + ocp.b[k] * self.u[k] + ocp.c[k] - self.x[k + 1];
+            worst = worst.max(self.rdyn[k].amax());
+        }
+        for k in 0..=n {
+            let st = &mut self.stages[k];
+            if k < n {
+                let u = self.u[k];
+                let cu = ocp.cu * u;
+                st.ub.residual(&u);
+                st.lb.residual(&-u);
+                st.uc.residual(&cu);
+                st.lc.residual(&-cu);
+                let lam_u = st.ub.lam - st.lb.lam + ocp.cu.transpose() * (st.uc.lam - st.lc.lam);
+                self.ru[k] =
+                    ocp.r * u * 2.0 + ocp.rq[k] * 2.0 + lam_u + ocp.b[k].transpose() * self.pi[k];
+                worst = worst
+                    .max(self.ru[k].amax())
+                    .max(st.ub.rp.amax())
+                    .max(st.lb.rp.amax())
+                    .max(st.uc.rp.amax())
+                    .max(st.lc.rp.amax());
+                gap += st.ub.gap() + st.lb.gap() + st.uc.gap() + st.lc.gap();
+            }
+            if k > 0 {
+                let v = ocp.s[k] * self.x[k];
+                let s = self.s[k];
+                st.sh.residual(&(v - s));
+                st.sl.residual(&(-v - s));
+                st.sp.residual(&-s);
+                let mut rx = ocp.w[k] * self.x[k] * 2.0
+                    + ocp.wq[k] * 2.0
+                    + ocp.s[k].transpose() * (st.sh.lam - st.sl.lam)
+                    - self.pi[k - 1];
+                if k < n {
+                    rx += ocp.a[k].transpose() * self.pi[k];
+                }
+                self.rx[k] = rx;
+                self.rs[k] =
+                    s * (2.0 * rho2) + SVector::repeat(rho1) - st.sh.lam - st.sl.lam - st.sp.lam;
+                worst = worst
+                    .max(rx.amax())
+                    .max(st.sh.rp.amax())
+                    .max(st.sl.rp.amax())
+                    .max(st.sp.rp.amax());
+                if NS > 0 {
+                    worst = worst.max(self.rs[k].amax());
+                }
+                gap += st.sh.gap() + st.sl.gap() + st.sp.gap();
+            }
+        }
+        (worst, gap / self.rows())
+    }
+
+    /// Barrier-modified Hessians and the Riccati factorisation.
+    fn factor(&mut self, ocp: &OcpQp<NE, NU, NC, NS>) -> bool {
+        let n = self.n;
+        let (_, rho2) = ocp.slack_penalty;
+        for k in 0..=n {
+            let st = &mut self.stages[k];
+            if k < n {
+                let su = st.ub.sigma() + st.lb.sigma();
+                let sc = st.uc.sigma() + st.lc.sigma();
+                st.ru = ocp.r * 2.0
+                    + SMatrix::from_diagonal(&su)
+                    + ocp.cu.transpose() * SMatrix::from_diagonal(&sc) * ocp.cu;
+            }
+            if k > 0 {
+                let (s1, s2, s3) = (st.sh.sigma(), st.sl.sigma(), st.sp.sigma());
+                st.sd = s1 + s2 + s3 + SVector::repeat(2.0 * rho2);
+                st.sc = s2 - s1;
+                let diag = SVector::<f64, NS>::from_fn(|i, _| {
+                    s1[i] + s2[i] - st.sc[i] * st.sc[i] / st.sd[i]
+                });
+                st.qx = ocp.w[k] * 2.0
+                    + ocp.s[k].transpose() * SMatrix::from_diagonal(&diag) * ocp.s[k];
+            }
+        }
+        let mut p = self.stages[n].qx;
+        self.stages[n].p = p;
+        for k in (0..n).rev() {
+            let (a, b) = (&ocp.a[k], &ocp.b[k]);
+            let pb = p * b;
+            let st = &mut self.stages[k];
+            let mut re = st.ru + b.transpose() * pb;
+            re = (re + re.transpose()) * 0.5;
+            let mut chol = None;
+            for eps in REGULARISATION {
+                let mut m = re;
+                for i in 0..NU {
+                    m[(i, i)] += eps * (1.0 + m[(i, i)].abs());
+                }
+                if let Some(c) = m.cholesky() {
+                    chol = Some(c);
+                    break;
+                }
+            }
+            let Some(chol) = chol else { return false };
+            st.gux = pb.transpose() * a;
+            st.k = -chol.solve(&st.gux);
+            st.re = chol.l();
+            let qx = if k == 0 { SMatrix::zeros() } else { st.qx };
+            let pn = qx + a.transpose() * p * a + st.gux.transpose() * st.k;
+            p = (pn + pn.transpose()) * 0.5;
+            st.p = p;
+        }
+        p.iter().all(|v| v.is_finite())
+    }
+
+    /// Newton direction for the current factorisation: predictor
+    /// (`corr = false`, target 0) or corrector.
+    fn direction(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, corr: bool, target: f64) {
+        let n = self.n;
+        // Linear terms of the step problem.
+        for k in 0..=n {
+            let st = &mut self.stages[k];
+            if k < n {
+                let a_u = st.ub.linear(corr, target) - st.lb.linear(corr, target)
+                    + ocp.cu.transpose()
+                        * (st.uc.linear(corr, target) - st.lc.linear(corr, target));
+                st.gu = self.ru[k] + a_u;
+            }
+            if k > 0 {
+                let (a1, a2, a3) = (
+                    st.sh.linear(corr, target),
+                    st.sl.linear(corr, target),
+                    st.sp.linear(corr, target),
+                );
+                let bv = a1 - a2;
+                st.sb = self.rs[k] - a1 - a2 - a3;
+                let red =
+                    SVector::<f64, NS>::from_fn(|i, _| bv[i] - st.sc[i] * st.sb[i] / st.sd[i]);
+                st.gx = self.rx[k] + ocp.s[k].transpose() * red;
+            }
+        }
+        self.lq_pass(ocp, true);
+        for k in 1..=n {
+            let st = &self.stages[k];
+            let dv = ocp.s[k] * self.dx[k];
+            self.ds[k] = SVector::from_fn(|i, _| -(st.sc[i] * dv[i] + st.sb[i]) / st.sd[i]);
+        }
+        self.recover_rows(ocp, corr, target);
+        // One step of iterative refinement on the unreduced equations, with
+        // the same factorisation: near the solution the barrier weights span
+        // many orders of magnitude, and a multiplier recovered as
+        // `Sigma G dz + ...` carries the rounding of `dz` times `Sigma`.
+        let (_, rho2) = ocp.slack_penalty;
+        for k in 0..=n {
+            let st = &self.stages[k];
+            if k < n {
+                let dl = st.ub.dlam - st.lb.dlam + ocp.cu.transpose() * (st.uc.dlam - st.lc.dlam);
+                let rho_u =
+                    ocp.r * self.du[k] * 2.0 + self.ru[k] + dl + ocp.b[k].transpose() * self.dpi[k];
+                self.stages[k].gu = -rho_u;
+            }
+            if k > 0 {
+                let st = &self.stages[k];
+                let mut rho_x = ocp.w[k] * self.dx[k] * 2.0
+                    + self.rx[k]
+                    + ocp.s[k].transpose() * (st.sh.dlam - st.sl.dlam)
+                    - self.dpi[k - 1];
+                if k < n {
+                    rho_x += ocp.a[k].transpose() * self.dpi[k];
+                }
+                let rho_s =
+                    self.ds[k] * (2.0 * rho2) + self.rs[k] - st.sh.dlam - st.sl.dlam - st.sp.dlam;
+                let st = &mut self.stages[k];
+                st.sb = -rho_s;
+                let red = SVector::<f64, NS>::from_fn(|i, _| -st.sc[i] * st.sb[i] / st.sd[i]);
+                st.gx = -rho_x + ocp.s[k].transpose() * red;
+            }
+        }
+        std::mem::swap(&mut self.dx, &mut self.dx2);
+        std::mem::swap(&mut self.du, &mut self.du2);
+        std::mem::swap(&mut self.dpi, &mut self.dpi2);
+        self.lq_pass(ocp, false);
+        for k in 0..=n {
+            // dx, du, dpi hold the correction; dx2, du2, dpi2 the first solve.
+            if k > 0 {
+                let st = &self.stages[k];
+                let dv = ocp.s[k] * self.dx[k];
+                let dds =
+                    SVector::<f64, NS>::from_fn(|i, _| -(st.sc[i] * dv[i] + st.sb[i]) / st.sd[i]);
+                self.ds[k] -= dds;
+            }
+            self.dx2[k] -= self.dx[k];
+            if k < n {
+                self.du2[k] -= self.du[k];
+                self.dpi2[k] -= self.dpi[k];
+            }
+        }
+        std::mem::swap(&mut self.dx, &mut self.dx2);
+        std::mem::swap(&mut self.du, &mut self.du2);
+        std::mem::swap(&mut self.dpi, &mut self.dpi2);
+        self.recover_rows(ocp, corr, target);
+    }
+
+    /// Inequality steps `dt`, `dlam` from the primal step.
+    fn recover_rows(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, corr: bool, target: f64) {
+        let n = self.n;
+        for k in 0..=n {
+            let st = &mut self.stages[k];
+            if k < n {
+                let du = self.du[k];
+                let cdu = ocp.cu * du;
+                st.ub.recover(&du, corr, target);
+                st.lb.recover(&-du, corr, target);
+                st.uc.recover(&cdu, corr, target);
+                st.lc.recover(&-cdu, corr, target);
+            }
+            if k > 0 {
+                let dv = ocp.s[k] * self.dx[k];
+                let ds = self.ds[k];
+                st.sh.recover(&(dv - ds), corr, target);
+                st.sl.recover(&(-dv - ds), corr, target);
+                st.sp.recover(&-ds, corr, target);
+            }
+        }
+    }
+
+    /// Riccati backward pass for the affine terms (from `gu`, `gx` and, if
+    /// `with_defects`, the dynamics residual), then the forward pass into
+    /// `dx`, `du`, `dpi`.
+    fn lq_pass(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, with_defects: bool) {
+        let n = self.n;
+        let defect =
+            |k: usize, r: &[SVector<f64, NE>]| if with_defects { r[k] } else { SVector::zeros() };
+        let mut pv = self.stages[n].gx;
+        self.stages[n].pv = pv;
+        for k in (0..n).rev() {
+            let (a, b) = (&ocp.a[k], &ocp.b[k]);
+            let h = self.stages[k + 1].p * defect(k, &self.rdyn) + pv;
+            let st = &mut self.stages[k];
+            let mut y = st.gu + b.transpose() * h;
+            st.re.solve_lower_triangular_mut(&mut y);
+            st.re.transpose().solve_upper_triangular_mut(&mut y);
+            st.kff = -y;
+            let gx = if k == 0 { SVector::zeros() } else { st.gx };
+            pv = gx + a.transpose() * h + st.gux.transpose() * st.kff;
+            st.pv = pv;
+        }
+        self.dx[0] = SVector::zeros();
+        for k in 0..n {
+            let st = &self.stages[k];
+            self.du[k] = st.k * self.dx[k] + st.kff;
+            self.dx[k + 1] = ocp.a[k] * self.dx[k] + ocp.b[k] * self.du[k] + defect(k, &self.rdyn);
+            self.dpi[k] = self.stages[k + 1].p * self.dx[k + 1] + self.stages[k + 1].pv;
+        }
+    }
+
+    fn max_step(&self) -> f64 {
+        let mut a: f64 = 1.0;
+        for st in &self.stages {
+            a = a
+                .min(st.ub.max_step())
+                .min(st.lb.max_step())
+                .min(st.uc.max_step())
+                .min(st.lc.max_step());
+            a = a
+                .min(st.sh.max_step())
+                .min(st.sl.max_step())
+                .min(st.sp.max_step());
+        }
+        a
+    }
+
+    fn gap_after(&self, a: f64) -> f64 {
+        self.stages
+            .iter()
+            .map(|st| {
+                st.ub.gap_after(a)
+                    + st.lb.gap_after(a)
+                    + st.uc.gap_after(a)
+                    + st.lc.gap_after(a)
+                    + st.sh.gap_after(a)
+                    + st.sl.gap_after(a)
+                    + st.sp.gap_after(a)
+            })
+            .sum()
+    }
+
+    fn store_affine(&mut self) {
+        for st in &mut self.stages {
+            st.ub.store_affine();
+            st.lb.store_affine();
+            st.uc.store_affine();
+            st.lc.store_affine();
+            st.sh.store_affine();
+            st.sl.store_affine();
+            st.sp.store_affine();
+        }
+    }
+
+    fn take(&mut self, a: f64) {
+        let n = self.n;
+        for k in 0..=n {
+            self.x[k] += self.dx[k] * a;
+            self.s[k] += self.ds[k] * a;
+            if k < n {
+                self.u[k] += self.du[k] * a;
+                self.pi[k] += self.dpi[k] * a;
+            }
+            let st = &mut self.stages[k];
+            st.ub.step(a);
+            st.lb.step(a);
+            st.uc.step(a);
+            st.lc.step(a);
+            st.sh.step(a);
+            st.sl.step(a);
+            st.sp.step(a);
+        }
+    }
+}
+
+/// Largest magnitude among the QP's linear terms and defects.
+fn gradient_scale<const NE: usize, const NU: usize, const NC: usize, const NS: usize>(
+    ocp: &OcpQp<NE, NU, NC, NS>,
+) -> f64 {
+    let mut g: f64 = ocp.dx0.amax();
+    for k in 0..ocp.n {
+        g = g.max(2.0 * ocp.rq[k].amax()).max(ocp.c[k].amax());
+    }
+    for k in 1..=ocp.n {
+        g = g.max(2.0 * ocp.wq[k].amax());
+    }
+    g
+}
