@@ -12,34 +12,38 @@ use nmpc::{Backend, Condensing, Reference};
 use quad_model::State;
 
 fn replay(c: &mut Criterion, id: &str, horizon: usize, condensing: Condensing) {
-    // Ids ending in a Clarabel mode use the Clarabel backend; the others the default.
-    let backend = if id.contains("clarabel") || id.contains("partial") || id.contains("full") {
+    // Ids naming Clarabel or a condensing mode use the Clarabel backend.
+    let clarabel = id.contains("clarabel") || id.contains("partial") || id.contains("full");
+    let backend = if clarabel {
         Backend::Clarabel
     } else {
         Backend::default()
     };
-    let run = record_tracking_run(horizon, backend, condensing);
-    let mut nmpc = tracking_controller(horizon, backend, condensing);
-    let hover = nmpc.model().quad.hover_input();
-    let mut states = vec![State::zeros(); horizon + 1];
-    let mut inputs = vec![hover; horizon];
+    // Recorded lazily, so that a filtered run only pays for what it measures.
+    let mut setup = None;
     let mut k = 0;
     c.bench_function(id, |b| {
+        let (run, nmpc, states, inputs, hover) = setup.get_or_insert_with(|| {
+            let run = record_tracking_run(horizon, backend, condensing);
+            let nmpc = tracking_controller(horizon, backend, condensing);
+            let hover = nmpc.model().quad.hover_input();
+            (
+                run,
+                nmpc,
+                vec![State::zeros(); horizon + 1],
+                vec![hover; horizon],
+                hover,
+            )
+        });
         b.iter_custom(|iters| {
             let mut total = Duration::ZERO;
             for _ in 0..iters {
                 if k == 0 {
                     nmpc.reset();
                 }
-                tracking_reference(k, horizon, &mut states, &mut inputs, hover);
+                tracking_reference(k, horizon, states, inputs, *hover);
                 let start = Instant::now();
-                let out = nmpc.tick(
-                    &run[k],
-                    &Reference {
-                        states: &states,
-                        inputs: &inputs,
-                    },
-                );
+                let out = nmpc.tick(&run[k], &Reference { states, inputs });
                 total += start.elapsed();
                 std::hint::black_box(out.expect("valid input"));
                 k = (k + 1) % TRACKING_TICKS;

@@ -117,8 +117,9 @@ impl<const M: usize> Rows<M> {
         }
     }
 
+    /// Largest step to the boundary (unbounded when nothing blocks).
     fn max_step(&self) -> f64 {
-        let mut a: f64 = 1.0;
+        let mut a = f64::INFINITY;
         for i in 0..M {
             if self.on[i] != 0.0 {
                 if self.dt[i] < 0.0 {
@@ -375,8 +376,19 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 st.sp.warm(&-s, cold, cold_start);
             }
         }
-        if cold {
-            self.pi.iter_mut().for_each(|p| *p = SVector::zeros());
+        // Costates that make the state stationarity hold at the start: only
+        // the input stationarity and the bounds are then left to the
+        // iteration (with shifted costates from the last tick instead, the
+        // first residual is ~100 times larger).
+        for k in (1..=n).rev() {
+            let st = &self.stages[k];
+            let mut g = ocp.w[k] * self.x[k] * 2.0
+                + ocp.wq[k] * 2.0
+                + ocp.s[k].tr_mul(&(st.sh.lam - st.sl.lam));
+            if k < n {
+                g += ocp.a[k].tr_mul(&self.pi[k]);
+            }
+            self.pi[k - 1] = g;
         }
         let mut status = RiccatiStatus::MaxIterations;
         let mut it = 0;
@@ -406,7 +418,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             }
             // Predictor.
             self.direction(ocp, false, 0.0);
-            let a_aff = self.max_step();
+            let a_aff = self.max_step().min(1.0);
             let m = self.rows();
             let mu_aff = self.gap_after(a_aff) / m;
             let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
@@ -518,9 +530,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 st.lb.residual(&-u);
                 st.uc.residual(&cu);
                 st.lc.residual(&-cu);
-                let lam_u = st.ub.lam - st.lb.lam + ocp.cu.transpose() * (st.uc.lam - st.lc.lam);
+                let lam_u = st.ub.lam - st.lb.lam + ocp.cu.tr_mul(&(st.uc.lam - st.lc.lam));
                 self.ru[k] =
-                    ocp.r * u * 2.0 + ocp.rq[k] * 2.0 + lam_u + ocp.b[k].transpose() * self.pi[k];
+                    ocp.r * u * 2.0 + ocp.rq[k] * 2.0 + lam_u + ocp.b[k].tr_mul(&self.pi[k]);
                 worst = worst
                     .max(self.ru[k].amax())
                     .max(st.ub.rp.amax())
@@ -537,10 +549,10 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 st.sp.residual(&-s);
                 let mut rx = ocp.w[k] * self.x[k] * 2.0
                     + ocp.wq[k] * 2.0
-                    + ocp.s[k].transpose() * (st.sh.lam - st.sl.lam)
+                    + ocp.s[k].tr_mul(&(st.sh.lam - st.sl.lam))
                     - self.pi[k - 1];
                 if k < n {
-                    rx += ocp.a[k].transpose() * self.pi[k];
+                    rx += ocp.a[k].tr_mul(&self.pi[k]);
                 }
                 self.rx[k] = rx;
                 self.rs[k] =
@@ -589,7 +601,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             let (a, b) = (&ocp.a[k], &ocp.b[k]);
             let pb = p * b;
             let st = &mut self.stages[k];
-            let mut re = st.ru + b.transpose() * pb;
+            let mut re = st.ru + b.tr_mul(&pb);
             re = (re + re.transpose()) * 0.5;
             let mut chol = None;
             for eps in REGULARISATION {
@@ -603,11 +615,12 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 }
             }
             let Some(chol) = chol else { return false };
-            st.gux = pb.transpose() * a;
+            st.gux = pb.tr_mul(a);
             st.k = -chol.solve(&st.gux);
             st.re = chol.l();
             let qx = if k == 0 { SMatrix::zeros() } else { st.qx };
-            let pn = qx + a.transpose() * p * a + st.gux.transpose() * st.k;
+            let pa = p * a;
+            let pn = qx + a.tr_mul(&pa) + st.gux.tr_mul(&st.k);
             p = (pn + pn.transpose()) * 0.5;
             st.p = p;
         }
@@ -637,7 +650,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 st.sb = self.rs[k] - a1 - a2 - a3;
                 let red =
                     SVector::<f64, NS>::from_fn(|i, _| bv[i] - st.sc[i] * st.sb[i] / st.sd[i]);
-                st.gx = self.rx[k] + ocp.s[k].transpose() * red;
+                st.gx = self.rx[k] + ocp.s[k].tr_mul(&red);
             }
         }
         self.lq_pass(ocp, true);
@@ -647,6 +660,10 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             self.ds[k] = SVector::from_fn(|i, _| -(st.sc[i] * dv[i] + st.sb[i]) / st.sd[i]);
         }
         self.recover_rows(ocp, corr, target);
+        if !corr {
+            // The predictor only sets the centring: no refinement needed.
+            return;
+        }
         // One step of iterative refinement on the unreduced equations, with
         // the same factorisation: near the solution the barrier weights span
         // many orders of magnitude, and a multiplier recovered as
@@ -655,26 +672,26 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         for k in 0..=n {
             let st = &self.stages[k];
             if k < n {
-                let dl = st.ub.dlam - st.lb.dlam + ocp.cu.transpose() * (st.uc.dlam - st.lc.dlam);
+                let dl = st.ub.dlam - st.lb.dlam + ocp.cu.tr_mul(&(st.uc.dlam - st.lc.dlam));
                 let rho_u =
-                    ocp.r * self.du[k] * 2.0 + self.ru[k] + dl + ocp.b[k].transpose() * self.dpi[k];
+                    ocp.r * self.du[k] * 2.0 + self.ru[k] + dl + ocp.b[k].tr_mul(&self.dpi[k]);
                 self.stages[k].gu = -rho_u;
             }
             if k > 0 {
                 let st = &self.stages[k];
                 let mut rho_x = ocp.w[k] * self.dx[k] * 2.0
                     + self.rx[k]
-                    + ocp.s[k].transpose() * (st.sh.dlam - st.sl.dlam)
+                    + ocp.s[k].tr_mul(&(st.sh.dlam - st.sl.dlam))
                     - self.dpi[k - 1];
                 if k < n {
-                    rho_x += ocp.a[k].transpose() * self.dpi[k];
+                    rho_x += ocp.a[k].tr_mul(&self.dpi[k]);
                 }
                 let rho_s =
                     self.ds[k] * (2.0 * rho2) + self.rs[k] - st.sh.dlam - st.sl.dlam - st.sp.dlam;
                 let st = &mut self.stages[k];
                 st.sb = -rho_s;
                 let red = SVector::<f64, NS>::from_fn(|i, _| -st.sc[i] * st.sb[i] / st.sd[i]);
-                st.gx = -rho_x + ocp.s[k].transpose() * red;
+                st.gx = -rho_x + ocp.s[k].tr_mul(&red);
             }
         }
         std::mem::swap(&mut self.dx, &mut self.dx2);
@@ -738,12 +755,12 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             let (a, b) = (&ocp.a[k], &ocp.b[k]);
             let h = self.stages[k + 1].p * defect(k, &self.rdyn) + pv;
             let st = &mut self.stages[k];
-            let mut y = st.gu + b.transpose() * h;
+            let mut y = st.gu + b.tr_mul(&h);
             st.re.solve_lower_triangular_mut(&mut y);
             st.re.transpose().solve_upper_triangular_mut(&mut y);
             st.kff = -y;
             let gx = if k == 0 { SVector::zeros() } else { st.gx };
-            pv = gx + a.transpose() * h + st.gux.transpose() * st.kff;
+            pv = gx + a.tr_mul(&h) + st.gux.tr_mul(&st.kff);
             st.pv = pv;
         }
         self.dx[0] = SVector::zeros();
@@ -756,7 +773,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
     }
 
     fn max_step(&self) -> f64 {
-        let mut a: f64 = 1.0;
+        let mut a = f64::INFINITY;
         for st in &self.stages {
             a = a
                 .min(st.ub.max_step())
