@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use benches::{TRACKING_TICKS, record_tracking_run, tracking_controller, tracking_reference};
 use criterion::{Criterion, criterion_group, criterion_main};
-use nmpc::{Backend, Condensing, Reference};
+use nmpc::{Backend, Condensing, DiscreteModel, Reference};
 use quad_model::State;
 
 fn replay(c: &mut Criterion, id: &str, horizon: usize, condensing: Condensing) {
@@ -53,6 +53,56 @@ fn replay(c: &mut Criterion, id: &str, horizon: usize, condensing: Condensing) {
     });
 }
 
+/// `nmpc/qp_n80`: the QP time inside each tick of the replay (default
+/// backend), as the controller reports it; `nmpc/linearize_n80`: the 80
+/// model linearisations (step and error-state Jacobians) along the plan.
+fn parts(c: &mut Criterion) {
+    let horizon = 80;
+    let mut setup = None;
+    let mut k = 0;
+    let mut init = || {
+        let run = record_tracking_run(horizon, Backend::default(), Condensing::default());
+        let nmpc = tracking_controller(horizon, Backend::default(), Condensing::default());
+        let hover = nmpc.model().quad.hover_input();
+        (
+            run,
+            nmpc,
+            vec![State::zeros(); horizon + 1],
+            vec![hover; horizon],
+            hover,
+        )
+    };
+    c.bench_function("nmpc/qp_n80", |b| {
+        let (run, nmpc, states, inputs, hover) = setup.get_or_insert_with(&mut init);
+        b.iter_custom(|iters| {
+            let mut total = 0.0;
+            for _ in 0..iters {
+                if k == 0 {
+                    nmpc.reset();
+                }
+                tracking_reference(k, horizon, states, inputs, *hover);
+                total += nmpc
+                    .tick(&run[k], &Reference { states, inputs })
+                    .expect("valid input")
+                    .qp_time_s;
+                k = (k + 1) % TRACKING_TICKS;
+            }
+            Duration::from_secs_f64(total)
+        })
+    });
+    let (_, nmpc, ..) = setup.get_or_insert_with(&mut init);
+    let plan_x = nmpc.predicted_states().to_vec();
+    let plan_u = nmpc.predicted_inputs().to_vec();
+    let model = nmpc.model().clone();
+    c.bench_function("nmpc/linearize_n80", |b| {
+        b.iter(|| {
+            for (x, u) in plan_x.iter().zip(&plan_u) {
+                std::hint::black_box(model.linearize(x, u));
+            }
+        })
+    });
+}
+
 fn bench(c: &mut Criterion) {
     replay(c, "nmpc/tick_n80", 80, Condensing::default());
     replay(c, "nmpc/tick_n20", 20, Condensing::default());
@@ -65,6 +115,6 @@ fn bench(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20);
-    targets = bench
+    targets = bench, parts
 }
 criterion_main!(benches);

@@ -29,6 +29,35 @@ fn controller(n: usize, backend: Backend) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0
     c
 }
 
+/// QP costs agree to 1e-9 relative (measured: ~1e-12), inputs to 1e-5 of
+/// each input's range (46 N of thrust, 7.8 N m of roll/pitch, 0.7 N m of yaw
+/// torque; measured worst: 1.2e-6). The QPs are nearly flat in some torque
+/// directions: inputs that differ by 1e-6 of their range cost the same to
+/// 1e-12, and Clarabel itself, at 1e-10 against 1e-12, moves them by 2e-5 N m.
+fn agree(
+    a: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
+    b: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
+) -> bool {
+    let cfg = a.config();
+    let range = cfg.input_max - cfg.input_min;
+    let inputs_agree = a
+        .predicted_inputs()
+        .iter()
+        .zip(b.predicted_inputs())
+        .all(|(ua, ub)| (0..4).all(|i| (ua[i] - ub[i]).abs() <= 1e-5 * range[i]));
+    let cost = |c: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>| {
+        // Both planned from the same cold start: the QP data are identical
+        // and its solution is the plan's step from the reference inputs.
+        let hover = c.model().quad.hover_input();
+        let du: Vec<_> = c.predicted_inputs().iter().map(|u| u - hover).collect();
+        let mut dx = vec![nalgebra::SVector::<f64, 12>::zeros(); du.len() + 1];
+        c.last_qp().rollout(&du, &mut dx);
+        c.last_qp().cost(&dx, &du)
+    };
+    let (ja, jb) = (cost(a), cost(b));
+    inputs_agree && (ja - jb).abs() <= 1e-9 * ja.abs().max(1.0)
+}
+
 fn rotor_active(c: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>) -> usize {
     let quad = &c.model().quad;
     let (lo, hi) = quad.allocation().rotor_thrust_limits_n();
@@ -44,7 +73,7 @@ fn rotor_active(c: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>) -> usize {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(ProptestConfig::with_cases(48))]
 
     #[test]
     fn riccati_equals_clarabel_on_random_quadrotor_qps(
@@ -68,10 +97,7 @@ proptest! {
         let ob = b.tick(&x0, &r).unwrap();
         prop_assert_eq!(oa.status, TickStatus::Solved);
         prop_assert!(matches!(ob.status, TickStatus::Solved | TickStatus::SolvedInaccurate), "{:?}", ob.status);
-        // Inputs are O(10) N and O(1) N m: agreement to 1e-6 absolute.
-        for (ua, ub) in a.predicted_inputs().iter().zip(b.predicted_inputs()) {
-            prop_assert!((ua - ub).amax() < 1e-6, "{:?} vs {:?}", ua, ub);
-        }
+        prop_assert!(agree(&a, &b), "{:?} vs {:?}", a.predicted_inputs()[0], b.predicted_inputs()[0]);
     }
 }
 
@@ -100,9 +126,12 @@ fn rotor_limits_bind_in_the_comparison() {
         "rotor limits must bind: {} stages",
         rotor_active(&a)
     );
-    for (ua, ub) in a.predicted_inputs().iter().zip(b.predicted_inputs()) {
-        assert!((ua - ub).amax() < 1e-6, "{ua:?} vs {ub:?}");
-    }
+    assert!(
+        agree(&a, &b),
+        "{:?} vs {:?}",
+        a.predicted_inputs()[0],
+        b.predicted_inputs()[0]
+    );
 }
 
 #[test]

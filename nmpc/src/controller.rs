@@ -513,17 +513,24 @@ fn linearize_into<
     }
     for k in 1..=n {
         let e = model.boxminus(&xs[k], &reference.states[k]);
-        let j = model.error_jacobian(&xs[k], &reference.states[k]);
         let q: &SMatrix<f64, NE, NE> = if k == n {
             &cfg.terminal_weight
         } else {
             &cfg.state_weight
         };
-        let jq = j.transpose() * q;
-        ocp.w[k] = jq * j;
-        ocp.wq[k] = jq * e;
         let s = cfg.soft_constraint.matrix;
-        ocp.s[k] = s * j;
+        if M::IDENTITY_ERROR_JACOBIAN {
+            // J = I: skip two dense NE^3 products per stage.
+            ocp.w[k] = *q;
+            ocp.wq[k] = q * e;
+            ocp.s[k] = s;
+        } else {
+            let j = model.error_jacobian(&xs[k], &reference.states[k]);
+            let jq = j.tr_mul(q);
+            ocp.w[k] = jq * j;
+            ocp.wq[k] = jq * e;
+            ocp.s[k] = s * j;
+        }
         let se = s * e;
         ocp.s_lo[k] = soft_lo[k] - se;
         ocp.s_hi[k] = soft_hi[k] - se;

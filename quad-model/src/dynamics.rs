@@ -281,12 +281,42 @@ impl Quadrotor {
         dt_s: f64,
     ) -> Result<TangentStepJacobians, ModelError> {
         let full = self.step_jacobians(s, u, dt_s)?;
-        let lift = tangent_lift(s);
-        let proj = tangent_projection(&full.next);
+        // proj * A * lift without the dense products: both maps are the
+        // identity but for the attitude block (Xi / 2 and 2 Xi').
+        let q: Vector4<f64> = s.fixed_rows::<4>(QUAT).into_owned();
+        let q_next: Vector4<f64> = full.next.fixed_rows::<4>(QUAT).into_owned();
+        let half_xi = quat::xi(&q) * 0.5;
+        let two_xi_t = quat::xi(&q_next).transpose() * 2.0;
+        // Columns: A * lift (13 x 12).
+        let mut al = SMatrix::<f64, STATE_DIM, TANGENT_DIM>::zeros();
+        al.fixed_columns_mut::<3>(0)
+            .copy_from(&full.a.fixed_columns::<3>(POS));
+        al.fixed_columns_mut::<3>(3)
+            .copy_from(&(full.a.fixed_columns::<4>(QUAT) * half_xi));
+        al.fixed_columns_mut::<6>(6)
+            .copy_from(&full.a.fixed_columns::<6>(VEL));
+        // Rows: proj * (13 x k).
+        let project = |m: &SMatrix<f64, STATE_DIM, TANGENT_DIM>| {
+            let mut out = TangentJacobian::zeros();
+            out.fixed_rows_mut::<3>(0)
+                .copy_from(&m.fixed_rows::<3>(POS));
+            out.fixed_rows_mut::<3>(3)
+                .copy_from(&(two_xi_t * m.fixed_rows::<4>(QUAT)));
+            out.fixed_rows_mut::<6>(6)
+                .copy_from(&m.fixed_rows::<6>(VEL));
+            out
+        };
+        let mut b = TangentInputJacobian::zeros();
+        b.fixed_rows_mut::<3>(0)
+            .copy_from(&full.b.fixed_rows::<3>(POS));
+        b.fixed_rows_mut::<3>(3)
+            .copy_from(&(two_xi_t * full.b.fixed_rows::<4>(QUAT)));
+        b.fixed_rows_mut::<6>(6)
+            .copy_from(&full.b.fixed_rows::<6>(VEL));
         Ok(TangentStepJacobians {
             next: full.next,
-            a: proj * full.a * lift,
-            b: proj * full.b,
+            a: project(&al),
+            b,
         })
     }
 }
