@@ -22,8 +22,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let mut timing = Chart::new("NMPC tick time per tick, N = 80", "tick", "tick time [ms]");
     println!(
-        "{:<14} {:>9} {:>9} {:>9} {:>9} {:>11} {:>8}",
-        "condensing", "median", "p99", "max", "cold", "QP iters", "final e"
+        "{:<14} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10} {:>8}",
+        "backend", "median", "p99", "max", "cold", "QP iters", "fallbacks", "final e"
     );
     for (name, backend, mode, color) in [
         ("Riccati", Backend::Riccati, Condensing::None, "crimson"),
@@ -56,7 +56,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )?;
         let mut states = vec![State::zeros(); n + 1];
         let mut inputs = vec![hover; n];
-        let (mut times, mut errors, mut iters) = (Vec::new(), Vec::new(), 0u32);
+        let (mut times, mut errors, mut iters, mut fallbacks) =
+            (Vec::new(), Vec::new(), 0u32, 0usize);
         for k in 0..TRACKING_TICKS {
             tracking_reference(k, n, &mut states, &mut inputs, hover);
             let start = Instant::now();
@@ -72,7 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 out.status,
                 TickStatus::Solved | TickStatus::SolvedInaccurate
             ) {
-                println!("  tick {k}: {:?}", out.status);
+                fallbacks += 1;
             }
             iters += out.qp_iterations;
             plant.step(&quad.allocation().saturate(&out.input).thrusts_n, TS)?;
@@ -84,20 +85,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sorted.sort_by(f64::total_cmp);
         let q = |p: f64| sorted[((sorted.len() - 1) as f64 * p).round() as usize];
         println!(
-            "{:<14} {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>11.1} {:>7.3}m",
+            "{:<14} {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>9.1} {:>10} {:>7.3}m",
             name,
             q(0.5),
             q(0.99),
             sorted[sorted.len() - 1],
             cold,
             iters as f64 / TRACKING_TICKS as f64,
+            fallbacks,
             errors.last().map_or(f64::NAN, |e| e.1)
         );
-        chart
-            .series
-            .push(Series::line(&format!("{mode:?}"), color, errors));
+        chart.series.push(Series::line(name, color, errors));
         timing.series.push(Series::line(
-            &format!("{mode:?}"),
+            name,
             color,
             times
                 .iter()

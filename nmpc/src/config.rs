@@ -6,10 +6,10 @@ use crate::NmpcError;
 
 /// How the optimal-control QP is handed to the solver.
 ///
-/// Measured on the paper's problem (N = 80, 12 error states, 4 inputs,
-/// rotor limits, the tracking scenario of the `nmpc/tick_n80` benchmark)
-/// with Clarabel, median tick: none 5.8 ms, partial M = 2 4.9 ms, partial
-/// M = 4 4.2 ms, full 15 ms. Blocks of four stages balance the KKT
+/// Only the Clarabel backend condenses. Measured on the paper's problem
+/// (N = 80, 12 error states, 4 inputs, rotor limits, the tracking scenario
+/// of the `nmpc/tick_n80` benchmark), median tick: none 5.0 ms, partial
+/// M = 4 4.0 ms, full 10 ms. Blocks of four stages balance the KKT
 /// system's size against the fill of its dense blocks: `Partial(4)` is the
 /// default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
