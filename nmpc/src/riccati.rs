@@ -174,6 +174,43 @@ impl<const M: usize> Rows<M> {
     }
 }
 
+/// What the iteration asks of every row group, whatever its size.
+trait RowGroup {
+    fn max_step(&self) -> f64;
+    fn gap_after(&self, a: f64) -> f64;
+    fn gap(&self) -> f64;
+    fn max_product(&self) -> f64;
+    fn count(&self) -> f64;
+    fn step(&mut self, a: f64);
+    fn store_affine(&mut self);
+}
+
+impl<const M: usize> RowGroup for Rows<M> {
+    fn max_step(&self) -> f64 {
+        Rows::max_step(self)
+    }
+    fn gap_after(&self, a: f64) -> f64 {
+        Rows::gap_after(self, a)
+    }
+    fn gap(&self) -> f64 {
+        Rows::gap(self)
+    }
+    fn max_product(&self) -> f64 {
+        (0..M)
+            .map(|i| self.lam[i] * self.t[i] * self.on[i])
+            .fold(0.0, f64::max)
+    }
+    fn count(&self) -> f64 {
+        Rows::count(self)
+    }
+    fn step(&mut self, a: f64) {
+        Rows::step(self, a)
+    }
+    fn store_affine(&mut self) {
+        Rows::store_affine(self)
+    }
+}
+
 /// Stage-wise rows and factors.
 #[derive(Debug, Clone)]
 struct Stage<const NE: usize, const NU: usize, const NC: usize, const NS: usize> {
@@ -203,6 +240,24 @@ struct Stage<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
 }
 
 impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<NE, NU, NC, NS> {
+    fn groups(&self) -> [&dyn RowGroup; 7] {
+        [
+            &self.ub, &self.lb, &self.uc, &self.lc, &self.sh, &self.sl, &self.sp,
+        ]
+    }
+
+    fn groups_mut(&mut self) -> [&mut dyn RowGroup; 7] {
+        [
+            &mut self.ub,
+            &mut self.lb,
+            &mut self.uc,
+            &mut self.lc,
+            &mut self.sh,
+            &mut self.sl,
+            &mut self.sp,
+        ]
+    }
+
     fn new() -> Self {
         Self {
             ub: Rows::new(),
@@ -326,6 +381,22 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             st.uc.set_bounds(&ocp.cu_hi[k]);
             st.lc.set_bounds(&-ocp.cu_lo[k]);
         }
+        // Stage N has no input and stage 0 no soft rows: after a shift they
+        // hold a neighbour's rows, which must take no part.
+        let none = |st: &mut Stage<NE, NU, NC, NS>, inputs: bool| {
+            if inputs {
+                st.ub.set_bounds(&SVector::repeat(f64::INFINITY));
+                st.lb.set_bounds(&SVector::repeat(f64::INFINITY));
+                st.uc.set_bounds(&SVector::repeat(f64::INFINITY));
+                st.lc.set_bounds(&SVector::repeat(f64::INFINITY));
+            } else {
+                st.sh.set_bounds(&SVector::repeat(f64::INFINITY));
+                st.sl.set_bounds(&SVector::repeat(f64::INFINITY));
+                st.sp.set_bounds(&SVector::repeat(f64::INFINITY));
+            }
+        };
+        none(&mut self.stages[n], true);
+        none(&mut self.stages[0], false);
         for k in 1..=n {
             let st = &mut self.stages[k];
             st.sh.set_bounds(&ocp.s_hi[k]);
@@ -448,67 +519,24 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
     /// Largest single complementarity product `lam_i t_i`: the mean can be
     /// small while an active row is still far from converged.
     fn max_gap(&self) -> f64 {
-        let g = |lam: &[f64], t: &[f64], on: &[f64]| {
-            lam.iter()
-                .zip(t)
-                .zip(on)
-                .map(|((l, t), o)| l * t * o)
-                .fold(0.0, f64::max)
-        };
-        self.stages
-            .iter()
-            .map(|st| {
-                g(
-                    st.ub.lam.as_slice(),
-                    st.ub.t.as_slice(),
-                    st.ub.on.as_slice(),
-                )
-                .max(g(
-                    st.lb.lam.as_slice(),
-                    st.lb.t.as_slice(),
-                    st.lb.on.as_slice(),
-                ))
-                .max(g(
-                    st.uc.lam.as_slice(),
-                    st.uc.t.as_slice(),
-                    st.uc.on.as_slice(),
-                ))
-                .max(g(
-                    st.lc.lam.as_slice(),
-                    st.lc.t.as_slice(),
-                    st.lc.on.as_slice(),
-                ))
-                .max(g(
-                    st.sh.lam.as_slice(),
-                    st.sh.t.as_slice(),
-                    st.sh.on.as_slice(),
-                ))
-                .max(g(
-                    st.sl.lam.as_slice(),
-                    st.sl.t.as_slice(),
-                    st.sl.on.as_slice(),
-                ))
-                .max(g(
-                    st.sp.lam.as_slice(),
-                    st.sp.t.as_slice(),
-                    st.sp.on.as_slice(),
-                ))
-            })
-            .fold(0.0, f64::max)
+        self.fold(0.0, |g| g.max_product(), f64::max)
     }
 
     fn rows(&self) -> f64 {
-        let mut m = 0.0;
-        for st in &self.stages {
-            m += st.ub.count()
-                + st.lb.count()
-                + st.uc.count()
-                + st.lc.count()
-                + st.sh.count()
-                + st.sl.count()
-                + st.sp.count();
-        }
-        m.max(1.0)
+        self.fold(0.0, |g| g.count(), |a, b| a + b).max(1.0)
+    }
+
+    /// Folds `f` over every row group of every stage.
+    fn fold(
+        &self,
+        init: f64,
+        f: impl Fn(&dyn RowGroup) -> f64,
+        op: impl Fn(f64, f64) -> f64,
+    ) -> f64 {
+        self.stages
+            .iter()
+            .flat_map(|st| st.groups())
+            .fold(init, |acc, g| op(acc, f(g)))
     }
 
     /// KKT residuals; returns `(max |residual|, mu)`.
@@ -516,7 +544,6 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         let n = self.n;
         let (rho1, rho2) = ocp.slack_penalty;
         let mut worst: f64 = 0.0;
-        let mut gap = 0.0;
         for k in 0..n {
             self.rdyn[k] = ocp.a[k] * self.x[k] + ocp.b[k] * self.u[k] + ocp.c[k] - self.x[k + 1];
             worst = worst.max(self.rdyn[k].amax());
@@ -539,7 +566,6 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                     .max(st.lb.rp.amax())
                     .max(st.uc.rp.amax())
                     .max(st.lc.rp.amax());
-                gap += st.ub.gap() + st.lb.gap() + st.uc.gap() + st.lc.gap();
             }
             if k > 0 {
                 let v = ocp.s[k] * self.x[k];
@@ -565,9 +591,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 if NS > 0 {
                     worst = worst.max(self.rs[k].amax());
                 }
-                gap += st.sh.gap() + st.sl.gap() + st.sp.gap();
             }
         }
+        let gap = self.fold(0.0, |g| g.gap(), |a, b| a + b);
         (worst, gap / self.rows())
     }
 
@@ -773,46 +799,17 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
     }
 
     fn max_step(&self) -> f64 {
-        let mut a = f64::INFINITY;
-        for st in &self.stages {
-            a = a
-                .min(st.ub.max_step())
-                .min(st.lb.max_step())
-                .min(st.uc.max_step())
-                .min(st.lc.max_step());
-            a = a
-                .min(st.sh.max_step())
-                .min(st.sl.max_step())
-                .min(st.sp.max_step());
-        }
-        a
+        self.fold(f64::INFINITY, |g| g.max_step(), f64::min)
     }
 
     fn gap_after(&self, a: f64) -> f64 {
-        self.stages
-            .iter()
-            .map(|st| {
-                st.ub.gap_after(a)
-                    + st.lb.gap_after(a)
-                    + st.uc.gap_after(a)
-                    + st.lc.gap_after(a)
-                    + st.sh.gap_after(a)
-                    + st.sl.gap_after(a)
-                    + st.sp.gap_after(a)
-            })
-            .sum()
+        self.fold(0.0, |g| g.gap_after(a), |x, y| x + y)
     }
 
     fn store_affine(&mut self) {
-        for st in &mut self.stages {
-            st.ub.store_affine();
-            st.lb.store_affine();
-            st.uc.store_affine();
-            st.lc.store_affine();
-            st.sh.store_affine();
-            st.sl.store_affine();
-            st.sp.store_affine();
-        }
+        self.stages
+            .iter_mut()
+            .for_each(|st| st.groups_mut().into_iter().for_each(|g| g.store_affine()));
     }
 
     fn take(&mut self, a: f64) {
@@ -824,14 +821,10 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 self.u[k] += self.du[k] * a;
                 self.pi[k] += self.dpi[k] * a;
             }
-            let st = &mut self.stages[k];
-            st.ub.step(a);
-            st.lb.step(a);
-            st.uc.step(a);
-            st.lc.step(a);
-            st.sh.step(a);
-            st.sl.step(a);
-            st.sp.step(a);
+            self.stages[k]
+                .groups_mut()
+                .into_iter()
+                .for_each(|g| g.step(a));
         }
     }
 }

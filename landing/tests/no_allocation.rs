@@ -1,0 +1,90 @@
+//! The control loop allocates nothing after construction: a counting global
+//! allocator watches ticks of the NMPC (default backend) on the quadrotor.
+// A counting global allocator is the one way to watch allocations.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
+use nalgebra::Vector3;
+use nmpc::{Condensing, Nmpc, Reference};
+use quad_model::{QuadParams, Quadrotor, State};
+
+struct Counting;
+
+thread_local! {
+    // Per thread: the test harness runs tests on parallel threads.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn the_counter_counts() {
+    let before = allocations();
+    let v = std::hint::black_box(vec![1u8; 64]);
+    assert!(allocations() > before && v.len() == 64);
+}
+
+#[test]
+fn nmpc_ticks_allocate_nothing() {
+    let quad = Quadrotor::new(QuadParams::paper()).unwrap();
+    let mut config = paper_nmpc_config(&quad, 40, Condensing::default());
+    config.solver.time_limit_s = 10.0;
+    let hover = quad.hover_input();
+    let mut nmpc = Nmpc::new(
+        QuadNmpcModel {
+            quad: quad.clone(),
+            dt_s: 0.01,
+        },
+        config,
+        Quadrotor::hover_state(&Vector3::zeros()),
+        hover,
+    )
+    .unwrap();
+    let mut states = vec![State::zeros(); 41];
+    let inputs = vec![hover; 40];
+    let mut x = Quadrotor::hover_state(&Vector3::new(0.5, -0.3, 0.2));
+    let mut tick = |k: usize, x: &State, states: &mut Vec<State>| {
+        for (j, s) in states.iter_mut().enumerate() {
+            *s = reference_state(
+                &Vector3::new(0.01 * (k + j) as f64, 0.0, 0.0),
+                &Vector3::new(1.0, 0.0, 0.0),
+            );
+        }
+        nmpc.tick(
+            x,
+            &Reference {
+                states,
+                inputs: &inputs,
+            },
+        )
+        .unwrap()
+    };
+    // The cold tick may warm caches; count from the second on.
+    let out = tick(0, &x, &mut states);
+    x = quad.step(&x, &out.input, 0.01).unwrap();
+    let before = allocations();
+    for k in 1..50 {
+        let out = tick(k, &x, &mut states);
+        x = quad.step(&x, &out.input, 0.01).unwrap();
+    }
+    let during = allocations() - before;
+    assert_eq!(during, 0, "{during} allocations in 49 ticks");
+}
