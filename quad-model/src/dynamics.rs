@@ -166,28 +166,8 @@ impl Quadrotor {
 
     /// Jacobians `(df/ds, df/du)` of [`Self::derivative`] (disturbances do not change them).
     pub fn continuous_jacobians(&self, s: &State, u: &Input) -> (StateJacobian, InputJacobian) {
-        let q: Vector4<f64> = s.fixed_rows::<4>(QUAT).into_owned();
-        let w: Vector3<f64> = s.fixed_rows::<3>(RATE).into_owned();
-        let m = self.params.mass_kg;
-        let mut a = StateJacobian::zeros();
-        let mut b = InputJacobian::zeros();
-        a.fixed_view_mut::<3, 3>(POS, VEL).fill_with_identity();
-        a.fixed_view_mut::<4, 4>(QUAT, QUAT)
-            .copy_from(&(quat::right_pure(&w) * 0.5));
-        a.fixed_view_mut::<4, 3>(QUAT, RATE)
-            .copy_from(&(quat::xi(&q) * 0.5));
-        a.fixed_view_mut::<3, 4>(VEL, QUAT)
-            .copy_from(&(quat::body_z_jacobian(&q) * (u[0] / m)));
-        a.fixed_view_mut::<3, 3>(VEL, VEL)
-            .copy_from(&Matrix3::from_diagonal(&-self.drag_per_mass));
-        let jw = self.inertia * w;
-        a.fixed_view_mut::<3, 3>(RATE, RATE)
-            .copy_from(&(self.inertia_inv * (jw.cross_matrix() - w.cross_matrix() * self.inertia)));
-        b.fixed_view_mut::<3, 1>(VEL, 0)
-            .copy_from(&(quat::body_z(&q) / m));
-        b.fixed_view_mut::<3, 3>(RATE, 1)
-            .copy_from(&self.inertia_inv);
-        (a, b)
+        let j = self.blocks(s, u);
+        (j.apply(&StateJacobian::identity()), j.b())
     }
 
     /// One RK4 step of length `dt_s` with the input held, then the quaternion
@@ -234,23 +214,29 @@ impl Quadrotor {
         check_step(s, u, dt_s)?;
         let h = dt_s;
         let eye = StateJacobian::identity();
+        // The chain rule through the four stages, dk_i = A_i (I + c h dk_(i-1)),
+        // with A_i applied by blocks (it is ~70 % zeros): a third of the
+        // work of dense 13 x 13 products.
         let k1 = self.derivative(s, u);
-        let (a1, b1) = self.continuous_jacobians(s, u);
+        let j1 = self.blocks(s, u);
+        let dk1_ds = j1.apply(&eye);
+        let dk1_du = j1.b();
         let s2 = s + k1 * (0.5 * h);
         let k2 = self.derivative(&s2, u);
-        let (a2, b2) = self.continuous_jacobians(&s2, u);
-        let dk2_ds = a2 * (eye + a1 * (0.5 * h));
-        let dk2_du = a2 * b1 * (0.5 * h) + b2;
+        let j2 = self.blocks(&s2, u);
+        let dk2_ds = j2.apply(&(eye + dk1_ds * (0.5 * h)));
+        let dk2_du = j2.apply(&(dk1_du * (0.5 * h))) + j2.b();
         let s3 = s + k2 * (0.5 * h);
         let k3 = self.derivative(&s3, u);
-        let (a3, b3) = self.continuous_jacobians(&s3, u);
-        let dk3_ds = a3 * (eye + dk2_ds * (0.5 * h));
-        let dk3_du = a3 * dk2_du * (0.5 * h) + b3;
+        let j3 = self.blocks(&s3, u);
+        let dk3_ds = j3.apply(&(eye + dk2_ds * (0.5 * h)));
+        let dk3_du = j3.apply(&(dk2_du * (0.5 * h))) + j3.b();
         let s4 = s + k3 * h;
         let k4 = self.derivative(&s4, u);
-        let (a4, b4) = self.continuous_jacobians(&s4, u);
-        let dk4_ds = a4 * (eye + dk3_ds * h);
-        let dk4_du = a4 * dk3_du * h + b4;
+        let j4 = self.blocks(&s4, u);
+        let dk4_ds = j4.apply(&(eye + dk3_ds * h));
+        let dk4_du = j4.apply(&(dk3_du * h)) + j4.b();
+        let (a1, b1) = (dk1_ds, dk1_du);
         let raw = s + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
         let a_raw = eye + (a1 + (dk2_ds + dk3_ds) * 2.0 + dk4_ds) * (h / 6.0);
         let b_raw = (b1 + (dk2_du + dk3_du) * 2.0 + dk4_du) * (h / 6.0);
@@ -318,6 +304,73 @@ impl Quadrotor {
             a: project(&al),
             b,
         })
+    }
+}
+
+/// The nonzero blocks of the continuous Jacobians at one point (see
+/// [`Quadrotor::continuous_jacobians`] for the dense form).
+struct Blocks {
+    /// d q_dot / d q = R(w) / 2.
+    qq: nalgebra::Matrix4<f64>,
+    /// d q_dot / d w = Xi(q) / 2.
+    qw: nalgebra::Matrix4x3<f64>,
+    /// d v_dot / d q = (f_c / m) d b_z / d q.
+    vq: nalgebra::Matrix3x4<f64>,
+    /// d v_dot / d v = -diag(drag / m).
+    vv: Vector3<f64>,
+    /// d w_dot / d w.
+    ww: Matrix3<f64>,
+    /// d v_dot / d f_c = b_z / m.
+    bv: Vector3<f64>,
+    /// d w_dot / d tau = J^-1.
+    bw: Matrix3<f64>,
+}
+
+impl Blocks {
+    /// `A m` for a 13-row `m`, by blocks.
+    fn apply<const C: usize>(&self, m: &SMatrix<f64, STATE_DIM, C>) -> SMatrix<f64, STATE_DIM, C> {
+        let mut out = SMatrix::<f64, STATE_DIM, C>::zeros();
+        let mq = m.fixed_rows::<4>(QUAT);
+        let mv = m.fixed_rows::<3>(VEL);
+        let mw = m.fixed_rows::<3>(RATE);
+        out.fixed_rows_mut::<3>(POS).copy_from(&mv);
+        out.fixed_rows_mut::<4>(QUAT)
+            .copy_from(&(self.qq * mq + self.qw * mw));
+        let mut v = self.vq * mq;
+        for r in 0..3 {
+            for c in 0..C {
+                v[(r, c)] += self.vv[r] * mv[(r, c)];
+            }
+        }
+        out.fixed_rows_mut::<3>(VEL).copy_from(&v);
+        out.fixed_rows_mut::<3>(RATE).copy_from(&(self.ww * mw));
+        out
+    }
+
+    /// The input Jacobian.
+    fn b(&self) -> InputJacobian {
+        let mut b = InputJacobian::zeros();
+        b.fixed_view_mut::<3, 1>(VEL, 0).copy_from(&self.bv);
+        b.fixed_view_mut::<3, 3>(RATE, 1).copy_from(&self.bw);
+        b
+    }
+}
+
+impl Quadrotor {
+    fn blocks(&self, s: &State, u: &Input) -> Blocks {
+        let q: Vector4<f64> = s.fixed_rows::<4>(QUAT).into_owned();
+        let w: Vector3<f64> = s.fixed_rows::<3>(RATE).into_owned();
+        let m = self.params.mass_kg;
+        let jw = self.inertia * w;
+        Blocks {
+            qq: quat::right_pure(&w) * 0.5,
+            qw: quat::xi(&q) * 0.5,
+            vq: quat::body_z_jacobian(&q) * (u[0] / m),
+            vv: -self.drag_per_mass,
+            ww: self.inertia_inv * (jw.cross_matrix() - w.cross_matrix() * self.inertia),
+            bv: quat::body_z(&q) / m,
+            bw: self.inertia_inv,
+        }
     }
 }
 
