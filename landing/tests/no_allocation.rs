@@ -8,7 +8,7 @@ use std::cell::Cell;
 
 use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
 use nalgebra::Vector3;
-use nmpc::{Condensing, Nmpc, Reference};
+use nmpc::{Backend, Condensing, Nmpc, Reference};
 use quad_model::{QuadParams, Quadrotor, State};
 
 struct Counting;
@@ -44,8 +44,22 @@ fn the_counter_counts() {
 
 #[test]
 fn nmpc_ticks_allocate_nothing() {
+    assert_eq!(allocations_in_ticks(Backend::Riccati), 0);
+}
+
+/// Clarabel 0.11.1 rebuilds its solve timers' nested maps on every solve:
+/// one allocation per QP, inside Clarabel. Everything around it is ours and
+/// allocates nothing, which this bound would catch.
+#[test]
+fn clarabel_ticks_allocate_only_inside_clarabel() {
+    assert!(allocations_in_ticks(Backend::Clarabel) <= 49);
+}
+
+/// Allocations during 49 real-time ticks after the cold one.
+fn allocations_in_ticks(backend: Backend) -> usize {
     let quad = Quadrotor::new(QuadParams::paper()).unwrap();
     let mut config = paper_nmpc_config(&quad, 40, Condensing::default());
+    config.backend = backend;
     config.solver.time_limit_s = 10.0;
     let hover = quad.hover_input();
     let mut nmpc = Nmpc::new(
@@ -85,6 +99,5 @@ fn nmpc_ticks_allocate_nothing() {
         let out = tick(k, &x, &mut states);
         x = quad.step(&x, &out.input, 0.01).unwrap();
     }
-    let during = allocations() - before;
-    assert_eq!(during, 0, "{during} allocations in 49 ticks");
+    allocations() - before
 }
