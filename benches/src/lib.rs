@@ -4,7 +4,7 @@
 
 use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
 use nalgebra::Vector3;
-use nmpc::{Backend, Condensing, Nmpc, NmpcConfig, Reference};
+use nmpc::{Backend, Condensing, Nmpc, NmpcConfig, Reference, TickOutput};
 use quad_model::{Input, Plant, PlantConfig, QuadParams, Quadrotor, State};
 
 /// Controller sample time of the paper, s.
@@ -51,11 +51,27 @@ pub fn tracking_reference(
     inputs.iter_mut().for_each(|u| *u = hover);
 }
 
-/// Flies the scenario once in closed loop on the plant and returns the
-/// state measured at every tick, so a benchmark can replay exactly the QPs
-/// a controller meets. The vehicle starts hovering at the origin.
-pub fn record_tracking_run(horizon: usize, backend: Backend, condensing: Condensing) -> Vec<State> {
-    let mut nmpc = tracking_controller(horizon, backend, condensing);
+/// What one tick of [`fly_tracking`] saw.
+pub struct TrackingTick<'a> {
+    /// Tick index.
+    pub k: usize,
+    /// The state the controller was given.
+    pub state: &'a State,
+    /// The references it tracked.
+    pub references: &'a [State],
+    /// Its output.
+    pub output: &'a TickOutput<4>,
+    /// Wall-clock time of the tick, s.
+    pub elapsed_s: f64,
+}
+
+/// Flies the tracking scenario's first 4 s in closed loop on the plant (the
+/// vehicle starts hovering at the origin), calling `on_tick` after each tick.
+pub fn fly_tracking(
+    nmpc: &mut Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
+    mut on_tick: impl FnMut(TrackingTick<'_>),
+) {
+    let horizon = nmpc.config().horizon;
     let quad = nmpc.model().quad.clone();
     let hover = quad.hover_input();
     let mut plant = Plant::new(
@@ -66,22 +82,38 @@ pub fn record_tracking_run(horizon: usize, backend: Backend, condensing: Condens
     .expect("valid");
     let mut states = vec![State::zeros(); horizon + 1];
     let mut inputs = vec![hover; horizon];
-    let mut out = Vec::with_capacity(TRACKING_TICKS);
     for k in 0..TRACKING_TICKS {
-        out.push(*plant.state());
         tracking_reference(k, horizon, &mut states, &mut inputs, hover);
-        let u = nmpc
+        let state = *plant.state();
+        let start = std::time::Instant::now();
+        let output = nmpc
             .tick(
-                plant.state(),
+                &state,
                 &Reference {
                     states: &states,
                     inputs: &inputs,
                 },
             )
-            .expect("valid input")
-            .input;
-        let thrusts = quad.allocation().saturate(&u).thrusts_n;
-        plant.step(&thrusts, TS).expect("finite");
+            .expect("valid input");
+        let elapsed_s = start.elapsed().as_secs_f64();
+        plant
+            .step(&quad.allocation().saturate(&output.input).thrusts_n, TS)
+            .expect("finite");
+        on_tick(TrackingTick {
+            k,
+            state: &state,
+            references: &states,
+            output: &output,
+            elapsed_s,
+        });
     }
+}
+
+/// The state measured at every tick of [`fly_tracking`], so a benchmark can
+/// replay exactly the QPs a controller meets.
+pub fn record_tracking_run(horizon: usize, backend: Backend, condensing: Condensing) -> Vec<State> {
+    let mut nmpc = tracking_controller(horizon, backend, condensing);
+    let mut out = Vec::with_capacity(TRACKING_TICKS);
+    fly_tracking(&mut nmpc, |t| out.push(*t.state));
     out
 }

@@ -5,13 +5,9 @@
 //!
 //! Run: `cargo run --release --example nmpc_tracking`
 
-use std::time::Instant;
-
-use benches::{TRACKING_TICKS, TS, tracking_controller, tracking_reference};
+use benches::{TRACKING_TICKS, TS, fly_tracking, tracking_controller};
 use examples::svg::{Chart, Series};
-use nalgebra::Vector3;
-use nmpc::{Backend, Condensing, Reference, TickStatus};
-use quad_model::{Plant, PlantConfig, Quadrotor, State};
+use nmpc::{Backend, Condensing, TickStatus};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n = 80;
@@ -47,39 +43,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
     ] {
         let mut nmpc = tracking_controller(n, backend, mode);
-        let quad = nmpc.model().quad.clone();
-        let hover = quad.hover_input();
-        let mut plant = Plant::new(
-            quad.clone(),
-            Quadrotor::hover_state(&Vector3::zeros()),
-            PlantConfig::default(),
-        )?;
-        let mut states = vec![State::zeros(); n + 1];
-        let mut inputs = vec![hover; n];
         let (mut times, mut errors, mut iters, mut fallbacks) =
             (Vec::new(), Vec::new(), 0u32, 0usize);
-        for k in 0..TRACKING_TICKS {
-            tracking_reference(k, n, &mut states, &mut inputs, hover);
-            let start = Instant::now();
-            let out = nmpc.tick(
-                plant.state(),
-                &Reference {
-                    states: &states,
-                    inputs: &inputs,
-                },
-            )?;
-            times.push(start.elapsed().as_secs_f64() * 1e3);
+        fly_tracking(&mut nmpc, |t| {
+            times.push(t.elapsed_s * 1e3);
             if !matches!(
-                out.status,
+                t.output.status,
                 TickStatus::Solved | TickStatus::SolvedInaccurate
             ) {
                 fallbacks += 1;
             }
-            iters += out.qp_iterations;
-            plant.step(&quad.allocation().saturate(&out.input).thrusts_n, TS)?;
-            let e = plant.state().fixed_rows::<3>(0) - states[1].fixed_rows::<3>(0);
-            errors.push((k as f64 * TS, e.norm()));
-        }
+            iters += t.output.qp_iterations;
+            // Position error at the tick, against the reference of that tick.
+            let e = t.state.fixed_rows::<3>(0) - t.references[0].fixed_rows::<3>(0);
+            errors.push((t.k as f64 * TS, e.norm()));
+        });
         let cold = times[0];
         let mut sorted = times.clone();
         sorted.sort_by(f64::total_cmp);

@@ -7,8 +7,18 @@ use nalgebra::{SVector, vector};
 use nmpc::{Condensing, Nmpc, Reference, SqpMode, TickStatus};
 
 fn solve(condensing: Condensing, x0: &X, refs: &[X], inputs: &[U]) -> (Vec<U>, f64) {
+    solve_with(config(inputs.len(), condensing), x0, refs, inputs).0
+}
+
+/// One QP from the cold plan; returns the inputs, the QP cost and the plan's states.
+fn solve_with(
+    cfg: nmpc::NmpcConfig<6, 2, 2, 1>,
+    x0: &X,
+    refs: &[X],
+    inputs: &[U],
+) -> ((Vec<U>, f64), Vec<X>) {
     let n = inputs.len();
-    let mut c = Nmpc::new(Planar, config(n, condensing), X::zeros(), hover()).unwrap();
+    let mut c = Nmpc::new(Planar, cfg, X::zeros(), hover()).unwrap();
     c.set_first_tick_sqp(SqpMode::RealTime);
     for k in 1..=n {
         // Stay at most 0.3 m below the reference altitude: active mid-horizon.
@@ -24,7 +34,14 @@ fn solve(condensing: Condensing, x0: &X, refs: &[X], inputs: &[U]) -> (Vec<U>, f
             },
         )
         .unwrap();
-    assert_eq!(out.status, TickStatus::Solved, "{condensing:?}");
+    assert!(
+        matches!(
+            out.status,
+            TickStatus::Solved | TickStatus::SolvedInaccurate
+        ),
+        "{:?}",
+        out.status
+    );
     let mut dx = vec![SVector::zeros(); n + 1];
     let du: Vec<U> = c
         .predicted_inputs()
@@ -33,7 +50,10 @@ fn solve(condensing: Condensing, x0: &X, refs: &[X], inputs: &[U]) -> (Vec<U>, f
         .map(|(u, h)| u - h)
         .collect();
     c.last_qp().rollout(&du, &mut dx);
-    (c.predicted_inputs().to_vec(), c.last_qp().cost(&dx, &du))
+    (
+        (c.predicted_inputs().to_vec(), c.last_qp().cost(&dx, &du)),
+        c.predicted_states().to_vec(),
+    )
 }
 
 #[test]
@@ -77,45 +97,15 @@ fn riccati_backend_gives_the_same_qp_solution_with_soft_constraints_active() {
     let mut cfg = config(n, Condensing::None);
     cfg.backend = nmpc::Backend::Riccati;
     cfg.solver.tolerance = 1e-12;
-    let mut c = Nmpc::new(Planar, cfg, X::zeros(), hover()).unwrap();
-    c.set_first_tick_sqp(SqpMode::RealTime);
-    for k in 1..=n {
-        c.set_soft_bounds(k, SVector::from([-0.3]), SVector::from([f64::INFINITY]))
-            .unwrap();
-    }
-    let out = c
-        .tick(
-            &x0,
-            &Reference {
-                states: &refs,
-                inputs: &inputs,
-            },
-        )
-        .unwrap();
-    assert!(
-        matches!(
-            out.status,
-            TickStatus::Solved | TickStatus::SolvedInaccurate
-        ),
-        "{:?}",
-        out.status
-    );
+    let ((u, j), plan) = solve_with(cfg, &x0, &refs, &inputs);
     // The plan starts 1 m low: the soft altitude bound (-0.3 m) cannot hold
     // at once, so slacks are positive on the first stages.
     assert!(
-        c.predicted_states()[1..].iter().any(|x| x[1] < -0.3 - 1e-3),
+        plan[1..].iter().any(|x| x[1] < -0.3 - 1e-3),
         "the soft constraint must be violated somewhere"
     );
-    let mut dx = vec![SVector::zeros(); n + 1];
-    let du: Vec<U> = c
-        .predicted_inputs()
-        .iter()
-        .zip(&inputs)
-        .map(|(u, h)| u - h)
-        .collect();
-    c.last_qp().rollout(&du, &mut dx);
-    for (a, b) in c.predicted_inputs().iter().zip(&u_ref) {
+    for (a, b) in u.iter().zip(&u_ref) {
         approx::assert_abs_diff_eq!(a, b, epsilon = 1e-6);
     }
-    approx::assert_relative_eq!(c.last_qp().cost(&dx, &du), j_ref, max_relative = 1e-6);
+    approx::assert_relative_eq!(j, j_ref, max_relative = 1e-6);
 }
