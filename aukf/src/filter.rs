@@ -20,13 +20,27 @@ pub enum Method {
 /// Filter settings. Plain data; [`Filter::new`] validates it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterConfig<const D: usize> {
-    /// Unscented (default, with [`SigmaParams::default`]) or extended.
+    /// Unscented (the default of [`FilterConfig::new`], with
+    /// [`SigmaParams::default`]) or extended.
     pub method: Method,
-    /// Noise adaptation (default [`Adaptation::FadingMemory`]).
+    /// Noise adaptation (the default of [`FilterConfig::new`]:
+    /// [`Adaptation::FadingMemory`]).
     pub adaptation: Adaptation,
     /// Process-noise covariance per step (D x D, symmetric positive
     /// semi-definite), the adaptive estimate's start.
     pub process_noise: SMatrix<f64, D, D>,
+}
+
+impl<const D: usize> FilterConfig<D> {
+    /// The defaults: unscented with [`SigmaParams::default`] and
+    /// fading-memory noise adaptation, around this process noise.
+    pub fn new(process_noise: SMatrix<f64, D, D>) -> Self {
+        Self {
+            method: Method::Unscented(SigmaParams::default()),
+            adaptation: Adaptation::default(),
+            process_noise,
+        }
+    }
 }
 
 /// A Kalman filter on a (possibly manifold) state with `X` stored numbers,

@@ -335,8 +335,11 @@ where
                 }
             }
         }
+        // A cold tick that falls back has no plan worth applying yet: its
+        // first input would be the reference's, not the nominal one.
+        let cold_fallback = !self.initialized && matches!(out.status, TickStatus::Fallback(_));
         self.initialized = true;
-        out.input = if self.us[0].iter().all(|v| v.is_finite()) {
+        out.input = if !cold_fallback && self.us[0].iter().all(|v| v.is_finite()) {
             self.us[0]
         } else {
             self.fallback_input
