@@ -150,8 +150,9 @@ impl<const M: usize> Rows<M> {
         self.lam += self.dlam * a;
     }
 
-    fn store_affine(&mut self) {
-        self.aff = self.dt.component_mul(&self.dlam);
+    /// The corrector's second-order term, for an affine step of length `a`.
+    fn store_affine(&mut self, a: f64) {
+        self.aff = self.dt.component_mul(&self.dlam) * (a * a);
     }
 
     /// Warm start: slacks from the current residual of `G z`, multipliers
@@ -182,7 +183,7 @@ trait RowGroup {
     fn max_product(&self) -> f64;
     fn count(&self) -> f64;
     fn step(&mut self, a: f64);
-    fn store_affine(&mut self);
+    fn store_affine(&mut self, a: f64);
 }
 
 impl<const M: usize> RowGroup for Rows<M> {
@@ -206,8 +207,8 @@ impl<const M: usize> RowGroup for Rows<M> {
     fn step(&mut self, a: f64) {
         Rows::step(self, a)
     }
-    fn store_affine(&mut self) {
-        Rows::store_affine(self)
+    fn store_affine(&mut self, a: f64) {
+        Rows::store_affine(self, a)
     }
 }
 
@@ -493,7 +494,11 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             let m = self.rows();
             let mu_aff = self.gap_after(a_aff) / m;
             let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
-            self.store_affine();
+            // Second-order correction for the affine step that can actually
+            // be taken: the full one overshoots when the affine step is
+            // blocked early, and a pair's product then grows instead of
+            // shrinking (seen as a stall with max lam t ~ 1).
+            self.store_affine(a_aff);
             // Corrector, on the same factorisation.
             // Never centre below a tenth of the tolerance: complementarity
             // driven further only collapses slacks, and the multipliers
@@ -806,10 +811,10 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         self.fold(0.0, |g| g.gap_after(a), |x, y| x + y)
     }
 
-    fn store_affine(&mut self) {
+    fn store_affine(&mut self, a: f64) {
         self.stages
             .iter_mut()
-            .for_each(|st| st.groups_mut().into_iter().for_each(|g| g.store_affine()));
+            .for_each(|st| st.groups_mut().into_iter().for_each(|g| g.store_affine(a)));
     }
 
     fn take(&mut self, a: f64) {
