@@ -1,36 +1,74 @@
 //! Dynamic landing of a multirotor on a moving platform.
 //!
-//! This crate combines `quad-model`, `aukf`, `mjt` and `nmpc`. So far it
-//! holds the adapters that present the quadrotor to the controller
-//! ([`QuadNmpcModel`], [`paper_nmpc_config`]).
+//! This crate combines `quad-model`, `aukf`, `mjt` and `nmpc` into the
+//! algorithm of *Fixed-Time Dynamic Landing of Quadrotors using Adaptive
+//! Unscented Kalman Filtering and Nonlinear Model Predictive Control*
+//! (section "Dynamic Landing Algorithm"):
+//!
+//! - [`Lander`]: the state machine a middleware calls once per tick with
+//!   whatever measurements arrived ([`LanderInput`]); it answers with a
+//!   [`Command`] (wrench, rotor thrusts, body-rate setpoint in FLU and FRD,
+//!   normalised throttle, motors-off flag), the [`Phase`] and [`Telemetry`].
+//! - [`Estimator`]: the joint vehicle-platform filter on `aukf`.
+//! - [`sim`]: a seeded closed-loop simulator (plant, platform motions,
+//!   wind, sensors, pad contact) for tests, examples and benches.
+//! - The adapters that present the quadrotor to the controller
+//!   ([`QuadNmpcModel`], [`paper_nmpc_config`]).
+//!
+//! # Example: land on a platform driving at 0.3 m/s
 //!
 //! ```
-//! use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
-//! use nalgebra::Vector3;
-//! use nmpc::{Condensing, Nmpc, Reference};
-//! use quad_model::{QuadParams, Quadrotor};
+//! use landing::sim::{Scenario, Simulation};
+//! use landing::{LanderConfig, Phase};
 //!
-//! let quad = Quadrotor::new(QuadParams::paper())?;
-//! let mut config = paper_nmpc_config(&quad, 20, Condensing::None);
-//! // Doc tests run unoptimised: give the QP more than the real-time 8 ms.
-//! config.solver.time_limit_s = 1.0;
-//! let hover = quad.hover_input();
-//! let level = Quadrotor::hover_state(&Vector3::zeros());
-//! let mut nmpc = Nmpc::new(QuadNmpcModel { quad: quad.clone(), dt_s: 0.01 }, config, level, hover)?;
-//! let target = reference_state(&Vector3::zeros(), &Vector3::zeros());
-//! let states = vec![target; 21];
-//! let inputs = vec![hover; 20];
-//! let x0 = Quadrotor::hover_state(&Vector3::new(0.5, 0.0, 0.0));
-//! let out = nmpc.tick(&x0, &Reference { states: &states, inputs: &inputs })?;
-//! // Half a metre east of the target: to accelerate west the thrust tilts
-//! // towards -x, a negative torque about body y.
-//! assert!(out.input[2] < 0.0);
+//! let mut config = LanderConfig::default();
+//! // Doc tests run unoptimised: a shorter horizon keeps this one quick.
+//! config.horizon = 30;
+//! config.solver_time_limit_s = 1.0;
+//! let scenario = Scenario::paper_like(7);
+//! let result = Simulation::new(config, scenario)?.run()?;
+//! assert_eq!(result.final_phase, Phase::Landed);
+//! let contact = result.contact.expect("touched the pad");
+//! assert!(contact.on_pad);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+//!
+//! # Departures from the paper
+//!
+//! - The paper leaves approach to "conventional navigation"; here the
+//!   approach reference closes in on the tracking point at a bounded speed
+//!   ([`ApproachConfig::approach_speed_mps`]) instead of a position step.
+//! - The descent is replanned every tick from the previous plan's state at
+//!   that instant (not from the noisy estimate), to the platform's newest
+//!   prediction at the fixed touchdown time; the NMPC supplies the feedback.
+//! - The descent ends with a small sink rate
+//!   ([`DescentConfig::sink_rate_mps`]) so that contact happens at the
+//!   prescribed time; motors stop on estimated contact or at that time.
+//! - Every threshold the paper leaves unnamed (tracking height, dwell,
+//!   touchdown tolerances, aborts) is a parameter with a documented default.
 #![deny(missing_docs)]
 
 mod adapters;
+mod config;
+mod error;
+mod estimator;
+pub mod frames;
+mod io;
+mod lander;
+pub mod sim;
+mod thrust;
 
 pub use adapters::{
     QuadNmpcModel, paper_nmpc_config, paper_state_weight, reference_state, rotor_constraint,
 };
+pub use config::{
+    AbortConfig, ApproachConfig, DescentConfig, LanderConfig, TouchdownConfig, landing_state_weight,
+};
+pub use error::LanderError;
+pub use estimator::{
+    Estimator, EstimatorConfig, JointModel, NoiseEstimates, PlatformEstimate, PlatformModel,
+    PlatformPosition, VehicleAttitude, VehiclePosition,
+};
+pub use io::{AbortReason, Command, LanderInput, LanderOutput, Phase, Telemetry};
+pub use lander::Lander;
+pub use thrust::ThrustMap;

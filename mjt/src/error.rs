@@ -47,4 +47,7 @@ pub enum MjtError {
         /// The planner's freeze time, s.
         freeze_s: f64,
     },
+    /// The first plan of a descent was refused by the caller's acceptance test.
+    #[error("the first plan was not accepted and there is no earlier plan to hold")]
+    NoAcceptablePlan,
 }

@@ -100,22 +100,47 @@ impl FixedTimePlanner {
         vehicle: &BoundaryState,
         platform: &impl PlatformPredictor,
     ) -> Result<&Plan, MjtError> {
+        self.replan_if(now_s, vehicle, platform, |_| true)
+            .map(|(plan, _)| plan)
+    }
+
+    /// As [`FixedTimePlanner::replan`], but the new trajectory replaces the
+    /// current plan only if `accept` approves it (e.g. it passes
+    /// [`crate::check`]); otherwise the previous plan is kept. Returns the
+    /// plan in force and whether it is the new one (false inside the freeze
+    /// time too). A rejected first plan is an error
+    /// ([`MjtError::NoAcceptablePlan`]).
+    pub fn replan_if(
+        &mut self,
+        now_s: f64,
+        vehicle: &BoundaryState,
+        platform: &impl PlatformPredictor,
+        accept: impl FnOnce(&Trajectory) -> bool,
+    ) -> Result<(&Plan, bool), MjtError> {
         if !now_s.is_finite() {
             return Err(MjtError::NonFinite("current time"));
         }
         let remaining = self.touchdown_time_s - now_s;
         if remaining <= self.config.freeze_time_s || remaining <= 0.0 {
-            return self.plan.as_ref().ok_or(MjtError::TooLate {
+            let plan = self.plan.as_ref().ok_or(MjtError::TooLate {
                 remaining_s: remaining,
                 freeze_s: self.config.freeze_time_s,
-            });
+            })?;
+            return Ok((plan, false));
         }
         let target = self.touchdown_state(platform, self.touchdown_time_s);
         let trajectory = Trajectory::new(vehicle, &target, remaining)?;
-        Ok(self.plan.insert(Plan {
+        if !accept(&trajectory) {
+            return match self.plan.as_ref() {
+                Some(plan) => Ok((plan, false)),
+                None => Err(MjtError::NoAcceptablePlan),
+            };
+        }
+        let plan = self.plan.insert(Plan {
             start_time_s: now_s,
             trajectory,
-        }))
+        });
+        Ok((plan, true))
     }
 
     /// Reference at absolute time `t_s`: the plan up to touchdown, and past

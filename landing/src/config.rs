@@ -1,0 +1,306 @@
+//! The lander's configuration: plain data, every threshold named, with
+//! documented defaults. [`crate::Lander::new`] validates all of it.
+
+use nalgebra::SMatrix;
+use nmpc::{Backend, Condensing};
+use quad_model::QuadParams;
+
+use crate::{EstimatorConfig, LanderError, ThrustMap, paper_state_weight};
+
+/// The lander's NMPC weights: the paper's ([`paper_state_weight`]) with the
+/// body-rate weight lowered from 4e3 to 4e2.
+///
+/// With the paper's rate weight the vehicle is slow to redirect its thrust
+/// and trails a turning platform during the descent: over 10 seeded
+/// paper-like landings the mean touchdown distance was 0.095 m with it and
+/// 0.067 m with 4e2 (4e1 made the approach oscillate).
+pub fn landing_state_weight() -> SMatrix<f64, 12, 12> {
+    let mut w = paper_state_weight();
+    for i in 9..12 {
+        w[(i, i)] = 4e2;
+    }
+    w
+}
+
+/// Everything a [`crate::Lander`] needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LanderConfig {
+    /// The vehicle. Default [`QuadParams::paper`].
+    pub vehicle: QuadParams,
+    /// Controller period, s: the model step of the NMPC and the expected
+    /// tick spacing. Default 0.01 (the paper's 100 Hz).
+    pub control_period_s: f64,
+    /// NMPC horizon in stages. Default 80 (the paper's).
+    pub horizon: usize,
+    /// NMPC QP backend. Default [`Backend::Riccati`].
+    pub backend: Backend,
+    /// Condensing for the Clarabel backend. Default [`Condensing::Partial`]`(4)`.
+    pub condensing: Condensing,
+    /// NMPC QP time limit per tick, s. Default 0.008 (inside the 10 ms period).
+    pub solver_time_limit_s: f64,
+    /// NMPC stage weight on the error state `[dp, dtheta, dv, dw]`.
+    /// Default [`landing_state_weight`].
+    pub state_weight: SMatrix<f64, 12, 12>,
+    /// NMPC terminal weight. Default [`landing_state_weight`].
+    pub terminal_weight: SMatrix<f64, 12, 12>,
+    /// NMPC weight on the input's deviation from its reference (hover, or
+    /// the descent's feed-forward). Default `100 I` (the paper's Q_u).
+    pub input_weight: SMatrix<f64, 4, 4>,
+    /// The joint estimator.
+    pub estimator: EstimatorConfig,
+    /// Approach and tracking.
+    pub approach: ApproachConfig,
+    /// The fixed-time descent.
+    pub descent: DescentConfig,
+    /// When the motors stop.
+    pub touchdown: TouchdownConfig,
+    /// Aborts and go-arounds.
+    pub abort: AbortConfig,
+    /// Collective thrust to the normalised [0, 1] throttle of PX4's offboard
+    /// interface. Default: linear up to the vehicle's largest collective thrust.
+    pub thrust_map: ThrustMap,
+}
+
+impl Default for LanderConfig {
+    fn default() -> Self {
+        let vehicle = QuadParams::paper();
+        Self {
+            thrust_map: ThrustMap::linear(4.0 * vehicle.rotor_thrust_max_n),
+            vehicle,
+            control_period_s: 0.01,
+            horizon: 80,
+            backend: Backend::Riccati,
+            condensing: Condensing::Partial(4),
+            solver_time_limit_s: 0.008,
+            state_weight: landing_state_weight(),
+            terminal_weight: landing_state_weight(),
+            input_weight: SMatrix::identity() * 100.0,
+            estimator: EstimatorConfig::default(),
+            approach: ApproachConfig::default(),
+            descent: DescentConfig::default(),
+            touchdown: TouchdownConfig::default(),
+            abort: AbortConfig::default(),
+        }
+    }
+}
+
+impl LanderConfig {
+    /// The default configuration for another vehicle (its thrust map too).
+    pub fn for_vehicle(vehicle: QuadParams) -> Self {
+        Self {
+            thrust_map: ThrustMap::linear(4.0 * vehicle.rotor_thrust_max_n),
+            vehicle,
+            ..Self::default()
+        }
+    }
+}
+
+/// Approach (fly to the tracking point) and track (hold it while the platform moves).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApproachConfig {
+    /// Height of the tracking point above the pad surface, m. Default 1.0
+    /// (the paper gives none).
+    pub tracking_height_m: f64,
+    /// Speed relative to the platform at which the approach reference
+    /// closes in on the tracking point, m/s. Default 1.0: a large position
+    /// step handed straight to the NMPC would tilt the vehicle hard.
+    pub approach_speed_mps: f64,
+    /// Deceleration with which the approach reference brakes onto the
+    /// tracking point, m/s^2. Default 0.5.
+    pub approach_deceleration_mps2: f64,
+    /// Distance to the tracking point below which approach becomes track, m. Default 0.2.
+    pub capture_radius_m: f64,
+    /// Position error to the tracking point under which the dwell clock
+    /// runs, m. Default 0.15.
+    pub dwell_position_tolerance_m: f64,
+    /// Velocity error to the platform under which the dwell clock runs, m/s. Default 0.15.
+    pub dwell_velocity_tolerance_mps: f64,
+    /// How long both errors must stay inside before the descent starts, s. Default 1.5.
+    pub dwell_s: f64,
+}
+
+impl Default for ApproachConfig {
+    fn default() -> Self {
+        Self {
+            tracking_height_m: 1.0,
+            approach_speed_mps: 1.0,
+            approach_deceleration_mps2: 0.5,
+            capture_radius_m: 0.2,
+            dwell_position_tolerance_m: 0.15,
+            dwell_velocity_tolerance_mps: 0.15,
+            dwell_s: 1.5,
+        }
+    }
+}
+
+/// The fixed-time minimum-jerk descent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DescentConfig {
+    /// Descent duration T_f from its start to the prescribed touchdown, s.
+    /// Default 1.5 (the paper's).
+    pub duration_s: f64,
+    /// Height of the vehicle's reference point (its centre of mass) above
+    /// its skids, m: the MJT ends this high above the pad. Default 0.1.
+    pub gear_height_m: f64,
+    /// Vertical speed towards the pad the MJT ends with, m/s (>= 0). A small
+    /// sink rate makes contact happen at the prescribed time instead of the
+    /// vehicle hovering a hair above a pad whose height is only estimated.
+    /// Default 0.2.
+    pub sink_rate_mps: f64,
+    /// Largest tilt the descent may ask for, rad (feasibility check). Default 30 deg.
+    pub tilt_max_rad: f64,
+    /// Largest roll/pitch rate the descent may ask for, rad/s. Default 3.
+    pub body_rate_max_radps: f64,
+    /// Fraction of the collective thrust range the descent may use (the
+    /// rest is left to the feedback), in (0, 1]. Default 0.8.
+    pub thrust_margin: f64,
+    /// Remaining time under which the MJT is no longer replanned, s. Default 0.05.
+    pub freeze_time_s: f64,
+    /// A replan that fails the feasibility check is not taken and the last
+    /// feasible plan is held; the descent is abandoned once that plan ends
+    /// farther than this from the platform's predicted touchdown point, m.
+    /// Default 0.08.
+    pub max_endpoint_drift_m: f64,
+}
+
+impl Default for DescentConfig {
+    fn default() -> Self {
+        Self {
+            duration_s: 1.5,
+            gear_height_m: 0.1,
+            sink_rate_mps: 0.2,
+            tilt_max_rad: 30f64.to_radians(),
+            body_rate_max_radps: 3.0,
+            thrust_margin: 0.8,
+            freeze_time_s: 0.05,
+            max_endpoint_drift_m: 0.08,
+        }
+    }
+}
+
+/// When the vehicle counts as down and its motors stop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TouchdownConfig {
+    /// Estimated skid clearance above the pad at or under which the motors stop, m. Default 0 (on estimated contact; the prescribed time stops them too).
+    pub clearance_m: f64,
+    /// Largest horizontal distance from the pad centre for touchdown, m.
+    /// Default 0.2 (inside the 0.5 m x 0.5 m pad with margin).
+    pub horizontal_tolerance_m: f64,
+    /// Largest speed relative to the platform for touchdown, m/s. Default 0.5.
+    pub relative_speed_tolerance_mps: f64,
+    /// Time with the motors off before the phase becomes landed, s. Default 0.5.
+    pub settle_s: f64,
+}
+
+impl Default for TouchdownConfig {
+    fn default() -> Self {
+        Self {
+            clearance_m: 0.0,
+            horizontal_tolerance_m: 0.2,
+            relative_speed_tolerance_mps: 0.5,
+            settle_s: 0.5,
+        }
+    }
+}
+
+/// Abort and go-around conditions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AbortConfig {
+    /// No platform measurement for this long counts as platform lost, s. Default 0.5.
+    pub platform_timeout_s: f64,
+    /// No vehicle position for this long counts as vehicle lost, s. Default 0.5.
+    pub vehicle_timeout_s: f64,
+    /// Distance from the descent reference beyond which the descent is abandoned, m. Default 0.3.
+    pub descent_tracking_error_m: f64,
+    /// Consecutive NMPC ticks without a fresh solution that abandon a descent. Default 5.
+    pub max_nmpc_failures: u32,
+    /// Tilt beyond which a descent is abandoned, rad. Default 40 deg.
+    pub tilt_max_rad: f64,
+    /// Time past the prescribed touchdown without touchdown that abandons the descent, s. Default 0.5.
+    pub touchdown_grace_s: f64,
+    /// Go-arounds allowed before the lander gives up and holds, default 3.
+    pub max_go_arounds: u32,
+}
+
+impl Default for AbortConfig {
+    fn default() -> Self {
+        Self {
+            platform_timeout_s: 0.5,
+            vehicle_timeout_s: 0.5,
+            descent_tracking_error_m: 0.3,
+            max_nmpc_failures: 5,
+            tilt_max_rad: 40f64.to_radians(),
+            touchdown_grace_s: 0.5,
+            max_go_arounds: 3,
+        }
+    }
+}
+
+pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
+    let bad = |name: &'static str, reason: &'static str| Err(LanderError::InvalidConfig { name, reason });
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    let nonneg = |x: f64| x.is_finite() && x >= 0.0;
+    if !positive(c.control_period_s) {
+        return bad("control_period_s", "must be positive and finite");
+    }
+    if c.horizon < 2 {
+        return bad("horizon", "needs at least 2 stages");
+    }
+    if !positive(c.solver_time_limit_s) {
+        return bad("solver_time_limit_s", "must be positive and finite");
+    }
+    let a = &c.approach;
+    for (name, v) in [
+        ("approach.approach_speed_mps", a.approach_speed_mps),
+        ("approach.approach_deceleration_mps2", a.approach_deceleration_mps2),
+        ("approach.capture_radius_m", a.capture_radius_m),
+        ("approach.dwell_position_tolerance_m", a.dwell_position_tolerance_m),
+        ("approach.dwell_velocity_tolerance_mps", a.dwell_velocity_tolerance_mps),
+        ("descent.duration_s", c.descent.duration_s),
+        ("descent.body_rate_max_radps", c.descent.body_rate_max_radps),
+        ("descent.max_endpoint_drift_m", c.descent.max_endpoint_drift_m),
+        ("touchdown.horizontal_tolerance_m", c.touchdown.horizontal_tolerance_m),
+        ("touchdown.relative_speed_tolerance_mps", c.touchdown.relative_speed_tolerance_mps),
+        ("abort.platform_timeout_s", c.abort.platform_timeout_s),
+        ("abort.vehicle_timeout_s", c.abort.vehicle_timeout_s),
+        ("abort.descent_tracking_error_m", c.abort.descent_tracking_error_m),
+    ] {
+        if !positive(v) {
+            return bad(name, "must be positive and finite");
+        }
+    }
+    for (name, v) in [
+        ("approach.tracking_height_m", a.tracking_height_m),
+        ("approach.dwell_s", a.dwell_s),
+        ("descent.gear_height_m", c.descent.gear_height_m),
+        ("descent.sink_rate_mps", c.descent.sink_rate_mps),
+        ("descent.freeze_time_s", c.descent.freeze_time_s),
+        ("touchdown.clearance_m", c.touchdown.clearance_m),
+        ("touchdown.settle_s", c.touchdown.settle_s),
+        ("abort.touchdown_grace_s", c.abort.touchdown_grace_s),
+    ] {
+        if !nonneg(v) {
+            return bad(name, "must be finite and not negative");
+        }
+    }
+    if a.tracking_height_m <= c.descent.gear_height_m {
+        return bad(
+            "approach.tracking_height_m",
+            "must be above the gear height, or the descent would start on the pad",
+        );
+    }
+    let right_angle = core::f64::consts::FRAC_PI_2;
+    if !(c.descent.tilt_max_rad > 0.0 && c.descent.tilt_max_rad < right_angle) {
+        return bad("descent.tilt_max_rad", "must lie in (0, pi/2)");
+    }
+    if !(c.abort.tilt_max_rad > 0.0 && c.abort.tilt_max_rad <= core::f64::consts::PI) {
+        return bad("abort.tilt_max_rad", "must lie in (0, pi]");
+    }
+    if !(c.descent.thrust_margin > 0.0 && c.descent.thrust_margin <= 1.0) {
+        return bad("descent.thrust_margin", "must lie in (0, 1]");
+    }
+    if c.descent.freeze_time_s >= c.descent.duration_s {
+        return bad("descent.freeze_time_s", "must be shorter than the descent");
+    }
+    Ok(())
+}

@@ -1,0 +1,44 @@
+//! The error type of this crate.
+
+use thiserror::Error;
+
+/// What a [`crate::Lander`] refuses. After an error from
+/// [`crate::Lander::tick`] the lander is exactly as it was before the call.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum LanderError {
+    /// A configuration value is out of its range.
+    #[error("invalid configuration `{name}`: {reason}")]
+    InvalidConfig {
+        /// The field.
+        name: &'static str,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// The vehicle parameters were refused.
+    #[error("invalid vehicle: {0}")]
+    Vehicle(#[from] quad_model::ModelError),
+    /// The estimator refused its configuration or its first measurements.
+    #[error("estimator: {0}")]
+    Estimator(#[from] aukf::FilterError),
+    /// The controller refused its configuration.
+    #[error("controller: {0}")]
+    Controller(#[from] nmpc::NmpcError),
+    /// A timestamp was not finite, or not later than the previous tick's.
+    #[error("tick time {now_s} s is not after the previous tick's {previous_s} s")]
+    TimeNotIncreasing {
+        /// This tick's time, s.
+        now_s: f64,
+        /// The previous tick's time, s.
+        previous_s: f64,
+    },
+    /// A measurement held NaN or infinity (or a quaternion of zero length).
+    #[error("the {0} measurement is not finite (or not a rotation)")]
+    BadMeasurement(&'static str),
+    /// No estimate yet: the first tick must carry the vehicle's position
+    /// and attitude and the platform's position.
+    #[error(
+        "not initialised: the first tick needs vehicle position, vehicle attitude and platform position"
+    )]
+    NotInitialised,
+}

@@ -1,0 +1,430 @@
+//! The paper's joint vehicle-platform estimator on `aukf`.
+
+mod model;
+
+pub use model::{JointModel, PlatformPosition, VehicleAttitude, VehiclePosition};
+pub(crate) use model::unit_quaternion;
+
+use aukf::{
+    Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
+    Sensor, SigmaParams, UpdateReport,
+};
+use nalgebra::{SMatrix, Vector3, Vector4};
+use quad_model::{Input, Quadrotor, State};
+
+use model::{PLATFORM, PLATFORM_TANGENT, platform, platform_step, vehicle};
+
+/// How the platform is assumed to move between measurements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlatformModel {
+    /// Constant velocity, driven by white acceleration (the paper's; 18-dim
+    /// joint covariance). The default.
+    #[default]
+    ConstantVelocity,
+    /// Constant acceleration, driven by white jerk (21-dim joint covariance):
+    /// follows turning platforms with less lag, at more noise.
+    ConstantAcceleration,
+}
+
+/// The estimator's settings. Noise figures are standard deviations; the
+/// process noise is built from them for the nominal time step (piecewise
+/// constant white acceleration / jerk, Bar-Shalom's discrete model).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorConfig {
+    /// Unscented (default: [`SigmaParams::default`]) or extended. The paper
+    /// uses [`SigmaParams::paper`], whose central weight is strongly
+    /// negative at n = 18 (paper-notes, erratum 2).
+    pub method: Method,
+    /// Noise adaptation. Default: fading memory ([`Adaptation::default`]).
+    pub adaptation: Adaptation,
+    /// Platform motion model. Default constant velocity.
+    pub platform_model: PlatformModel,
+    /// Time step the process noise is built for, s. Default 0.01 (100 Hz).
+    pub nominal_dt_s: f64,
+    /// Vehicle position measurement noise, m. Default 0.1 (the paper's
+    /// N(0, 0.01 m^2)).
+    pub vehicle_position_sigma_m: f64,
+    /// Vehicle attitude measurement noise, rad. Default 0.01.
+    pub vehicle_attitude_sigma_rad: f64,
+    /// Platform position measurement noise, m. Default 0.1.
+    pub platform_position_sigma_m: f64,
+    /// Unmodelled vehicle acceleration (motor lag, wind, drag), m/s^2. Default 0.3.
+    pub vehicle_acceleration_sigma_mps2: f64,
+    /// Unmodelled vehicle angular acceleration, rad/s^2. Default 2.
+    pub vehicle_angular_acceleration_sigma_radps2: f64,
+    /// Platform manoeuvre noise: white acceleration (m/s^2) for the
+    /// constant-velocity model, white jerk (m/s^3) for constant
+    /// acceleration. Default 0.5.
+    pub platform_manoeuvre_sigma: f64,
+    /// Initial uncertainty of the velocities (vehicle and platform), m/s. Default 1.
+    pub initial_velocity_sigma_mps: f64,
+    /// Initial uncertainty of the platform acceleration, m/s^2. Default 1.
+    pub initial_acceleration_sigma_mps2: f64,
+    /// Innovation gate: reject a measurement whose NIS exceeds this
+    /// chi-square probability. Default 0.9999 (about 1 in 10^4 good
+    /// samples lost; outliers of several sigma rejected).
+    pub gate_probability: Option<f64>,
+}
+
+impl Default for EstimatorConfig {
+    fn default() -> Self {
+        Self {
+            method: Method::Unscented(SigmaParams::default()),
+            adaptation: Adaptation::default(),
+            platform_model: PlatformModel::ConstantVelocity,
+            nominal_dt_s: 0.01,
+            vehicle_position_sigma_m: 0.1,
+            vehicle_attitude_sigma_rad: 0.01,
+            platform_position_sigma_m: 0.1,
+            vehicle_acceleration_sigma_mps2: 0.3,
+            vehicle_angular_acceleration_sigma_radps2: 2.0,
+            platform_manoeuvre_sigma: 0.5,
+            initial_velocity_sigma_mps: 1.0,
+            initial_acceleration_sigma_mps2: 1.0,
+            gate_probability: Some(0.9999),
+        }
+    }
+}
+
+/// Initial uncertainty of the (unmeasured) body rate, rad/s: what a
+/// vehicle holding its attitude shows.
+const INITIAL_RATE_SIGMA_RADPS: f64 = 0.1;
+
+/// The platform as the estimator sees it now.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlatformEstimate {
+    /// Position of the pad centre, ENU, m.
+    pub position_m: Vector3<f64>,
+    /// Velocity, ENU, m/s.
+    pub velocity_mps: Vector3<f64>,
+    /// Acceleration, ENU, m/s^2 (zero for the constant-velocity model).
+    pub acceleration_mps2: Vector3<f64>,
+}
+
+impl PlatformEstimate {
+    /// The estimate's kinematic prediction `dt_s` ahead (the model's own:
+    /// constant velocity or constant acceleration).
+    pub fn predict(&self, dt_s: f64) -> PlatformEstimate {
+        let (p, v, a) = platform_step(
+            (self.position_m, self.velocity_mps, self.acceleration_mps2),
+            dt_s,
+        );
+        PlatformEstimate {
+            position_m: p,
+            velocity_mps: v,
+            acceleration_mps2: a,
+        }
+    }
+}
+
+/// Measurement-noise estimates (standard deviations per axis) for telemetry.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NoiseEstimates {
+    /// Vehicle position, m.
+    pub vehicle_position_sigma_m: Vector3<f64>,
+    /// Vehicle attitude, rad.
+    pub vehicle_attitude_sigma_rad: Vector3<f64>,
+    /// Platform position, m.
+    pub platform_position_sigma_m: Vector3<f64>,
+}
+
+struct Joint<const X: usize, const D: usize> {
+    filter: Filter<JointModel, X, D, 4>,
+    vehicle_position: Sensor<VehiclePosition, 3, 3>,
+    attitude: Sensor<VehicleAttitude, 4, 3>,
+    platform_position: Sensor<PlatformPosition, 3, 3>,
+}
+
+enum Inner {
+    Cv(Box<Joint<19, 18>>),
+    Ca(Box<Joint<22, 21>>),
+}
+
+/// Runs `$body` with `$j` bound to the joint filter, whatever its size.
+macro_rules! with_joint {
+    ($self:expr, $j:ident => $body:expr) => {
+        match $self {
+            Inner::Cv($j) => $body,
+            Inner::Ca($j) => $body,
+        }
+    };
+}
+
+/// The joint estimator of vehicle and platform: one filter, three sensors
+/// (vehicle position, vehicle attitude, platform position), each updated
+/// only when it has a sample.
+pub struct Estimator {
+    inner: Inner,
+    config: EstimatorConfig,
+}
+
+impl std::fmt::Debug for Estimator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Estimator")
+            .field("vehicle", &self.vehicle())
+            .field("platform", &self.platform())
+            .finish()
+    }
+}
+
+impl Estimator {
+    /// A filter started from first measurements: the vehicle's position and
+    /// attitude and the platform's position, velocities unknown (zero, with
+    /// [`EstimatorConfig::initial_velocity_sigma_mps`]).
+    pub fn new(
+        quad: &Quadrotor,
+        config: &EstimatorConfig,
+        vehicle_position_m: &Vector3<f64>,
+        vehicle_attitude: &Vector4<f64>,
+        platform_position_m: &Vector3<f64>,
+    ) -> Result<Self, FilterError> {
+        validate(config)?;
+        let x0 = first_vehicle_state(vehicle_position_m, vehicle_attitude, platform_position_m)?;
+        let inner = match config.platform_model {
+            PlatformModel::ConstantVelocity => {
+                Inner::Cv(Box::new(Joint::new(quad, config, &x0, platform_position_m)?))
+            }
+            PlatformModel::ConstantAcceleration => {
+                Inner::Ca(Box::new(Joint::new(quad, config, &x0, platform_position_m)?))
+            }
+        };
+        Ok(Self {
+            inner,
+            config: *config,
+        })
+    }
+
+    /// Starts again from new first measurements (as [`Estimator::new`],
+    /// without allocating); noise estimates return to the configured ones.
+    /// On error the estimator is unchanged.
+    pub fn reinitialise(
+        &mut self,
+        vehicle_position_m: &Vector3<f64>,
+        vehicle_attitude: &Vector4<f64>,
+        platform_position_m: &Vector3<f64>,
+    ) -> Result<(), FilterError> {
+        let x0 = first_vehicle_state(vehicle_position_m, vehicle_attitude, platform_position_m)?;
+        let c = self.config;
+        with_joint!(&mut self.inner, j => j.reset(&c, &x0, platform_position_m))
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EstimatorConfig {
+        &self.config
+    }
+
+    /// Propagates over `dt_s` with the input last applied to the vehicle.
+    pub fn predict(&mut self, input: &Input, dt_s: f64) -> Result<(), FilterError> {
+        with_joint!(&mut self.inner, j => j.filter.predict(input, dt_s))
+    }
+
+    /// Corrects with a vehicle position (ENU, m).
+    pub fn update_vehicle_position(&mut self, z: &Vector3<f64>) -> Result<UpdateReport<3>, FilterError> {
+        with_joint!(&mut self.inner, j => j.filter.update(&mut j.vehicle_position, z))
+    }
+
+    /// Corrects with a vehicle attitude (quaternion, normalised here).
+    pub fn update_vehicle_attitude(&mut self, z: &Vector4<f64>) -> Result<UpdateReport<3>, FilterError> {
+        let q = unit_quaternion(z).ok_or(FilterError::NonFinite("attitude (not a unit quaternion)"))?;
+        with_joint!(&mut self.inner, j => j.filter.update(&mut j.attitude, &q))
+    }
+
+    /// Corrects with a platform position (ENU, m).
+    pub fn update_platform_position(&mut self, z: &Vector3<f64>) -> Result<UpdateReport<3>, FilterError> {
+        with_joint!(&mut self.inner, j => j.filter.update(&mut j.platform_position, z))
+    }
+
+    /// The vehicle's estimated state.
+    pub fn vehicle(&self) -> State {
+        with_joint!(&self.inner, j => vehicle(j.filter.state()))
+    }
+
+    /// The platform's estimated state.
+    pub fn platform(&self) -> PlatformEstimate {
+        let (p, v, a) = with_joint!(&self.inner, j => platform(j.filter.state()));
+        PlatformEstimate {
+            position_m: p,
+            velocity_mps: v,
+            acceleration_mps2: a,
+        }
+    }
+
+    /// Standard deviations of the platform's position (m) and velocity (m/s) estimates.
+    pub fn platform_sigma(&self) -> (Vector3<f64>, Vector3<f64>) {
+        with_joint!(&self.inner, j => {
+            let p = j.filter.covariance();
+            (
+                Vector3::from_fn(|i, _| p[(PLATFORM_TANGENT + i, PLATFORM_TANGENT + i)].sqrt()),
+                Vector3::from_fn(|i, _| p[(PLATFORM_TANGENT + 3 + i, PLATFORM_TANGENT + 3 + i)].sqrt()),
+            )
+        })
+    }
+
+    /// The current measurement-noise estimates.
+    pub fn noise(&self) -> NoiseEstimates {
+        let sigma = |r: &SMatrix<f64, 3, 3>| Vector3::from_fn(|i, _| r[(i, i)].max(0.0).sqrt());
+        with_joint!(&self.inner, j => NoiseEstimates {
+            vehicle_position_sigma_m: sigma(j.vehicle_position.noise()),
+            vehicle_attitude_sigma_rad: sigma(j.attitude.noise()),
+            platform_position_sigma_m: sigma(j.platform_position.noise()),
+        })
+    }
+
+    /// Dimension of the joint covariance (18 or 21).
+    pub fn tangent_dim(&self) -> usize {
+        match self.inner {
+            Inner::Cv(_) => 18,
+            Inner::Ca(_) => 21,
+        }
+    }
+}
+
+impl<const X: usize, const D: usize> Joint<X, D>
+where
+    JointModel: ProcessModel<X, D, 4>,
+    VehiclePosition: MeasurementModel<X, D, 3, 3>,
+    VehicleAttitude: MeasurementModel<X, D, 4, 3>,
+    PlatformPosition: MeasurementModel<X, D, 3, 3>,
+{
+    fn new(
+        quad: &Quadrotor,
+        c: &EstimatorConfig,
+        vehicle0: &State,
+        platform_position_m: &Vector3<f64>,
+    ) -> Result<Self, FilterError> {
+        let (x0, p0) = Self::initial(c, vehicle0, platform_position_m);
+        let platform_blocks = (D - PLATFORM_TANGENT) / 3;
+        let mut q = SMatrix::<f64, D, D>::zeros();
+        let dt = c.nominal_dt_s;
+        // Vehicle: piecewise-constant acceleration on (p, v) and angular
+        // acceleration on (theta, w).
+        for (base_pos, base_rate, sigma) in [
+            (0, 6, c.vehicle_acceleration_sigma_mps2),
+            (3, 9, c.vehicle_angular_acceleration_sigma_radps2),
+        ] {
+            add_kinematic_noise(&mut q, &[base_pos, base_rate], sigma, dt);
+        }
+        // Platform: the same on its chain p <- v (<- a).
+        let chain: Vec<usize> = (0..platform_blocks).map(|b| PLATFORM_TANGENT + 3 * b).collect();
+        add_kinematic_noise(&mut q, &chain, c.platform_manoeuvre_sigma, dt);
+        // A floor keeps Q definite where the kinematic form is rank-deficient.
+        for i in 0..D {
+            q[(i, i)] += 1e-12;
+        }
+        let filter = Filter::new(
+            JointModel { quad: quad.clone() },
+            FilterConfig {
+                method: c.method,
+                adaptation: c.adaptation,
+                process_noise: q,
+            },
+            x0,
+            p0,
+        )?;
+        let gate = c.gate_probability.map_or(Gate::Off, Gate::ChiSquare);
+        let r = |s: f64| SMatrix::<f64, 3, 3>::identity() * (s * s);
+        Ok(Self {
+            filter,
+            vehicle_position: Sensor::new(VehiclePosition, r(c.vehicle_position_sigma_m), gate)?,
+            attitude: Sensor::new(VehicleAttitude, r(c.vehicle_attitude_sigma_rad), gate)?,
+            platform_position: Sensor::new(PlatformPosition, r(c.platform_position_sigma_m), gate)?,
+        })
+    }
+
+    /// Mean and covariance from first measurements.
+    fn initial(
+        c: &EstimatorConfig,
+        vehicle0: &State,
+        platform_position_m: &Vector3<f64>,
+    ) -> (nalgebra::SVector<f64, X>, SMatrix<f64, D, D>) {
+        let mut x0 = nalgebra::SVector::<f64, X>::zeros();
+        x0.fixed_rows_mut::<13>(0).copy_from(vehicle0);
+        x0.fixed_rows_mut::<3>(PLATFORM).copy_from(platform_position_m);
+        let sigmas = [
+            c.vehicle_position_sigma_m,
+            c.vehicle_attitude_sigma_rad,
+            c.initial_velocity_sigma_mps,
+            INITIAL_RATE_SIGMA_RADPS,
+            c.platform_position_sigma_m,
+            c.initial_velocity_sigma_mps,
+            c.initial_acceleration_sigma_mps2,
+        ];
+        let p0 = SMatrix::from_diagonal(&nalgebra::SVector::<f64, D>::from_fn(|i, _| {
+            sigmas[i / 3].powi(2)
+        }));
+        (x0, p0)
+    }
+
+    fn reset(
+        &mut self,
+        c: &EstimatorConfig,
+        vehicle0: &State,
+        platform_position_m: &Vector3<f64>,
+    ) -> Result<(), FilterError> {
+        let (x0, p0) = Self::initial(c, vehicle0, platform_position_m);
+        self.filter.reset(x0, p0)?;
+        self.vehicle_position.reset_noise();
+        self.attitude.reset_noise();
+        self.platform_position.reset_noise();
+        Ok(())
+    }
+}
+
+/// Adds Bar-Shalom's piecewise-constant white noise of the highest
+/// derivative in a kinematic chain of 3-blocks starting at `chain[k]`
+/// (derivative order k): `Q_ij = sigma^2 g_i g_j` with `g_i = dt^(n-i) / (n-i)!`.
+fn add_kinematic_noise<const D: usize>(q: &mut SMatrix<f64, D, D>, chain: &[usize], sigma: f64, dt: f64) {
+    let n = chain.len() - 1;
+    let g = |i: usize| {
+        let order = (n - i) as i32;
+        dt.powi(order + 1) / (1..=order + 1).map(f64::from).product::<f64>()
+    };
+    for (i, &bi) in chain.iter().enumerate() {
+        for (j, &bj) in chain.iter().enumerate() {
+            let v = sigma * sigma * g(i) * g(j);
+            for a in 0..3 {
+                q[(bi + a, bj + a)] += v;
+            }
+        }
+    }
+}
+
+/// A level-at-rest vehicle state at the first measured pose.
+fn first_vehicle_state(
+    position_m: &Vector3<f64>,
+    attitude: &Vector4<f64>,
+    platform_position_m: &Vector3<f64>,
+) -> Result<State, FilterError> {
+    let q = unit_quaternion(attitude)
+        .ok_or(FilterError::NonFinite("initial attitude (not a unit quaternion)"))?;
+    if !(position_m.iter().chain(platform_position_m.iter())).all(|v| v.is_finite()) {
+        return Err(FilterError::NonFinite("initial position"));
+    }
+    let mut x0 = Quadrotor::hover_state(position_m);
+    x0.fixed_rows_mut::<4>(quad_model::QUAT).copy_from(&q);
+    Ok(x0)
+}
+
+fn validate(c: &EstimatorConfig) -> Result<(), FilterError> {
+    let positive = [
+        c.nominal_dt_s,
+        c.vehicle_position_sigma_m,
+        c.vehicle_attitude_sigma_rad,
+        c.platform_position_sigma_m,
+        c.initial_velocity_sigma_mps,
+        c.initial_acceleration_sigma_mps2,
+    ];
+    let nonnegative = [
+        c.vehicle_acceleration_sigma_mps2,
+        c.vehicle_angular_acceleration_sigma_radps2,
+        c.platform_manoeuvre_sigma,
+    ];
+    if !positive.iter().all(|v| v.is_finite() && *v > 0.0)
+        || !nonnegative.iter().all(|v| v.is_finite() && *v >= 0.0)
+    {
+        return Err(FilterError::InvalidConfig(
+            "estimator time step and noise figures must be finite, sigmas of measurements positive",
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,129 @@
+//! What goes into a tick and what comes out.
+
+use nalgebra::{Vector3, Vector4};
+use nmpc::TickStatus;
+use quad_model::State;
+
+use crate::{NoiseEstimates, PlatformEstimate};
+
+/// One tick's input: a timestamp and whatever measurements arrived since
+/// the last tick (each optional, each at its own rate).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LanderInput {
+    /// Time of this tick, s, strictly increasing.
+    pub time_s: f64,
+    /// Vehicle position, ENU, m.
+    pub vehicle_position_m: Option<Vector3<f64>>,
+    /// Vehicle attitude, Hamilton `[w, x, y, z]`, body FLU to ENU (need not
+    /// be normalised).
+    pub vehicle_attitude: Option<Vector4<f64>>,
+    /// Platform (pad centre) position, ENU, m.
+    pub platform_position_m: Option<Vector3<f64>>,
+}
+
+/// Where the landing is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Flying to the tracking point above the platform.
+    Approach,
+    /// Holding the tracking point over the moving platform; the descent
+    /// starts after the dwell.
+    Track,
+    /// Following the fixed-time minimum-jerk descent.
+    Descend,
+    /// Motors off on the pad, settling.
+    Touchdown,
+    /// Down. Motors stay off.
+    Landed,
+    /// Climbing back to the tracking point after an abandoned descent.
+    GoAround,
+    /// Holding position: the platform is lost, or too many go-arounds.
+    /// Leaves for approach when the platform is seen again, unless the
+    /// go-arounds are used up.
+    Hold,
+}
+
+/// Why a descent was abandoned or the lander holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AbortReason {
+    /// No platform measurement for longer than the timeout.
+    PlatformLost,
+    /// No vehicle position for longer than the timeout.
+    VehicleLost,
+    /// The vehicle strayed from the descent reference beyond the bound.
+    TrackingError,
+    /// The replanned descent failed its feasibility check.
+    InfeasibleDescent,
+    /// The NMPC failed to solve too many ticks in a row.
+    ControllerFailures,
+    /// The vehicle tilted beyond the limit.
+    Tilt,
+    /// The prescribed touchdown time passed without touchdown.
+    MissedTouchdown,
+    /// Go-arounds used up.
+    TooManyGoArounds,
+}
+
+/// The command for the vehicle, in every form a middleware might want.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Collective thrust along body z, N.
+    pub thrust_n: f64,
+    /// Body torque, FLU, N m.
+    pub torque_nm: Vector3<f64>,
+    /// Rotor thrusts (quad-model's rotor order), N, inside the rotor limits.
+    pub rotor_thrusts_n: Vector4<f64>,
+    /// Body-rate setpoint, FLU, rad/s (the paper's `w_d = w + J^-1 (tau - w x J w) Ts`).
+    pub body_rate_flu_radps: Vector3<f64>,
+    /// The same setpoint in PX4's FRD body frame, rad/s.
+    pub body_rate_frd_radps: Vector3<f64>,
+    /// Collective thrust through the configured [`crate::ThrustMap`], in [0, 1].
+    pub throttle: f64,
+    /// Stop the motors (touchdown and landed): thrusts and throttle are zero.
+    pub motors_off: bool,
+}
+
+/// What the lander knows and did this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Telemetry {
+    /// Vehicle state estimate.
+    pub vehicle: State,
+    /// Platform estimate.
+    pub platform: PlatformEstimate,
+    /// Standard deviations of the platform position (m) and velocity (m/s) estimates.
+    pub platform_sigma: (Vector3<f64>, Vector3<f64>),
+    /// Measurement-noise estimates.
+    pub noise: NoiseEstimates,
+    /// Reference position for this instant, ENU, m.
+    pub reference_position_m: Vector3<f64>,
+    /// Reference velocity for this instant, ENU, m/s.
+    pub reference_velocity_mps: Vector3<f64>,
+    /// NMPC status, `None` when the controller did not run (motors off).
+    pub solver: Option<TickStatus>,
+    /// Interior-point iterations this tick.
+    pub qp_iterations: u32,
+    /// Time of the NMPC tick, s.
+    pub solve_time_s: f64,
+    /// Prescribed touchdown time of the current descent, s.
+    pub touchdown_time_s: Option<f64>,
+    /// Go-arounds flown so far.
+    pub go_arounds: u32,
+    /// The most recent abort or hold reason.
+    pub last_abort: Option<AbortReason>,
+    /// Measurements the innovation gate rejected this tick:
+    /// vehicle position, vehicle attitude, platform position.
+    pub rejected: [bool; 3],
+    /// Estimator steps refused so far (numerical failure; the estimate was kept).
+    pub estimator_faults: u32,
+}
+
+/// One tick's result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LanderOutput {
+    /// The command (never NaN).
+    pub command: Command,
+    /// The phase after this tick.
+    pub phase: Phase,
+    /// What the lander knows.
+    pub telemetry: Telemetry,
+}

@@ -1,0 +1,375 @@
+//! A seeded closed-loop simulator: the `quad-model` plant (motor lag,
+//! saturation, drag) in wind, a moving platform from a library of motions,
+//! sensors with noise, latency, dropouts and outliers, and pad contact.
+//! Tests, examples and benches all fly it.
+//!
+//! Plant and contact are stepped at 1 ms, the lander at its control period.
+//! The pad is a square aligned with the platform's heading.
+
+mod platform;
+mod rng;
+mod sensors;
+
+pub use platform::{PlatformMotion, PlatformState, PlatformTrack, RAMP_S};
+pub use rng::Rng;
+pub use sensors::{NoiseSigma, SensorSpec};
+
+use nalgebra::{Vector2, Vector3, Vector4};
+use quad_model::{Disturbance, POS, Plant, PlantConfig, QUAT, QuadParams, Quadrotor, State, VEL, quat};
+
+use crate::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
+use sensors::Sensor;
+
+/// Wind: a steady part plus first-order Gauss-Markov gusts per axis. It
+/// acts through the plant vehicle's drag ([`QuadParams::drag_coefficient_nspm`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Wind {
+    /// Mean wind, ENU, m/s.
+    pub steady_mps: Vector3<f64>,
+    /// Gust standard deviation per axis, m/s.
+    pub gust_sigma_mps: f64,
+    /// Gust correlation time, s (a value <= 0 means no gusts).
+    pub gust_time_constant_s: f64,
+}
+
+/// One simulated flight's set-up. Plain data; [`Scenario::paper_like`]
+/// gives the paper's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// The simulated vehicle (may differ from the lander's model: drag, mass).
+    pub vehicle: QuadParams,
+    /// Vehicle start, ENU, m (at rest, level).
+    pub vehicle_start_m: Vector3<f64>,
+    /// Platform motion.
+    pub platform: PlatformMotion,
+    /// Platform start (pad surface centre), ENU, m.
+    pub platform_start_m: Vector3<f64>,
+    /// Wind.
+    pub wind: Wind,
+    /// Vehicle position sensor (m).
+    pub vehicle_position: SensorSpec,
+    /// Vehicle attitude sensor (rad).
+    pub vehicle_attitude: SensorSpec,
+    /// Platform position sensor (m).
+    pub platform_position: SensorSpec,
+    /// Height of the vehicle's centre of mass above its skids, m.
+    pub gear_height_m: f64,
+    /// Half the pad's side, m (the paper's pad: 0.25).
+    pub pad_half_size_m: f64,
+    /// Flight time limit, s.
+    pub max_time_s: f64,
+    /// Time simulated after the lander reports landed, s.
+    pub after_landed_s: f64,
+}
+
+impl Scenario {
+    /// The paper's simulation: vehicle from (2, 2, 2), platform from
+    /// (4, 6, 0.1) driving the TurtleBot-like motion at 0.26 m/s, N(0, 0.01 m^2)
+    /// on both positions, 0.01 rad on attitude, no wind, the paper's vehicle.
+    pub fn paper_like(seed: u64) -> Self {
+        Self {
+            seed,
+            vehicle: QuadParams::paper(),
+            vehicle_start_m: Vector3::new(2.0, 2.0, 2.0),
+            platform: PlatformMotion::turtle(0.26),
+            platform_start_m: Vector3::new(4.0, 6.0, 0.1),
+            wind: Wind::default(),
+            vehicle_position: SensorSpec::gaussian(0.1),
+            vehicle_attitude: SensorSpec::gaussian(0.01),
+            platform_position: SensorSpec::gaussian(0.1),
+            gear_height_m: 0.1,
+            pad_half_size_m: 0.25,
+            max_time_s: 40.0,
+            after_landed_s: 0.5,
+        }
+    }
+
+    /// The paper's set-up with another platform motion.
+    pub fn with_motion(seed: u64, platform: PlatformMotion) -> Self {
+        Self {
+            platform,
+            ..Self::paper_like(seed)
+        }
+    }
+}
+
+/// Where and how the skids met a surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Time of contact, s.
+    pub time_s: f64,
+    /// Centre of mass relative to the pad centre in the pad's frame, m.
+    pub offset_on_pad_m: Vector2<f64>,
+    /// Horizontal distance from the pad centre, m.
+    pub distance_m: f64,
+    /// Vehicle velocity relative to the platform, m/s.
+    pub relative_velocity_mps: Vector3<f64>,
+    /// Tilt of the vehicle, rad.
+    pub tilt_rad: f64,
+    /// Whether the vehicle came down on the pad (not beside it on the ground).
+    pub on_pad: bool,
+    /// Whether the motors were already off.
+    pub motors_off: bool,
+}
+
+/// One control tick of a flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogRow {
+    /// Time, s.
+    pub time_s: f64,
+    /// True vehicle state.
+    pub vehicle: State,
+    /// True platform state.
+    pub platform: PlatformState,
+    /// What the lander returned.
+    pub output: LanderOutput,
+}
+
+/// A finished flight.
+#[derive(Debug, Clone)]
+pub struct SimResult {
+    /// Every control tick.
+    pub log: Vec<LogRow>,
+    /// Phase changes `(time, new phase)`, the first at t = 0.
+    pub phases: Vec<(f64, Phase)>,
+    /// The first contact with the pad or the ground.
+    pub contact: Option<Contact>,
+    /// The phase when the flight ended.
+    pub final_phase: Phase,
+    /// The prescribed touchdown time of the descent that ended the flight, s.
+    pub prescribed_touchdown_s: Option<f64>,
+}
+
+impl SimResult {
+    /// NMPC tick times, s, of the ticks that ran the controller.
+    pub fn solve_times_s(&self) -> Vec<f64> {
+        self.log
+            .iter()
+            .filter(|r| r.output.telemetry.solver.is_some())
+            .map(|r| r.output.telemetry.solve_time_s)
+            .collect()
+    }
+
+    /// Whether the flight landed on the pad.
+    pub fn landed_on_pad(&self) -> bool {
+        self.final_phase == Phase::Landed && self.contact.is_some_and(|c| c.on_pad)
+    }
+}
+
+/// Plant and contact step, s.
+const PHYSICS_STEP_S: f64 = 1e-3;
+
+/// A lander flying a scenario.
+pub struct Simulation {
+    lander: Lander,
+    scenario: Scenario,
+    plant: Plant,
+    track: PlatformTrack,
+    rng: Rng,
+    gust: Vector3<f64>,
+    /// After contact: where on the pad (its frame) the vehicle sits.
+    riding: Option<Vector2<f64>>,
+    vehicle_position: Sensor<3>,
+    vehicle_attitude: Sensor<4>,
+    platform_position: Sensor<3>,
+}
+
+impl Simulation {
+    /// Builds the lander from `config` and the world from `scenario`.
+    pub fn new(config: LanderConfig, scenario: Scenario) -> Result<Self, LanderError> {
+        let lander = Lander::new(config)?;
+        let quad = Quadrotor::new(scenario.vehicle.clone())?;
+        let plant = Plant::new(quad, Quadrotor::hover_state(&scenario.vehicle_start_m), PlantConfig::default())?;
+        if !(scenario.max_time_s.is_finite() && scenario.max_time_s > 0.0) {
+            return Err(LanderError::InvalidConfig {
+                name: "scenario.max_time_s",
+                reason: "must be positive and finite",
+            });
+        }
+        let track = PlatformTrack::new(scenario.platform, scenario.platform_start_m, scenario.max_time_s + 1.0);
+        Ok(Self {
+            lander,
+            plant,
+            track,
+            rng: Rng::new(scenario.seed),
+            gust: Vector3::zeros(),
+            riding: None,
+            vehicle_position: Sensor::new(scenario.vehicle_position, false),
+            vehicle_attitude: Sensor::new(scenario.vehicle_attitude, true),
+            platform_position: Sensor::new(scenario.platform_position, false),
+            scenario,
+        })
+    }
+
+    /// The lander.
+    pub fn lander(&self) -> &Lander {
+        &self.lander
+    }
+
+    /// Flies until landed (plus [`Scenario::after_landed_s`]), a crash, or the time limit.
+    pub fn run(mut self) -> Result<SimResult, LanderError> {
+        let period = self.lander.config().control_period_s;
+        let steps_per_tick = (period / PHYSICS_STEP_S).round().max(1.0) as usize;
+        let h = period / steps_per_tick as f64;
+        let ticks = (self.scenario.max_time_s / period).ceil() as usize;
+        let mut log = Vec::with_capacity(ticks + 1);
+        let mut phases = Vec::new();
+        let mut contact: Option<Contact> = None;
+        let mut landed_at = None;
+        let mut prescribed = None;
+        for k in 0..=ticks {
+            let t = k as f64 * period;
+            let truth = *self.plant.state();
+            let pad = self.track.state(t);
+            self.sense(t, &truth, &pad);
+            let input = LanderInput {
+                time_s: t,
+                vehicle_position_m: self.vehicle_position.deliver(t),
+                vehicle_attitude: self.vehicle_attitude.deliver(t),
+                platform_position_m: self.platform_position.deliver(t),
+            };
+            let output = match self.lander.tick(&input) {
+                Ok(o) => o,
+                // Until the first complete set of measurements arrives (latency), hover.
+                Err(LanderError::NotInitialised) => {
+                    self.step_plant(t, h, steps_per_tick, &self.hover_thrusts(), &mut contact);
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
+            if phases.last().is_none_or(|(_, p)| *p != output.phase) {
+                phases.push((t, output.phase));
+            }
+            if output.telemetry.touchdown_time_s.is_some() {
+                prescribed = output.telemetry.touchdown_time_s;
+            }
+            log.push(LogRow {
+                time_s: t,
+                vehicle: truth,
+                platform: pad,
+                output,
+            });
+            if output.phase == Phase::Landed {
+                let since = *landed_at.get_or_insert(t);
+                if t - since >= self.scenario.after_landed_s {
+                    break;
+                }
+            }
+            if contact.is_some_and(|c| !c.on_pad) {
+                break;
+            }
+            let thrusts = if output.command.motors_off {
+                Vector4::zeros()
+            } else {
+                output.command.rotor_thrusts_n
+            };
+            self.step_plant(t, h, steps_per_tick, &thrusts, &mut contact);
+        }
+        Ok(SimResult {
+            final_phase: self.lander.phase(),
+            log,
+            phases,
+            contact,
+            prescribed_touchdown_s: prescribed,
+        })
+    }
+
+    fn hover_thrusts(&self) -> Vector4<f64> {
+        let q = self.plant.model();
+        q.allocation().thrusts(&q.hover_input())
+    }
+
+    fn sense(&mut self, t: f64, truth: &State, pad: &PlatformState) {
+        let p = truth.fixed_rows::<3>(POS).into_owned();
+        let distance = (p - pad.position_m).norm();
+        let q = truth.fixed_rows::<4>(QUAT).into_owned();
+        self.vehicle_position.sample(t, &p, distance, &mut self.rng);
+        self.vehicle_attitude.sample(t, &q, distance, &mut self.rng);
+        self.platform_position.sample(t, &pad.position_m, distance, &mut self.rng);
+    }
+
+    /// Steps the plant over one tick in physics steps, detecting contact.
+    fn step_plant(
+        &mut self,
+        t0: f64,
+        h: f64,
+        steps: usize,
+        thrusts: &Vector4<f64>,
+        contact: &mut Option<Contact>,
+    ) {
+        let w = self.scenario.wind;
+        for i in 0..steps {
+            let t = t0 + (i + 1) as f64 * h;
+            if w.gust_time_constant_s > 0.0 && w.gust_sigma_mps > 0.0 {
+                let a = h / w.gust_time_constant_s;
+                let drive = w.gust_sigma_mps * (2.0 * a).sqrt();
+                for j in 0..3 {
+                    self.gust[j] += -a * self.gust[j] + drive * self.rng.normal();
+                }
+            }
+            let pad = self.track.state(t);
+            if self.riding.is_some() {
+                self.ride(&pad);
+                continue;
+            }
+            // Infallible: finite wind, finite thrusts.
+            let _ = self.plant.set_disturbance(Disturbance {
+                force_n: Vector3::zeros(),
+                wind_mps: w.steady_mps + self.gust,
+            });
+            let _ = self.plant.step(thrusts, h);
+            if let Some(c) = self.touch(t, &pad, thrusts.iter().all(|x| *x == 0.0)) {
+                *contact = Some(c);
+                if c.on_pad {
+                    self.riding = Some(c.offset_on_pad_m);
+                    self.ride(&pad);
+                }
+                return;
+            }
+        }
+    }
+
+    /// Holds a vehicle that is down on the pad: it moves with the pad, level.
+    fn ride(&mut self, pad: &PlatformState) {
+        let Some(offset) = self.riding else { return };
+        let (sh, ch) = pad.heading_rad.sin_cos();
+        let mut s = *self.plant.state();
+        let q = s.fixed_rows::<4>(QUAT).into_owned();
+        // Yaw of body x, kept; roll and pitch settle onto the pad.
+        let fwd = quat::rotation_matrix(&q).column(0).into_owned();
+        let yaw = fwd[1].atan2(fwd[0]);
+        let world = Vector3::new(ch * offset.x - sh * offset.y, sh * offset.x + ch * offset.y, 0.0);
+        s.fixed_rows_mut::<3>(POS).copy_from(
+            &(pad.position_m + world + Vector3::new(0.0, 0.0, self.scenario.gear_height_m)),
+        );
+        s.fixed_rows_mut::<4>(QUAT).copy_from(&quat::from_euler(0.0, 0.0, yaw));
+        s.fixed_rows_mut::<3>(VEL).copy_from(&pad.velocity_mps);
+        s.fixed_rows_mut::<3>(quad_model::RATE).fill(0.0);
+        // Infallible: a finite state with a unit quaternion.
+        let _ = self.plant.set_state(s);
+    }
+
+    fn touch(&self, t: f64, pad: &PlatformState, motors_off: bool) -> Option<Contact> {
+        let s = self.plant.state();
+        let p = s.fixed_rows::<3>(POS).into_owned();
+        let skid = p[2] - self.scenario.gear_height_m;
+        let rel = p - pad.position_m;
+        let (sh, ch) = pad.heading_rad.sin_cos();
+        let offset = Vector2::new(ch * rel[0] + sh * rel[1], -sh * rel[0] + ch * rel[1]);
+        let half = self.scenario.pad_half_size_m;
+        let over_pad = offset.x.abs() <= half && offset.y.abs() <= half;
+        let hit_pad = over_pad && skid <= pad.position_m[2];
+        let hit_ground = skid <= 0.0;
+        (hit_pad || hit_ground).then(|| Contact {
+            time_s: t,
+            offset_on_pad_m: offset,
+            distance_m: offset.norm(),
+            relative_velocity_mps: s.fixed_rows::<3>(VEL) - pad.velocity_mps,
+            tilt_rad: quat::tilt(&s.fixed_rows::<4>(QUAT).into_owned()),
+            on_pad: hit_pad,
+            motors_off,
+        })
+    }
+}
