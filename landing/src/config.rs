@@ -237,7 +237,8 @@ impl Default for AbortConfig {
 }
 
 pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
-    let bad = |name: &'static str, reason: &'static str| Err(LanderError::InvalidConfig { name, reason });
+    let bad =
+        |name: &'static str, reason: &'static str| Err(LanderError::InvalidConfig { name, reason });
     let positive = |x: f64| x.is_finite() && x > 0.0;
     let nonneg = |x: f64| x.is_finite() && x >= 0.0;
     if !positive(c.control_period_s) {
@@ -252,18 +253,39 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
     let a = &c.approach;
     for (name, v) in [
         ("approach.approach_speed_mps", a.approach_speed_mps),
-        ("approach.approach_deceleration_mps2", a.approach_deceleration_mps2),
+        (
+            "approach.approach_deceleration_mps2",
+            a.approach_deceleration_mps2,
+        ),
         ("approach.capture_radius_m", a.capture_radius_m),
-        ("approach.dwell_position_tolerance_m", a.dwell_position_tolerance_m),
-        ("approach.dwell_velocity_tolerance_mps", a.dwell_velocity_tolerance_mps),
+        (
+            "approach.dwell_position_tolerance_m",
+            a.dwell_position_tolerance_m,
+        ),
+        (
+            "approach.dwell_velocity_tolerance_mps",
+            a.dwell_velocity_tolerance_mps,
+        ),
         ("descent.duration_s", c.descent.duration_s),
         ("descent.body_rate_max_radps", c.descent.body_rate_max_radps),
-        ("descent.max_endpoint_drift_m", c.descent.max_endpoint_drift_m),
-        ("touchdown.horizontal_tolerance_m", c.touchdown.horizontal_tolerance_m),
-        ("touchdown.relative_speed_tolerance_mps", c.touchdown.relative_speed_tolerance_mps),
+        (
+            "descent.max_endpoint_drift_m",
+            c.descent.max_endpoint_drift_m,
+        ),
+        (
+            "touchdown.horizontal_tolerance_m",
+            c.touchdown.horizontal_tolerance_m,
+        ),
+        (
+            "touchdown.relative_speed_tolerance_mps",
+            c.touchdown.relative_speed_tolerance_mps,
+        ),
         ("abort.platform_timeout_s", c.abort.platform_timeout_s),
         ("abort.vehicle_timeout_s", c.abort.vehicle_timeout_s),
-        ("abort.descent_tracking_error_m", c.abort.descent_tracking_error_m),
+        (
+            "abort.descent_tracking_error_m",
+            c.abort.descent_tracking_error_m,
+        ),
     ] {
         if !positive(v) {
             return bad(name, "must be positive and finite");

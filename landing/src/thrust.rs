@@ -26,7 +26,10 @@ impl ThrustMap {
     }
 
     /// Linear through a measured hover point: `hover_throttle` holds `hover_thrust_n`.
-    pub fn from_hover_throttle(hover_throttle: f64, hover_thrust_n: f64) -> Result<Self, LanderError> {
+    pub fn from_hover_throttle(
+        hover_throttle: f64,
+        hover_thrust_n: f64,
+    ) -> Result<Self, LanderError> {
         if !(hover_throttle > 0.0 && hover_throttle <= 1.0) {
             return Err(LanderError::InvalidConfig {
                 name: "hover_throttle",

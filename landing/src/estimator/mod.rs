@@ -2,8 +2,8 @@
 
 mod model;
 
-pub use model::{JointModel, PlatformPosition, VehicleAttitude, VehiclePosition};
 pub(crate) use model::unit_quaternion;
+pub use model::{JointModel, PlatformPosition, VehicleAttitude, VehiclePosition};
 
 use aukf::{
     Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
@@ -181,12 +181,18 @@ impl Estimator {
         validate(config)?;
         let x0 = first_vehicle_state(vehicle_position_m, vehicle_attitude, platform_position_m)?;
         let inner = match config.platform_model {
-            PlatformModel::ConstantVelocity => {
-                Inner::Cv(Box::new(Joint::new(quad, config, &x0, platform_position_m)?))
-            }
-            PlatformModel::ConstantAcceleration => {
-                Inner::Ca(Box::new(Joint::new(quad, config, &x0, platform_position_m)?))
-            }
+            PlatformModel::ConstantVelocity => Inner::Cv(Box::new(Joint::new(
+                quad,
+                config,
+                &x0,
+                platform_position_m,
+            )?)),
+            PlatformModel::ConstantAcceleration => Inner::Ca(Box::new(Joint::new(
+                quad,
+                config,
+                &x0,
+                platform_position_m,
+            )?)),
         };
         Ok(Self {
             inner,
@@ -219,18 +225,28 @@ impl Estimator {
     }
 
     /// Corrects with a vehicle position (ENU, m).
-    pub fn update_vehicle_position(&mut self, z: &Vector3<f64>) -> Result<UpdateReport<3>, FilterError> {
+    pub fn update_vehicle_position(
+        &mut self,
+        z: &Vector3<f64>,
+    ) -> Result<UpdateReport<3>, FilterError> {
         with_joint!(&mut self.inner, j => j.filter.update(&mut j.vehicle_position, z))
     }
 
     /// Corrects with a vehicle attitude (quaternion, normalised here).
-    pub fn update_vehicle_attitude(&mut self, z: &Vector4<f64>) -> Result<UpdateReport<3>, FilterError> {
-        let q = unit_quaternion(z).ok_or(FilterError::NonFinite("attitude (not a unit quaternion)"))?;
+    pub fn update_vehicle_attitude(
+        &mut self,
+        z: &Vector4<f64>,
+    ) -> Result<UpdateReport<3>, FilterError> {
+        let q =
+            unit_quaternion(z).ok_or(FilterError::NonFinite("attitude (not a unit quaternion)"))?;
         with_joint!(&mut self.inner, j => j.filter.update(&mut j.attitude, &q))
     }
 
     /// Corrects with a platform position (ENU, m).
-    pub fn update_platform_position(&mut self, z: &Vector3<f64>) -> Result<UpdateReport<3>, FilterError> {
+    pub fn update_platform_position(
+        &mut self,
+        z: &Vector3<f64>,
+    ) -> Result<UpdateReport<3>, FilterError> {
         with_joint!(&mut self.inner, j => j.filter.update(&mut j.platform_position, z))
     }
 
@@ -305,7 +321,9 @@ where
             add_kinematic_noise(&mut q, &[base_pos, base_rate], sigma, dt);
         }
         // Platform: the same on its chain p <- v (<- a).
-        let chain: Vec<usize> = (0..platform_blocks).map(|b| PLATFORM_TANGENT + 3 * b).collect();
+        let chain: Vec<usize> = (0..platform_blocks)
+            .map(|b| PLATFORM_TANGENT + 3 * b)
+            .collect();
         add_kinematic_noise(&mut q, &chain, c.platform_manoeuvre_sigma, dt);
         // A floor keeps Q definite where the kinematic form is rank-deficient.
         for i in 0..D {
@@ -339,7 +357,8 @@ where
     ) -> (nalgebra::SVector<f64, X>, SMatrix<f64, D, D>) {
         let mut x0 = nalgebra::SVector::<f64, X>::zeros();
         x0.fixed_rows_mut::<13>(0).copy_from(vehicle0);
-        x0.fixed_rows_mut::<3>(PLATFORM).copy_from(platform_position_m);
+        x0.fixed_rows_mut::<3>(PLATFORM)
+            .copy_from(platform_position_m);
         let sigmas = [
             c.vehicle_position_sigma_m,
             c.vehicle_attitude_sigma_rad,
@@ -373,7 +392,12 @@ where
 /// Adds Bar-Shalom's piecewise-constant white noise of the highest
 /// derivative in a kinematic chain of 3-blocks starting at `chain[k]`
 /// (derivative order k): `Q_ij = sigma^2 g_i g_j` with `g_i = dt^(n-i) / (n-i)!`.
-fn add_kinematic_noise<const D: usize>(q: &mut SMatrix<f64, D, D>, chain: &[usize], sigma: f64, dt: f64) {
+fn add_kinematic_noise<const D: usize>(
+    q: &mut SMatrix<f64, D, D>,
+    chain: &[usize],
+    sigma: f64,
+    dt: f64,
+) {
     let n = chain.len() - 1;
     let g = |i: usize| {
         let order = (n - i) as i32;
@@ -395,8 +419,9 @@ fn first_vehicle_state(
     attitude: &Vector4<f64>,
     platform_position_m: &Vector3<f64>,
 ) -> Result<State, FilterError> {
-    let q = unit_quaternion(attitude)
-        .ok_or(FilterError::NonFinite("initial attitude (not a unit quaternion)"))?;
+    let q = unit_quaternion(attitude).ok_or(FilterError::NonFinite(
+        "initial attitude (not a unit quaternion)",
+    ))?;
     if !(position_m.iter().chain(platform_position_m.iter())).all(|v| v.is_finite()) {
         return Err(FilterError::NonFinite("initial position"));
     }

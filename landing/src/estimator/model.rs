@@ -52,7 +52,12 @@ pub(crate) fn platform_step(
     (p + v * dt_s + a * (0.5 * dt_s * dt_s), v + a * dt_s, a)
 }
 
-fn propagate<const X: usize>(quad: &Quadrotor, x: &SVector<f64, X>, u: &Input, dt: f64) -> SVector<f64, X> {
+fn propagate<const X: usize>(
+    quad: &Quadrotor,
+    x: &SVector<f64, X>,
+    u: &Input,
+    dt: f64,
+) -> SVector<f64, X> {
     let mut y = *x;
     // A step that cannot be taken (non-finite data) propagates NaN, which
     // the filter reports as divergence and refuses.
@@ -69,7 +74,10 @@ fn propagate<const X: usize>(quad: &Quadrotor, x: &SVector<f64, X>, u: &Input, d
     y
 }
 
-fn boxplus<const X: usize, const D: usize>(x: &SVector<f64, X>, dx: &SVector<f64, D>) -> SVector<f64, X> {
+fn boxplus<const X: usize, const D: usize>(
+    x: &SVector<f64, X>,
+    dx: &SVector<f64, D>,
+) -> SVector<f64, X> {
     let mut y = *x;
     let dv: Tangent = dx.fixed_rows::<12>(0).into_owned();
     y.fixed_rows_mut::<13>(0)
@@ -80,7 +88,10 @@ fn boxplus<const X: usize, const D: usize>(x: &SVector<f64, X>, dx: &SVector<f64
     y
 }
 
-fn boxminus<const X: usize, const D: usize>(a: &SVector<f64, X>, b: &SVector<f64, X>) -> SVector<f64, D> {
+fn boxminus<const X: usize, const D: usize>(
+    a: &SVector<f64, X>,
+    b: &SVector<f64, X>,
+) -> SVector<f64, D> {
     let mut d = SVector::<f64, D>::zeros();
     d.fixed_rows_mut::<12>(0)
         .copy_from(&quad_model::boxminus(&vehicle(a), &vehicle(b)));

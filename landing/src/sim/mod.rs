@@ -15,7 +15,9 @@ pub use rng::Rng;
 pub use sensors::{NoiseSigma, SensorSpec};
 
 use nalgebra::{Vector2, Vector3, Vector4};
-use quad_model::{Disturbance, POS, Plant, PlantConfig, QUAT, QuadParams, Quadrotor, State, VEL, quat};
+use quad_model::{
+    Disturbance, POS, Plant, PlantConfig, QUAT, QuadParams, Quadrotor, State, VEL, quat,
+};
 
 use crate::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
 use sensors::Sensor;
@@ -181,14 +183,22 @@ impl Simulation {
     pub fn new(config: LanderConfig, scenario: Scenario) -> Result<Self, LanderError> {
         let lander = Lander::new(config)?;
         let quad = Quadrotor::new(scenario.vehicle.clone())?;
-        let plant = Plant::new(quad, Quadrotor::hover_state(&scenario.vehicle_start_m), PlantConfig::default())?;
+        let plant = Plant::new(
+            quad,
+            Quadrotor::hover_state(&scenario.vehicle_start_m),
+            PlantConfig::default(),
+        )?;
         if !(scenario.max_time_s.is_finite() && scenario.max_time_s > 0.0) {
             return Err(LanderError::InvalidConfig {
                 name: "scenario.max_time_s",
                 reason: "must be positive and finite",
             });
         }
-        let track = PlatformTrack::new(scenario.platform, scenario.platform_start_m, scenario.max_time_s + 1.0);
+        let track = PlatformTrack::new(
+            scenario.platform,
+            scenario.platform_start_m,
+            scenario.max_time_s + 1.0,
+        );
         Ok(Self {
             lander,
             plant,
@@ -287,7 +297,8 @@ impl Simulation {
         let q = truth.fixed_rows::<4>(QUAT).into_owned();
         self.vehicle_position.sample(t, &p, distance, &mut self.rng);
         self.vehicle_attitude.sample(t, &q, distance, &mut self.rng);
-        self.platform_position.sample(t, &pad.position_m, distance, &mut self.rng);
+        self.platform_position
+            .sample(t, &pad.position_m, distance, &mut self.rng);
     }
 
     /// Steps the plant over one tick in physics steps, detecting contact.
@@ -340,11 +351,16 @@ impl Simulation {
         // Yaw of body x, kept; roll and pitch settle onto the pad.
         let fwd = quat::rotation_matrix(&q).column(0).into_owned();
         let yaw = fwd[1].atan2(fwd[0]);
-        let world = Vector3::new(ch * offset.x - sh * offset.y, sh * offset.x + ch * offset.y, 0.0);
+        let world = Vector3::new(
+            ch * offset.x - sh * offset.y,
+            sh * offset.x + ch * offset.y,
+            0.0,
+        );
         s.fixed_rows_mut::<3>(POS).copy_from(
             &(pad.position_m + world + Vector3::new(0.0, 0.0, self.scenario.gear_height_m)),
         );
-        s.fixed_rows_mut::<4>(QUAT).copy_from(&quat::from_euler(0.0, 0.0, yaw));
+        s.fixed_rows_mut::<4>(QUAT)
+            .copy_from(&quat::from_euler(0.0, 0.0, yaw));
         s.fixed_rows_mut::<3>(VEL).copy_from(&pad.velocity_mps);
         s.fixed_rows_mut::<3>(quad_model::RATE).fill(0.0);
         // Infallible: a finite state with a unit quaternion.

@@ -88,7 +88,9 @@ impl PlatformMotion {
         // Arc length s(t), speed and its rate along the path, through the ramp.
         let along = |cruise: f64| ramp_arc(cruise, t);
         let (offset, vel, acc, heading) = match *self {
-            PlatformMotion::Stationary => (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), 0.0),
+            PlatformMotion::Stationary => {
+                (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), 0.0)
+            }
             PlatformMotion::Line {
                 speed_mps,
                 heading_rad,
@@ -108,7 +110,12 @@ impl PlatformMotion {
                 let offset = Vector3::new(radius_m * sn, radius_m * (1.0 - cs), 0.0);
                 let tangent = Vector3::new(cs, sn, 0.0);
                 let normal = Vector3::new(-sn, cs, 0.0);
-                (offset, tangent * v, tangent * a + normal * (v * v / radius_m), th)
+                (
+                    offset,
+                    tangent * v,
+                    tangent * a + normal * (v * v / radius_m),
+                    th,
+                )
             }
             PlatformMotion::FigureEight { size_m, period_s } => {
                 // Phase through the ramp: w * (arc of a unit-speed ramp).
@@ -157,11 +164,17 @@ impl PlatformTrack {
             let mut p = start_m;
             knots_m.push(p);
             for k in 1..n {
-                p = motion.state_from(p, (k - 1) as f64 * PANEL_S, k as f64 * PANEL_S).position_m;
+                p = motion
+                    .state_from(p, (k - 1) as f64 * PANEL_S, k as f64 * PANEL_S)
+                    .position_m;
                 knots_m.push(p);
             }
         }
-        Self { motion, start_m, knots_m }
+        Self {
+            motion,
+            start_m,
+            knots_m,
+        }
     }
 
     /// The motion.
@@ -296,18 +309,39 @@ mod tests {
     fn derivatives_are_consistent() {
         let start = Vector3::new(4.0, 6.0, 0.1);
         for motion in [
-            PlatformMotion::Line { speed_mps: 1.5, heading_rad: 0.3 },
-            PlatformMotion::Circle { radius_m: 2.0, speed_mps: 1.0 },
-            PlatformMotion::FigureEight { size_m: 4.0, period_s: 20.0 },
+            PlatformMotion::Line {
+                speed_mps: 1.5,
+                heading_rad: 0.3,
+            },
+            PlatformMotion::Circle {
+                radius_m: 2.0,
+                speed_mps: 1.0,
+            },
+            PlatformMotion::FigureEight {
+                size_m: 4.0,
+                period_s: 20.0,
+            },
             PlatformMotion::turtle(0.26),
         ] {
             for t in [0.7, 1.9, 3.3, 4.1, 7.7, 12.2] {
                 let h = 1e-4;
-                let (a, b, c) = (motion.state(&start, t - h), motion.state(&start, t), motion.state(&start, t + h));
+                let (a, b, c) = (
+                    motion.state(&start, t - h),
+                    motion.state(&start, t),
+                    motion.state(&start, t + h),
+                );
                 let v_fd = (c.position_m - a.position_m) / (2.0 * h);
                 let a_fd = (c.velocity_mps - a.velocity_mps) / (2.0 * h);
-                assert!((v_fd - b.velocity_mps).norm() < 1e-6, "{} v at {t}", motion.name());
-                assert!((a_fd - b.acceleration_mps2).norm() < 1e-5, "{} a at {t}", motion.name());
+                assert!(
+                    (v_fd - b.velocity_mps).norm() < 1e-6,
+                    "{} v at {t}",
+                    motion.name()
+                );
+                assert!(
+                    (a_fd - b.acceleration_mps2).norm() < 1e-5,
+                    "{} a at {t}",
+                    motion.name()
+                );
                 // The tabulated track agrees with direct evaluation.
                 let track = PlatformTrack::new(motion, start, 10.0);
                 assert!((track.state(t).position_m - b.position_m).norm() < 1e-9);

@@ -40,7 +40,11 @@ impl NoiseSigma {
     pub fn at(&self, t_s: f64, distance_m: f64) -> f64 {
         match *self {
             NoiseSigma::Constant(s) => s,
-            NoiseSigma::Step { before, at_s, after } => {
+            NoiseSigma::Step {
+                before,
+                at_s,
+                after,
+            } => {
                 if t_s < at_s {
                     before
                 } else {
@@ -114,7 +118,13 @@ impl<const N: usize> Sensor<N> {
     }
 
     /// Samples `truth` if a sample is due at `t_s`, with noise from `rng`.
-    pub(crate) fn sample(&mut self, t_s: f64, truth: &SVector<f64, N>, distance_m: f64, rng: &mut Rng) {
+    pub(crate) fn sample(
+        &mut self,
+        t_s: f64,
+        truth: &SVector<f64, N>,
+        distance_m: f64,
+        rng: &mut Rng,
+    ) {
         // Half a microsecond of slack: sample clocks and tick clocks are both
         // sums of floats.
         if t_s + 5e-7 < self.next_sample_s {

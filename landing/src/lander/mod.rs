@@ -1,0 +1,342 @@
+//! The per-tick landing state machine.
+
+mod control;
+mod phases;
+
+use mjt::{FixedTimePlanner, PlannerConfig, VehicleLimits};
+use nalgebra::{Vector3, Vector4};
+use nmpc::Nmpc;
+use quad_model::{Input, POS, Quadrotor, State, VEL};
+
+use crate::config::validate;
+use crate::io::{AbortReason, LanderInput, LanderOutput, Phase, Telemetry};
+use crate::{
+    Estimator, LanderConfig, LanderError, PlatformEstimate, QuadNmpcModel, paper_nmpc_config,
+};
+
+/// The NMPC on the quadrotor, as the lander runs it.
+type Controller = Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>;
+
+/// The dynamic-landing algorithm: joint estimation, phase logic, fixed-time
+/// descent planning and NMPC, called once per tick.
+///
+/// [`Lander::new`] validates the configuration and allocates every buffer;
+/// [`Lander::tick`] allocates nothing.
+pub struct Lander {
+    config: LanderConfig,
+    quad: Quadrotor,
+    estimator: Estimator,
+    nmpc: Controller,
+    planner: FixedTimePlanner,
+    limits: VehicleLimits,
+    hover: Input,
+    ref_states: Vec<State>,
+    ref_inputs: Vec<Input>,
+    prediction: Vec<PlatformEstimate>,
+    state: MachineState,
+}
+
+/// Everything that changes from tick to tick besides the buffers.
+#[derive(Debug, Clone, Copy)]
+struct MachineState {
+    phase: Phase,
+    initialised: bool,
+    last_time_s: f64,
+    applied: Input,
+    vehicle_seen_s: f64,
+    platform_seen_s: f64,
+    dwell_since_s: Option<f64>,
+    touchdown_time_s: Option<f64>,
+    /// The platform estimate the current descent plan was made with, and when.
+    descent_platform: (PlatformEstimate, f64),
+    touched_down_s: f64,
+    hold_position_m: Vector3<f64>,
+    go_arounds: u32,
+    last_abort: Option<AbortReason>,
+    nmpc_failures: u32,
+    estimator_faults: u32,
+}
+
+impl std::fmt::Debug for Lander {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Lander")
+            .field("phase", &self.state.phase)
+            .field("estimator", &self.estimator)
+            .finish()
+    }
+}
+
+impl Lander {
+    /// Validates `config` and builds estimator, planner and controller.
+    pub fn new(config: LanderConfig) -> Result<Self, LanderError> {
+        validate(&config)?;
+        config.thrust_map.validate()?;
+        let quad = Quadrotor::new(config.vehicle.clone())?;
+        let hover = quad.hover_input();
+        let level = Quadrotor::hover_state(&Vector3::zeros());
+        // The filter is built now and re-initialised from the first
+        // measurements, so that the first tick allocates nothing either.
+        let estimator = Estimator::new(
+            &quad,
+            &config.estimator,
+            &Vector3::zeros(),
+            &Vector4::new(1.0, 0.0, 0.0, 0.0),
+            &Vector3::zeros(),
+        )?;
+        let mut nmpc_config = paper_nmpc_config(&quad, config.horizon, config.condensing);
+        nmpc_config.backend = config.backend;
+        nmpc_config.state_weight = config.state_weight;
+        nmpc_config.terminal_weight = config.terminal_weight;
+        nmpc_config.input_weight = config.input_weight;
+        nmpc_config.solver.time_limit_s = config.solver_time_limit_s;
+        let nmpc = Nmpc::new(
+            QuadNmpcModel {
+                quad: quad.clone(),
+                dt_s: config.control_period_s,
+            },
+            nmpc_config,
+            level,
+            hover,
+        )?;
+        let planner = FixedTimePlanner::new(
+            PlannerConfig {
+                touchdown_offset_m: Vector3::new(0.0, 0.0, config.descent.gear_height_m),
+                freeze_time_s: config.descent.freeze_time_s,
+                match_acceleration: true,
+            },
+            0.0,
+        )
+        .map_err(|_| LanderError::InvalidConfig {
+            name: "descent",
+            reason: "the planner refused the gear height or freeze time",
+        })?;
+        let limits = descent_limits(&quad, &config);
+        limits.validate().map_err(|_| LanderError::InvalidConfig {
+            name: "descent",
+            reason: "the descent's vehicle limits leave nothing feasible",
+        })?;
+        let n = config.horizon;
+        Ok(Self {
+            quad,
+            estimator,
+            nmpc,
+            planner,
+            limits,
+            hover,
+            ref_states: vec![level; n + 1],
+            ref_inputs: vec![hover; n],
+            prediction: vec![PlatformEstimate::default(); n + 1],
+            state: MachineState {
+                phase: Phase::Approach,
+                initialised: false,
+                last_time_s: f64::NEG_INFINITY,
+                applied: hover,
+                vehicle_seen_s: 0.0,
+                platform_seen_s: 0.0,
+                dwell_since_s: None,
+                touchdown_time_s: None,
+                descent_platform: (PlatformEstimate::default(), 0.0),
+                touched_down_s: 0.0,
+                hold_position_m: Vector3::zeros(),
+                go_arounds: 0,
+                last_abort: None,
+                nmpc_failures: 0,
+                estimator_faults: 0,
+            },
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &LanderConfig {
+        &self.config
+    }
+
+    /// The phase.
+    pub fn phase(&self) -> Phase {
+        self.state.phase
+    }
+
+    /// The estimator (vehicle and platform estimates, noise estimates).
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
+    }
+
+    /// The platform's predicted states over the horizon of the last tick
+    /// (`N + 1`, one per controller period from the tick's time).
+    pub fn platform_prediction(&self) -> &[PlatformEstimate] {
+        &self.prediction
+    }
+
+    /// The NMPC's state references of the last tick (`N + 1`).
+    pub fn reference_states(&self) -> &[State] {
+        &self.ref_states
+    }
+
+    /// The NMPC's predicted states along its plan (`N + 1`).
+    pub fn predicted_states(&self) -> &[State] {
+        self.nmpc.predicted_states()
+    }
+
+    /// The current descent plan, if descending.
+    pub fn plan(&self) -> Option<&mjt::Plan> {
+        match self.state.phase {
+            Phase::Descend | Phase::Touchdown | Phase::Landed => self.planner.plan(),
+            _ => None,
+        }
+    }
+
+    /// One control tick. Bad input is an error and changes nothing.
+    pub fn tick(&mut self, input: &LanderInput) -> Result<LanderOutput, LanderError> {
+        let now = input.time_s;
+        if !(now.is_finite() && now > self.state.last_time_s) {
+            return Err(LanderError::TimeNotIncreasing {
+                now_s: now,
+                previous_s: self.state.last_time_s,
+            });
+        }
+        check(input)?;
+        let mut rejected = [false; 3];
+        if self.state.initialised {
+            let dt = now - self.state.last_time_s;
+            if self.estimator.predict(&self.state.applied, dt).is_err() {
+                self.state.estimator_faults += 1;
+            }
+        } else {
+            let (Some(p), Some(q), Some(pp)) = (
+                input.vehicle_position_m,
+                input.vehicle_attitude,
+                input.platform_position_m,
+            ) else {
+                return Err(LanderError::NotInitialised);
+            };
+            self.estimator.reinitialise(&p, &q, &pp)?;
+            self.state.initialised = true;
+            self.state.hold_position_m = p;
+        }
+        self.state.last_time_s = now;
+        self.measure(input, &mut rejected);
+        self.predict_platform();
+        self.advance_phase(now);
+        let (command, solver, qp_iterations, solve_time_s) = self.control();
+        // Once down, the pad carries the weight: predict as if hovering.
+        self.state.applied = if command.motors_off {
+            self.hover
+        } else {
+            Input::new(
+                command.thrust_n,
+                command.torque_nm[0],
+                command.torque_nm[1],
+                command.torque_nm[2],
+            )
+        };
+        let s = &self.state;
+        Ok(LanderOutput {
+            command,
+            phase: s.phase,
+            telemetry: Telemetry {
+                vehicle: self.estimator.vehicle(),
+                platform: self.estimator.platform(),
+                platform_sigma: self.estimator.platform_sigma(),
+                noise: self.estimator.noise(),
+                reference_position_m: self.ref_states[0].fixed_rows::<3>(POS).into_owned(),
+                reference_velocity_mps: self.ref_states[0].fixed_rows::<3>(VEL).into_owned(),
+                solver,
+                qp_iterations,
+                solve_time_s,
+                touchdown_time_s: s.touchdown_time_s,
+                go_arounds: s.go_arounds,
+                last_abort: s.last_abort,
+                rejected,
+                estimator_faults: s.estimator_faults,
+            },
+        })
+    }
+
+    fn measure(&mut self, input: &LanderInput, rejected: &mut [bool; 3]) {
+        let now = input.time_s;
+        let e = &mut self.estimator;
+        let results = [
+            input
+                .vehicle_position_m
+                .map(|z| e.update_vehicle_position(&z)),
+            input
+                .vehicle_attitude
+                .map(|z| e.update_vehicle_attitude(&z)),
+            input
+                .platform_position_m
+                .map(|z| e.update_platform_position(&z)),
+        ];
+        for (slot, r) in results.into_iter().enumerate() {
+            match r {
+                Some(Ok(report)) => rejected[slot] = report.rejected,
+                Some(Err(_)) => self.state.estimator_faults += 1,
+                None => {}
+            }
+        }
+        if input.vehicle_position_m.is_some() {
+            self.state.vehicle_seen_s = now;
+        }
+        if input.platform_position_m.is_some() {
+            self.state.platform_seen_s = now;
+        }
+    }
+
+    fn predict_platform(&mut self) {
+        let pl = self.estimator.platform();
+        let dt = self.config.control_period_s;
+        for (k, slot) in self.prediction.iter_mut().enumerate() {
+            *slot = pl.predict(k as f64 * dt);
+        }
+    }
+
+    /// The tracking point above the platform, `k` stages ahead.
+    fn tracking_point(&self, k: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let p = &self.prediction[k];
+        (
+            p.position_m + Vector3::new(0.0, 0.0, self.config.approach.tracking_height_m),
+            p.velocity_mps,
+        )
+    }
+}
+
+/// What the descent may ask of the vehicle.
+fn descent_limits(quad: &Quadrotor, config: &LanderConfig) -> VehicleLimits {
+    let (f_lo, f_hi) = quad.allocation().collective_thrust_range_n();
+    let margin = config.descent.thrust_margin;
+    let mid = 0.5 * (f_lo + f_hi);
+    let p = quad.params();
+    VehicleLimits {
+        mass_kg: p.mass_kg,
+        gravity_mps2: p.gravity_mps2,
+        thrust_min_n: mid - margin * (mid - f_lo),
+        thrust_max_n: mid + margin * (f_hi - mid),
+        tilt_max_rad: config.descent.tilt_max_rad,
+        body_rate_max_radps: config.descent.body_rate_max_radps,
+        torque_max_nm: Vector3::from_fn(|j, _| quad.allocation().torque_authority_nm(mid, j)),
+        torque_model: None,
+    }
+}
+
+fn check(input: &LanderInput) -> Result<(), LanderError> {
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    if input
+        .vehicle_position_m
+        .is_some_and(|z| !finite(z.as_slice()))
+    {
+        return Err(LanderError::BadMeasurement("vehicle position"));
+    }
+    if input
+        .vehicle_attitude
+        .is_some_and(|q| crate::estimator::unit_quaternion(&q).is_none())
+    {
+        return Err(LanderError::BadMeasurement("vehicle attitude"));
+    }
+    if input
+        .platform_position_m
+        .is_some_and(|z| !finite(z.as_slice()))
+    {
+        return Err(LanderError::BadMeasurement("platform position"));
+    }
+    Ok(())
+}

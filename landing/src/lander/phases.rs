@@ -1,0 +1,234 @@
+//! Phase logic: when to change phase, and the descent's planning.
+
+use mjt::BoundaryState;
+use nalgebra::Vector3;
+use quad_model::{POS, QUAT, State, VEL, quat};
+
+use super::Lander;
+use crate::io::{AbortReason, Phase};
+
+impl Lander {
+    pub(super) fn advance_phase(&mut self, now: f64) {
+        let x = self.estimator.vehicle();
+        let p = x.fixed_rows::<3>(POS).into_owned();
+        let v = x.fixed_rows::<3>(VEL).into_owned();
+        let ab = self.config.abort;
+        let platform_lost = now - self.state.platform_seen_s > ab.platform_timeout_s;
+        let vehicle_lost = now - self.state.vehicle_seen_s > ab.vehicle_timeout_s;
+        let (target, target_v) = self.tracking_point(0);
+        let to_target = (target - p).norm();
+        let a = self.config.approach;
+        match self.state.phase {
+            Phase::Approach | Phase::Track | Phase::GoAround => {
+                if platform_lost || vehicle_lost {
+                    let reason = if vehicle_lost {
+                        AbortReason::VehicleLost
+                    } else {
+                        AbortReason::PlatformLost
+                    };
+                    self.hold(p, reason);
+                } else if self.state.phase != Phase::Track {
+                    if to_target < a.capture_radius_m {
+                        self.enter(Phase::Track);
+                    }
+                } else if to_target > 2.0 * a.capture_radius_m {
+                    // Lost the platform's pace: close in again.
+                    self.enter(Phase::Approach);
+                } else if to_target < a.dwell_position_tolerance_m
+                    && (v - target_v).norm() < a.dwell_velocity_tolerance_mps
+                {
+                    let since = *self.state.dwell_since_s.get_or_insert(now);
+                    if now - since >= a.dwell_s {
+                        self.try_descend(now, &x);
+                    }
+                } else {
+                    self.state.dwell_since_s = None;
+                }
+            }
+            Phase::Descend => self.descend(now, &x, platform_lost, vehicle_lost),
+            Phase::Touchdown => {
+                if now - self.state.touched_down_s >= self.config.touchdown.settle_s {
+                    self.state.phase = Phase::Landed;
+                }
+            }
+            Phase::Landed => {}
+            Phase::Hold => {
+                let used_up = self.state.last_abort == Some(AbortReason::TooManyGoArounds);
+                if !used_up && !platform_lost && !vehicle_lost {
+                    self.enter(Phase::Approach);
+                }
+            }
+        }
+    }
+
+    fn enter(&mut self, phase: Phase) {
+        self.state.phase = phase;
+        self.state.dwell_since_s = None;
+    }
+
+    fn hold(&mut self, at: Vector3<f64>, reason: AbortReason) {
+        self.state.hold_position_m = at;
+        self.state.last_abort = Some(reason);
+        self.state.touchdown_time_s = None;
+        self.enter(Phase::Hold);
+    }
+
+    /// Abandons the descent: go around, or hold when go-arounds are used up.
+    fn abort(&mut self, reason: AbortReason, at: Vector3<f64>) {
+        self.state.touchdown_time_s = None;
+        self.state.go_arounds += 1;
+        if self.state.go_arounds > self.config.abort.max_go_arounds {
+            self.hold(at, AbortReason::TooManyGoArounds);
+        } else {
+            self.state.last_abort = Some(reason);
+            self.enter(Phase::GoAround);
+        }
+    }
+
+    /// Where the descent must end: the platform at `t_s`, sinking; past
+    /// the prescribed touchdown time the reference keeps sinking into the
+    /// pad until contact is detected.
+    pub(super) fn touchdown_target(&self, now: f64) -> impl Fn(f64) -> BoundaryState + use<> {
+        let pl = self.estimator.platform();
+        let sink = self.config.descent.sink_rate_mps;
+        let t_f = self.state.touchdown_time_s.unwrap_or(f64::INFINITY);
+        move |t_s: f64| {
+            let s = pl.predict(t_s - now);
+            let late = (t_s - t_f).max(0.0);
+            BoundaryState {
+                position_m: s.position_m - Vector3::new(0.0, 0.0, sink * late),
+                velocity_mps: s.velocity_mps - Vector3::new(0.0, 0.0, sink),
+                acceleration_mps2: s.acceleration_mps2,
+            }
+        }
+    }
+
+    fn deck(&self) -> Option<mjt::DeckProfile> {
+        let pl = self.estimator.platform();
+        mjt::DeckProfile::new(
+            pl.position_m[2],
+            pl.velocity_mps[2],
+            pl.acceleration_mps2[2],
+            0.0,
+            self.config.descent.gear_height_m,
+        )
+        .ok()
+    }
+
+    fn try_descend(&mut self, now: f64, x: &State) {
+        let t_f = now + self.config.descent.duration_s;
+        if self.planner.reset(t_f).is_err() {
+            return;
+        }
+        let start = BoundaryState::new(
+            x.fixed_rows::<3>(POS).into_owned(),
+            x.fixed_rows::<3>(VEL).into_owned(),
+        );
+        let target = self.touchdown_target(now);
+        let deck = self.deck();
+        let limits = self.limits;
+        let feasible = self
+            .planner
+            .replan_if(now, &start, &target, |traj| {
+                mjt::check(traj, &limits, deck.as_ref()).is_ok_and(|f| f.verdict.is_feasible())
+            })
+            .is_ok_and(|(_, fresh)| fresh);
+        if feasible {
+            self.state.descent_platform = (self.estimator.platform(), now);
+            self.state.touchdown_time_s = Some(t_f);
+            self.state.nmpc_failures = 0;
+            self.enter(Phase::Descend);
+        } else {
+            // Keep tracking; the dwell clock restarts.
+            self.state.dwell_since_s = None;
+        }
+    }
+
+    fn descend(&mut self, now: f64, x: &State, platform_lost: bool, vehicle_lost: bool) {
+        let p = x.fixed_rows::<3>(POS).into_owned();
+        let v = x.fixed_rows::<3>(VEL).into_owned();
+        let ab = self.config.abort;
+        let tilt = quat::tilt(&x.fixed_rows::<4>(QUAT).into_owned());
+        let t_f = self.state.touchdown_time_s.unwrap_or(now);
+        let reason = if platform_lost {
+            Some(AbortReason::PlatformLost)
+        } else if vehicle_lost {
+            Some(AbortReason::VehicleLost)
+        } else if tilt > ab.tilt_max_rad {
+            Some(AbortReason::Tilt)
+        } else if self.state.nmpc_failures >= ab.max_nmpc_failures {
+            Some(AbortReason::ControllerFailures)
+        } else {
+            None
+        };
+        if let Some(r) = reason {
+            return self.abort(r, p);
+        }
+        // Replan from where the previous plan puts the vehicle now relative
+        // to the platform, carried over to the newest platform estimate, to
+        // where the platform will be at the fixed touchdown time. The
+        // platform's prediction is a polynomial of degree <= 2, which adds no
+        // jerk: the relative part of the plan is unchanged (the tail of a
+        // minimum-jerk solution is the minimum-jerk solution from its own
+        // state), so a change of estimate moves the whole descent with the
+        // platform instead of bending its last instants.
+        let Some(previous) = self.planner.plan().copied() else {
+            return self.abort(AbortReason::InfeasibleDescent, p);
+        };
+        let here = previous.trajectory.sample(now - previous.start_time_s);
+        let (then, then_s) = self.state.descent_platform;
+        let old = then.predict(now - then_s);
+        let new = self.estimator.platform();
+        let start = BoundaryState {
+            position_m: here.position_m - old.position_m + new.position_m,
+            velocity_mps: here.velocity_mps - old.velocity_mps + new.velocity_mps,
+            acceleration_mps2: here.acceleration_mps2 - old.acceleration_mps2
+                + new.acceleration_mps2,
+        };
+        if (p - start.position_m).norm() > ab.descent_tracking_error_m {
+            return self.abort(AbortReason::TrackingError, p);
+        }
+        let target = self.touchdown_target(now);
+        let deck = self.deck();
+        let limits = self.limits;
+        // A replan that fails the check is not taken: the last feasible plan
+        // is held, and the descent is abandoned only once that plan no longer
+        // ends where the platform is predicted to be.
+        let held = self.planner.replan_if(now, &start, &target, |traj| {
+            mjt::check(traj, &limits, deck.as_ref()).is_ok_and(|f| f.verdict.is_feasible())
+        });
+        let drift = match held {
+            Ok((plan, fresh)) => {
+                if fresh {
+                    self.state.descent_platform = (new, now);
+                }
+                let end = plan
+                    .trajectory
+                    .sample(plan.trajectory.duration_s())
+                    .position_m;
+                let want = target(t_f).position_m
+                    + Vector3::new(0.0, 0.0, self.config.descent.gear_height_m);
+                (end - want).norm()
+            }
+            Err(_) => f64::INFINITY,
+        };
+        if drift > self.config.descent.max_endpoint_drift_m {
+            return self.abort(AbortReason::InfeasibleDescent, p);
+        }
+        let pl = self.estimator.platform();
+        let td = self.config.touchdown;
+        let rel = p - pl.position_m;
+        let clearance = rel[2] - self.config.descent.gear_height_m;
+        let horizontal = rel.xy().norm();
+        let rel_speed = (v - pl.velocity_mps).norm();
+        if clearance <= td.clearance_m
+            && horizontal <= td.horizontal_tolerance_m
+            && rel_speed <= td.relative_speed_tolerance_mps
+        {
+            self.state.touched_down_s = now;
+            self.enter(Phase::Touchdown);
+        } else if now > t_f + ab.touchdown_grace_s {
+            self.abort(AbortReason::MissedTouchdown, p);
+        }
+    }
+}
