@@ -1,59 +1,19 @@
 //! `aukf/*`: one predict + update of the paper's joint vehicle-platform
-//! filter: 19 stored states (vehicle 13 with a quaternion, platform position
-//! and velocity 6), an 18-dimensional tangent (37 sigma points), and a
-//! 9-dimensional measurement residual (vehicle position, attitude as a
-//! quaternion with a 3-dimensional residual, platform position).
+//! filter (`landing::JointModel`): 19 stored states (vehicle 13 with a
+//! quaternion, platform position and velocity 6), an 18-dimensional tangent
+//! (37 sigma points), and one 9-dimensional measurement residual (vehicle
+//! position, attitude as a quaternion with a 3-dimensional residual,
+//! platform position) -- the paper's single stacked update.
 
 use std::hint::black_box;
 
-use aukf::{
-    Adaptation, Filter, FilterConfig, Gate, MeasurementModel, Method, ProcessModel, Sensor,
-    SigmaParams,
-};
+use aukf::{Adaptation, Filter, FilterConfig, Gate, MeasurementModel, Method, Sensor, SigmaParams};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
-use quad_model::{Input, QuadParams, Quadrotor, State, Tangent, quat};
+use landing::JointModel;
+use quad_model::{QuadParams, Quadrotor, quat};
 
 type Joint = SVector<f64, 19>;
-
-struct JointModel(Quadrotor);
-
-fn vehicle(x: &Joint) -> State {
-    x.fixed_rows::<13>(0).into_owned()
-}
-
-impl ProcessModel<19, 18, 4> for JointModel {
-    fn propagate(&self, x: &Joint, u: &Input, dt: f64) -> Joint {
-        let mut y = *x;
-        // A step that fails (non-finite) propagates NaN, which the filter reports.
-        let v = self
-            .0
-            .step(&vehicle(x), u, dt)
-            .unwrap_or(State::repeat(f64::NAN));
-        y.fixed_rows_mut::<13>(0).copy_from(&v);
-        for i in 0..3 {
-            y[13 + i] += dt * x[16 + i];
-        }
-        y
-    }
-    fn boxplus(&self, x: &Joint, dx: &SVector<f64, 18>) -> Joint {
-        let mut y = *x;
-        let dv: Tangent = dx.fixed_rows::<12>(0).into_owned();
-        y.fixed_rows_mut::<13>(0)
-            .copy_from(&quad_model::boxplus(&vehicle(x), &dv));
-        y.fixed_rows_mut::<6>(13)
-            .copy_from(&(x.fixed_rows::<6>(13) + dx.fixed_rows::<6>(12)));
-        y
-    }
-    fn boxminus(&self, a: &Joint, b: &Joint) -> SVector<f64, 18> {
-        let mut d = SVector::<f64, 18>::zeros();
-        d.fixed_rows_mut::<12>(0)
-            .copy_from(&quad_model::boxminus(&vehicle(a), &vehicle(b)));
-        d.fixed_rows_mut::<6>(12)
-            .copy_from(&(a.fixed_rows::<6>(13) - b.fixed_rows::<6>(13)));
-        d
-    }
-}
 
 struct PoseAndPad;
 
@@ -118,7 +78,7 @@ fn bench(c: &mut Criterion) {
             process_noise: SMatrix::identity() * 1e-4,
         };
         let mut filter = Filter::new(
-            JointModel(quad.clone()),
+            JointModel { quad: quad.clone() },
             config,
             x0,
             SMatrix::identity() * 0.1,

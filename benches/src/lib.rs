@@ -117,3 +117,16 @@ pub fn record_tracking_run(horizon: usize, backend: Backend, condensing: Condens
     fly_tracking(&mut nmpc, |t| out.push(*t.state));
     out
 }
+
+/// The measurements a lander with the default configuration received over
+/// the paper's simulated landing (seed `seed`), tick by tick, to replay.
+pub fn record_landing_inputs(seed: u64) -> Vec<landing::LanderInput> {
+    let flight = landing::sim::Simulation::new(
+        landing::LanderConfig::default(),
+        landing::sim::Scenario::paper_like(seed),
+    )
+    .expect("valid set-up")
+    .run()
+    .expect("the flight runs");
+    flight.log.iter().map(|row| row.input).collect()
+}

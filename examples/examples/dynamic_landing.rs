@@ -163,7 +163,7 @@ fn write_csv(r: &SimResult, path: &Path) -> std::io::Result<()> {
 /// The colour a phase is drawn in.
 fn phase_color(p: Phase) -> &'static str {
     match p {
-        Phase::Approach => "gray",
+        Phase::Settle | Phase::Approach => "gray",
         Phase::Track => "steelblue",
         Phase::Descend => "crimson",
         Phase::Touchdown | Phase::Landed => "black",

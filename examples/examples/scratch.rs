@@ -5,6 +5,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let motion = match args.get(1).map(|s| s.as_str()) {
         Some("stat") => PlatformMotion::Stationary,
+        Some("fast") => PlatformMotion::Line { speed_mps: 1.5, heading_rad: 0.5 },
+        Some("circle") => PlatformMotion::Circle { radius_m: 2.0, speed_mps: 0.8 },
+        Some("eight") => PlatformMotion::FigureEight { size_m: 4.0, period_s: 20.0 },
         Some("line") => PlatformMotion::Line {
             speed_mps: 0.5,
             heading_rad: 0.5,
@@ -46,6 +49,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cfg.estimator.platform_model = landing::PlatformModel::ConstantAcceleration;
     }
     let quiet = std::env::var("Q").is_ok();
+    cfg.input_weight[(0, 0)] = env("WF", 100.0);
+    for i in 1..4 { cfg.input_weight[(i, i)] = env("WT", 100.0); }
     for i in 9..12 {
         cfg.state_weight[(i, i)] = env("WR", 400.0);
         cfg.terminal_weight[(i, i)] = env("WR", 400.0);
@@ -54,6 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cfg.state_weight[(i, i)] *= env("WA", 1.0);
         cfg.terminal_weight[(i, i)] *= env("WA", 1.0);
     }
+    for i in 0..3 { cfg.state_weight[(i, i)] *= env("WP", 1.0); cfg.terminal_weight[(i, i)] *= env("WP", 1.0); }
     for i in 6..9 {
         cfg.state_weight[(i, i)] *= env("WV", 1.0);
         cfg.terminal_weight[(i, i)] *= env("WV", 1.0);
@@ -106,6 +112,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{t:7.2} s  {p:?}");
     }
     println!("contact {:?}", result.contact);
+    if std::env::var("DWELL").is_ok() {
+        for r in result.log.iter().step_by(10) {
+            let t = &r.output.telemetry;
+            let ep = (t.vehicle.fixed_rows::<3>(0) - t.reference_position_m).norm();
+            let ev = (t.vehicle.fixed_rows::<3>(7) - t.platform.velocity_mps).norm();
+            println!("{:.2} {:?} ep {ep:.3} ev {ev:.3}", r.time_s, r.output.phase);
+        }
+    }
     let start = result
         .phases
         .iter()
@@ -121,7 +135,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let o = &r.output;
         let t = &o.telemetry;
         let ev = t.vehicle.fixed_rows::<3>(0) - r.vehicle.fixed_rows::<3>(0);
-        let trk = r.vehicle.fixed_rows::<3>(0) - t.reference_position_m;
+        let trk = t.vehicle.fixed_rows::<3>(0) - t.reference_position_m;
         let rel = r.vehicle.fixed_rows::<3>(0) - r.platform.position_m;
         let _ = Vector3::<f64>::zeros();
         println!(

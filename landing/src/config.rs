@@ -48,6 +48,11 @@ pub struct LanderConfig {
     pub input_weight: SMatrix<f64, 4, 4>,
     /// The joint estimator.
     pub estimator: EstimatorConfig,
+    /// Time from the first measurements before the controller acts, s: a
+    /// filter started from one noisy sample moves by centimetres over its
+    /// first ticks, and a controller chasing that would jerk the vehicle.
+    /// Default 0.3.
+    pub settle_s: f64,
     /// Approach and tracking.
     pub approach: ApproachConfig,
     /// The fixed-time descent.
@@ -76,6 +81,7 @@ impl Default for LanderConfig {
             terminal_weight: landing_state_weight(),
             input_weight: SMatrix::identity() * 100.0,
             estimator: EstimatorConfig::default(),
+            settle_s: 0.3,
             approach: ApproachConfig::default(),
             descent: DescentConfig::default(),
             touchdown: TouchdownConfig::default(),
@@ -105,9 +111,9 @@ pub struct ApproachConfig {
     /// closes in on the tracking point, m/s. Default 1.0: a large position
     /// step handed straight to the NMPC would tilt the vehicle hard.
     pub approach_speed_mps: f64,
-    /// Deceleration with which the approach reference brakes onto the
-    /// tracking point, m/s^2. Default 0.5.
-    pub approach_deceleration_mps2: f64,
+    /// Acceleration with which the approach reference speeds up and brakes
+    /// onto the tracking point, m/s^2. Default 0.5.
+    pub approach_acceleration_mps2: f64,
     /// Distance to the tracking point below which approach becomes track, m. Default 0.2.
     pub capture_radius_m: f64,
     /// Position error to the tracking point under which the dwell clock
@@ -117,6 +123,8 @@ pub struct ApproachConfig {
     pub dwell_velocity_tolerance_mps: f64,
     /// How long both errors must stay inside before the descent starts, s. Default 1.5.
     pub dwell_s: f64,
+    /// Time constant of the low-pass the dwell test applies to both errors, s. Default 0.3.
+    pub dwell_smoothing_s: f64,
 }
 
 impl Default for ApproachConfig {
@@ -124,11 +132,12 @@ impl Default for ApproachConfig {
         Self {
             tracking_height_m: 1.0,
             approach_speed_mps: 1.0,
-            approach_deceleration_mps2: 0.5,
+            approach_acceleration_mps2: 0.5,
             capture_radius_m: 0.2,
             dwell_position_tolerance_m: 0.15,
             dwell_velocity_tolerance_mps: 0.15,
             dwell_s: 1.5,
+            dwell_smoothing_s: 0.3,
         }
     }
 }
@@ -254,8 +263,8 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
     for (name, v) in [
         ("approach.approach_speed_mps", a.approach_speed_mps),
         (
-            "approach.approach_deceleration_mps2",
-            a.approach_deceleration_mps2,
+            "approach.approach_acceleration_mps2",
+            a.approach_acceleration_mps2,
         ),
         ("approach.capture_radius_m", a.capture_radius_m),
         (
@@ -292,8 +301,10 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
         }
     }
     for (name, v) in [
+        ("settle_s", c.settle_s),
         ("approach.tracking_height_m", a.tracking_height_m),
         ("approach.dwell_s", a.dwell_s),
+        ("approach.dwell_smoothing_s", a.dwell_smoothing_s),
         ("descent.gear_height_m", c.descent.gear_height_m),
         ("descent.sink_rate_mps", c.descent.sink_rate_mps),
         ("descent.freeze_time_s", c.descent.freeze_time_s),

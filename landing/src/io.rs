@@ -24,6 +24,10 @@ pub struct LanderInput {
 /// Where the landing is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
+    /// The estimator converges from its first measurements for
+    /// [`crate::LanderConfig::settle_s`]: the command is hover thrust, zero
+    /// torque and a zero body-rate setpoint (hold the attitude).
+    Settle,
     /// Flying to the tracking point above the platform.
     Approach,
     /// Holding the tracking point over the moving platform; the descent

@@ -59,7 +59,7 @@ impl ThrustMap {
     /// Throttle for `thrust_n`, clamped to [0, 1] (NaN maps to 0).
     pub fn throttle(&self, thrust_n: f64) -> f64 {
         let y = (thrust_n / self.max_thrust_n).clamp(0.0, 1.0);
-        if y.is_nan() {
+        if y.is_nan() || y <= 0.0 {
             return 0.0;
         }
         let k = self.model_factor;

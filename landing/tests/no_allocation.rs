@@ -1,5 +1,6 @@
 //! The control loop allocates nothing after construction: a counting global
-//! allocator watches ticks of the NMPC (default backend) on the quadrotor.
+//! allocator watches ticks of the NMPC (default backend) on the quadrotor,
+//! and whole lander ticks through every phase of a simulated landing.
 // A counting global allocator is the one way to watch allocations.
 #![allow(unsafe_code)]
 
@@ -40,6 +41,35 @@ fn the_counter_counts() {
     let before = allocations();
     let v = std::hint::black_box(vec![1u8; 64]);
     assert!(allocations() > before && v.len() == 64);
+}
+
+#[test]
+fn lander_ticks_allocate_nothing() {
+    use landing::sim::{Scenario, Simulation};
+    use landing::{Lander, LanderConfig, LanderInput, Phase};
+    // Fly once to record the measurement stream, then replay it into a
+    // fresh lander under the counter (the simulator itself may allocate).
+    let config = LanderConfig {
+        horizon: 20,
+        ..LanderConfig::default()
+    };
+    let flight = Simulation::new(config.clone(), Scenario::with_motion(3, landing::sim::PlatformMotion::Stationary))
+        .unwrap()
+        .run()
+        .unwrap();
+    let inputs: Vec<LanderInput> = flight.log.iter().map(|row| row.input).collect();
+    let mut lander = Lander::new(config).unwrap();
+    let mut phases = Vec::with_capacity(16);
+    let before = allocations();
+    for input in &inputs {
+        let out = lander.tick(input).unwrap();
+        if phases.last() != Some(&out.phase) && phases.len() < phases.capacity() {
+            phases.push(out.phase);
+        }
+    }
+    let during = allocations() - before;
+    assert!(phases.contains(&Phase::Descend), "the replay descends: {phases:?}");
+    assert_eq!(during, 0, "allocations over {} ticks through {phases:?}", inputs.len());
 }
 
 #[test]

@@ -17,8 +17,17 @@ impl Lander {
                 .fill(reference_state(&here, &Vector3::zeros()));
             return (motors_off(), None, 0, 0.0);
         }
-        self.fill_references();
         let x = self.estimator.vehicle();
+        if self.state.phase == Phase::Settle {
+            let here = x.fixed_rows::<3>(POS).into_owned();
+            self.ref_states
+                .fill(reference_state(&here, &Vector3::zeros()));
+            let mut hold = self.command(&self.hover, &x);
+            hold.body_rate_flu_radps = Vector3::zeros();
+            hold.body_rate_frd_radps = Vector3::zeros();
+            return (hold, None, 0, 0.0);
+        }
+        self.fill_references();
         let out = self.nmpc.tick(
             &x,
             &Reference {
@@ -66,6 +75,24 @@ impl Lander {
         (attitude, Input::new(params.mass_kg * norm, 0.0, 0.0, 0.0))
     }
 
+    /// Stage `k`'s references: position and velocity, and the attitude and
+    /// thrust that produce `acceleration` (zero rate, zero torque).
+    fn set_stage(
+        &mut self,
+        k: usize,
+        position: &Vector3<f64>,
+        velocity: &Vector3<f64>,
+        acceleration: &Vector3<f64>,
+    ) {
+        let (attitude, input) = self.feedforward(acceleration);
+        let mut r = reference_state(position, velocity);
+        r.fixed_rows_mut::<4>(QUAT).copy_from(&attitude);
+        self.ref_states[k] = r;
+        if k < self.ref_inputs.len() {
+            self.ref_inputs[k] = input;
+        }
+    }
+
     fn fill_references(&mut self) {
         self.ref_inputs.fill(self.hover);
         let dt = self.config.control_period_s;
@@ -75,34 +102,33 @@ impl Lander {
         match self.state.phase {
             Phase::Approach | Phase::GoAround => {
                 // A carrot that leaves the vehicle's position towards the
-                // tracking point, riding on the platform's motion, at the
-                // approach speed and braking at the approach deceleration
-                // so that it arrives without overshoot.
+                // tracking point, riding on the platform's motion: it speeds
+                // up from the vehicle's own closing speed and brakes onto the
+                // point, both at the approach acceleration, never faster
+                // than the approach speed.
                 let a = self.config.approach;
-                let closing_speed = |r: f64| {
-                    a.approach_speed_mps
-                        .min((2.0 * a.approach_deceleration_mps2 * r).sqrt())
-                };
-                let (target0, _) = self.tracking_point(0);
+                let (target0, target_v0) = self.tracking_point(0);
                 let d = target0 - p;
                 let mut remaining = d.norm();
-                let dir = if remaining > 1e-9 {
-                    d / remaining
-                } else {
-                    Vector3::zeros()
-                };
+                let dir = if remaining > 1e-9 { d / remaining } else { Vector3::zeros() };
+                let v = x.fixed_rows::<3>(quad_model::VEL).into_owned();
+                let closing_now = (v - target_v0).dot(&dir).max(0.0);
                 for k in 0..self.ref_states.len() {
                     let (target, target_v) = self.tracking_point(k);
-                    let speed = closing_speed(remaining);
-                    self.ref_states[k] =
-                        reference_state(&(target - dir * remaining), &(target_v + dir * speed));
+                    let speed = a
+                        .approach_speed_mps
+                        .min((2.0 * a.approach_acceleration_mps2 * remaining).sqrt())
+                        .min(closing_now + a.approach_acceleration_mps2 * k as f64 * dt);
+                    let accel = self.prediction[k].acceleration_mps2;
+                    self.set_stage(k, &(target - dir * remaining), &(target_v + dir * speed), &accel);
                     remaining = (remaining - speed * dt).max(0.0);
                 }
             }
             Phase::Track => {
                 for k in 0..self.ref_states.len() {
                     let (target, target_v) = self.tracking_point(k);
-                    self.ref_states[k] = reference_state(&target, &target_v);
+                    let accel = self.prediction[k].acceleration_mps2;
+                    self.set_stage(k, &target, &target_v, &accel);
                 }
             }
             Phase::Descend => {
@@ -110,16 +136,10 @@ impl Lander {
                 for k in 0..self.ref_states.len() {
                     let t = now + k as f64 * dt;
                     let s = self.planner.reference(t, &target).unwrap_or_default();
-                    let (attitude, input) = self.feedforward(&s.acceleration_mps2);
-                    let mut r = reference_state(&s.position_m, &s.velocity_mps);
-                    r.fixed_rows_mut::<4>(QUAT).copy_from(&attitude);
-                    self.ref_states[k] = r;
-                    if k < self.ref_inputs.len() {
-                        self.ref_inputs[k] = input;
-                    }
+                    self.set_stage(k, &s.position_m, &s.velocity_mps, &s.acceleration_mps2);
                 }
             }
-            Phase::Hold | Phase::Touchdown | Phase::Landed => {
+            Phase::Hold | Phase::Settle | Phase::Touchdown | Phase::Landed => {
                 let hold = reference_state(&self.state.hold_position_m, &Vector3::zeros());
                 self.ref_states.fill(hold);
             }

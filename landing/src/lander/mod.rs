@@ -41,11 +41,18 @@ pub struct Lander {
 struct MachineState {
     phase: Phase,
     initialised: bool,
+    /// When the first measurements arrived, s.
+    initialised_s: f64,
     last_time_s: f64,
+    /// The command last sent.
     applied: Input,
+    /// What the rotors produce now (the command through the motor lag).
+    produced: Input,
     vehicle_seen_s: f64,
     platform_seen_s: f64,
     dwell_since_s: Option<f64>,
+    /// Smoothed track errors `(time, position m, velocity m/s)`.
+    dwell_errors: Option<(f64, f64, f64)>,
     touchdown_time_s: Option<f64>,
     /// The platform estimate the current descent plan was made with, and when.
     descent_platform: (PlatformEstimate, f64),
@@ -127,13 +134,16 @@ impl Lander {
             ref_inputs: vec![hover; n],
             prediction: vec![PlatformEstimate::default(); n + 1],
             state: MachineState {
-                phase: Phase::Approach,
+                phase: Phase::Settle,
+                initialised_s: 0.0,
                 initialised: false,
                 last_time_s: f64::NEG_INFINITY,
                 applied: hover,
+                produced: hover,
                 vehicle_seen_s: 0.0,
                 platform_seen_s: 0.0,
                 dwell_since_s: None,
+                dwell_errors: None,
                 touchdown_time_s: None,
                 descent_platform: (PlatformEstimate::default(), 0.0),
                 touched_down_s: 0.0,
@@ -199,9 +209,11 @@ impl Lander {
         let mut rejected = [false; 3];
         if self.state.initialised {
             let dt = now - self.state.last_time_s;
-            if self.estimator.predict(&self.state.applied, dt).is_err() {
+            let (mean, end) = self.motor_response(dt);
+            if self.estimator.predict(&mean, dt).is_err() {
                 self.state.estimator_faults += 1;
             }
+            self.state.produced = end;
         } else {
             let (Some(p), Some(q), Some(pp)) = (
                 input.vehicle_position_m,
@@ -212,6 +224,7 @@ impl Lander {
             };
             self.estimator.reinitialise(&p, &q, &pp)?;
             self.state.initialised = true;
+            self.state.initialised_s = now;
             self.state.hold_position_m = p;
         }
         self.state.last_time_s = now;
@@ -251,6 +264,22 @@ impl Lander {
                 estimator_faults: s.estimator_faults,
             },
         })
+    }
+
+    /// The wrench the rotors produce over the last `dt_s`, through the
+    /// vehicle's first-order motor lag: its mean over the interval (what
+    /// the prediction integrates) and its value at the end. Without it the
+    /// estimate runs ahead of a vehicle whose thrust is still rising, and
+    /// the descent lands early.
+    fn motor_response(&self, dt_s: f64) -> (Input, Input) {
+        let tau = self.quad.params().motor_time_constant_s;
+        let (from, to) = (self.state.produced, self.state.applied);
+        if tau <= 0.0 {
+            return (to, to);
+        }
+        let decay = (-dt_s / tau).exp();
+        let mean = to + (from - to) * (tau / dt_s * (1.0 - decay));
+        (mean, to + (from - to) * decay)
     }
 
     fn measure(&mut self, input: &LanderInput, rejected: &mut [bool; 3]) {

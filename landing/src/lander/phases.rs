@@ -19,6 +19,11 @@ impl Lander {
         let to_target = (target - p).norm();
         let a = self.config.approach;
         match self.state.phase {
+            Phase::Settle => {
+                if now - self.state.initialised_s >= self.config.settle_s {
+                    self.enter(Phase::Approach);
+                }
+            }
             Phase::Approach | Phase::Track | Phase::GoAround => {
                 if platform_lost || vehicle_lost {
                     let reason = if vehicle_lost {
@@ -34,9 +39,10 @@ impl Lander {
                 } else if to_target > 2.0 * a.capture_radius_m {
                     // Lost the platform's pace: close in again.
                     self.enter(Phase::Approach);
-                } else if to_target < a.dwell_position_tolerance_m
-                    && (v - target_v).norm() < a.dwell_velocity_tolerance_mps
-                {
+                } else if {
+                    let (ep, ev) = self.smoothed_dwell_errors(now, to_target, (v - target_v).norm());
+                    ep < a.dwell_position_tolerance_m && ev < a.dwell_velocity_tolerance_mps
+                } {
                     let since = *self.state.dwell_since_s.get_or_insert(now);
                     if now - since >= a.dwell_s {
                         self.try_descend(now, &x);
@@ -64,6 +70,24 @@ impl Lander {
     fn enter(&mut self, phase: Phase) {
         self.state.phase = phase;
         self.state.dwell_since_s = None;
+        self.state.dwell_errors = None;
+    }
+
+    /// The track errors (position m, velocity m/s) through a first-order
+    /// low-pass of [`crate::ApproachConfig::dwell_smoothing_s`]: the
+    /// estimates jitter by centimetres, and an unsmoothed test would restart
+    /// the dwell on every spike.
+    fn smoothed_dwell_errors(&mut self, now: f64, ep: f64, ev: f64) -> (f64, f64) {
+        let tau = self.config.approach.dwell_smoothing_s;
+        let smoothed = match self.state.dwell_errors {
+            Some((t, sp, sv)) if tau > 0.0 => {
+                let blend = 1.0 - (-(now - t) / tau).exp();
+                (sp + (ep - sp) * blend, sv + (ev - sv) * blend)
+            }
+            _ => (ep, ev),
+        };
+        self.state.dwell_errors = Some((now, smoothed.0, smoothed.1));
+        smoothed
     }
 
     fn hold(&mut self, at: Vector3<f64>, reason: AbortReason) {

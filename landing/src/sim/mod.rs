@@ -125,6 +125,8 @@ pub struct LogRow {
     pub vehicle: State,
     /// True platform state.
     pub platform: PlatformState,
+    /// What the lander was given (the sensors' output): replayable.
+    pub input: LanderInput,
     /// What the lander returned.
     pub output: LanderOutput,
 }
@@ -259,6 +261,7 @@ impl Simulation {
                 time_s: t,
                 vehicle: truth,
                 platform: pad,
+                input,
                 output,
             });
             if output.phase == Phase::Landed {

@@ -79,6 +79,8 @@ pub struct SensorSpec {
     pub outlier_probability: f64,
     /// Size of an outlier's error per axis (uniform in +-), same unit as sigma.
     pub outlier_magnitude: f64,
+    /// A window `[from, to)` of simulated time, s, in which every sample is lost.
+    pub blackout_s: Option<(f64, f64)>,
 }
 
 impl SensorSpec {
@@ -91,6 +93,7 @@ impl SensorSpec {
             dropout_probability: 0.0,
             outlier_probability: 0.0,
             outlier_magnitude: 0.0,
+            blackout_s: None,
         }
     }
 }
@@ -150,7 +153,11 @@ impl<const N: usize> Sensor<N> {
         } else {
             SVector::from_fn(|i, _| truth[i] + err[i])
         };
-        if rng.chance(self.spec.dropout_probability) {
+        let blacked_out = self
+            .spec
+            .blackout_s
+            .is_some_and(|(from, to)| t_s >= from && t_s < to);
+        if rng.chance(self.spec.dropout_probability) || blacked_out {
             return;
         }
         self.queue.push_back((t_s + self.spec.latency_s, z));

@@ -1,0 +1,85 @@
+//! `landing/*`: the whole per-tick call of the lander (joint estimator,
+//! phase logic, descent planning, NMPC with N = 80, command), replaying the
+//! measurements of the paper's simulated landing in order from the first
+//! tick (a fresh lander each pass); and the joint estimator's share of a
+//! tick on its own (predict, then updates with vehicle position, vehicle
+//! attitude and platform position).
+
+use std::time::{Duration, Instant};
+
+use benches::record_landing_inputs;
+use criterion::{Criterion, criterion_group, criterion_main};
+use landing::{Estimator, Lander, LanderConfig};
+use quad_model::Quadrotor;
+
+fn lander_tick(c: &mut Criterion) {
+    let inputs = record_landing_inputs(1);
+    let mut lander = Lander::new(LanderConfig::default()).expect("valid");
+    let mut k = 0;
+    c.bench_function("landing/tick_n80", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                if k == inputs.len() {
+                    lander = Lander::new(LanderConfig::default()).expect("valid");
+                    k = 0;
+                }
+                let start = Instant::now();
+                let out = lander.tick(&inputs[k]).expect("recorded input is valid");
+                total += start.elapsed();
+                std::hint::black_box(out);
+                k += 1;
+            }
+            total
+        })
+    });
+}
+
+fn estimator_tick(c: &mut Criterion) {
+    let inputs = record_landing_inputs(1);
+    let config = LanderConfig::default();
+    let quad = Quadrotor::new(config.vehicle.clone()).expect("valid");
+    let first = &inputs[0];
+    let new = || {
+        Estimator::new(
+            &quad,
+            &config.estimator,
+            &first.vehicle_position_m.expect("first tick measures"),
+            &first.vehicle_attitude.expect("first tick measures"),
+            &first.platform_position_m.expect("first tick measures"),
+        )
+        .expect("valid")
+    };
+    let mut estimator = new();
+    let hover = quad.hover_input();
+    let mut k = 1;
+    c.bench_function("landing/estimator_tick", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                if k == inputs.len() {
+                    estimator = new();
+                    k = 1;
+                }
+                let inp = &inputs[k];
+                let start = Instant::now();
+                let _ = estimator.predict(&hover, config.control_period_s);
+                if let Some(z) = inp.vehicle_position_m {
+                    let _ = estimator.update_vehicle_position(&z);
+                }
+                if let Some(z) = inp.vehicle_attitude {
+                    let _ = estimator.update_vehicle_attitude(&z);
+                }
+                if let Some(z) = inp.platform_position_m {
+                    let _ = estimator.update_platform_position(&z);
+                }
+                total += start.elapsed();
+                k += 1;
+            }
+            total
+        })
+    });
+}
+
+criterion_group!(benches, lander_tick, estimator_tick);
+criterion_main!(benches);

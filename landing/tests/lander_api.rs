@@ -1,0 +1,216 @@
+//! The per-tick API: validation, bad input, errors that change nothing,
+//! commands that are never NaN, frames and the thrust map.
+
+use approx::assert_relative_eq;
+use landing::frames::{attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, enu_to_ned, flu_to_frd};
+use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, ThrustMap};
+use nalgebra::{Vector3, Vector4};
+use proptest::prelude::*;
+use quad_model::quat;
+
+/// A short horizon keeps these tests fast; the logic under test does not depend on it.
+fn config() -> LanderConfig {
+    LanderConfig {
+        horizon: 20,
+        solver_time_limit_s: 1.0,
+        ..LanderConfig::default()
+    }
+}
+
+fn input(t: f64) -> LanderInput {
+    LanderInput {
+        time_s: t,
+        vehicle_position_m: Some(Vector3::new(2.0, 2.0, 2.0)),
+        vehicle_attitude: Some(quat::identity()),
+        platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
+    }
+}
+
+fn assert_finite(out: &LanderOutput) {
+    let c = &out.command;
+    let all = [c.thrust_n, c.throttle]
+        .into_iter()
+        .chain(c.torque_nm.iter().copied())
+        .chain(c.rotor_thrusts_n.iter().copied())
+        .chain(c.body_rate_flu_radps.iter().copied())
+        .chain(c.body_rate_frd_radps.iter().copied());
+    for v in all {
+        assert!(v.is_finite(), "non-finite command {c:?}");
+    }
+    assert!((0.0..=1.0).contains(&c.throttle));
+}
+
+#[test]
+fn bad_configuration_is_refused_by_name() {
+    let cases: [(&str, fn(&mut LanderConfig)); 6] = [
+        ("control_period_s", |c| c.control_period_s = 0.0),
+        ("horizon", |c| c.horizon = 1),
+        ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
+        ("approach.tracking_height_m", |c| c.approach.tracking_height_m = 0.05),
+        ("descent.thrust_margin", |c| c.descent.thrust_margin = 1.5),
+        ("thrust_map.max_thrust_n", |c| c.thrust_map.max_thrust_n = -1.0),
+    ];
+    for (field, break_it) in cases {
+        let mut c = config();
+        break_it(&mut c);
+        match Lander::new(c) {
+            Err(LanderError::InvalidConfig { name, .. }) => assert_eq!(name, field),
+            other => panic!("{field}: expected InvalidConfig, got {:?}", other.map(|_| ())),
+        }
+    }
+    let mut c = config();
+    c.vehicle.mass_kg = -1.0;
+    assert!(matches!(Lander::new(c), Err(LanderError::Vehicle(_))));
+}
+
+#[test]
+fn first_tick_needs_all_three_measurements() {
+    let mut lander = Lander::new(config()).unwrap();
+    let partial = LanderInput {
+        platform_position_m: None,
+        ..input(0.0)
+    };
+    assert_eq!(lander.tick(&partial), Err(LanderError::NotInitialised));
+    // Refused without a trace: the same time stamp is accepted next.
+    let out = lander.tick(&input(0.0)).unwrap();
+    assert_eq!(out.phase, Phase::Settle);
+    assert_finite(&out);
+    // Settling holds the attitude at hover thrust.
+    assert_relative_eq!(out.command.body_rate_flu_radps.norm(), 0.0);
+}
+
+#[test]
+fn bad_ticks_are_errors_that_change_nothing() {
+    // Two landers see the same good ticks; one also gets bad ones in between.
+    let mut clean = Lander::new(config()).unwrap();
+    let mut probed = Lander::new(config()).unwrap();
+    for k in 0..60 {
+        let t = k as f64 * 0.01;
+        if k > 0 {
+            let nan = LanderInput {
+                vehicle_position_m: Some(Vector3::new(f64::NAN, 0.0, 0.0)),
+                ..input(t)
+            };
+            assert_eq!(probed.tick(&nan), Err(LanderError::BadMeasurement("vehicle position")));
+            let zero_q = LanderInput {
+                vehicle_attitude: Some(Vector4::zeros()),
+                ..input(t)
+            };
+            assert_eq!(probed.tick(&zero_q), Err(LanderError::BadMeasurement("vehicle attitude")));
+            let inf = LanderInput {
+                platform_position_m: Some(Vector3::new(0.0, f64::INFINITY, 0.0)),
+                ..input(t)
+            };
+            assert_eq!(probed.tick(&inf), Err(LanderError::BadMeasurement("platform position")));
+            let back = input((k - 1) as f64 * 0.01);
+            assert!(matches!(probed.tick(&back), Err(LanderError::TimeNotIncreasing { .. })));
+            assert!(matches!(probed.tick(&input(f64::NAN)), Err(LanderError::TimeNotIncreasing { .. })));
+        }
+        let a = clean.tick(&input(t)).unwrap();
+        let b = probed.tick(&input(t)).unwrap();
+        // Identical except the solve time, which is measured.
+        assert_eq!(a.command, b.command, "tick {k}");
+        assert_eq!(a.phase, b.phase);
+        assert_eq!(a.telemetry.vehicle, b.telemetry.vehicle);
+    }
+}
+
+#[test]
+fn platform_lost_makes_the_lander_hold() {
+    let mut lander = Lander::new(config()).unwrap();
+    let mut t = 0.0;
+    for _ in 0..50 {
+        lander.tick(&input(t)).unwrap();
+        t += 0.01;
+    }
+    let timeout = lander.config().abort.platform_timeout_s;
+    let blind = |t| LanderInput {
+        platform_position_m: None,
+        ..input(t)
+    };
+    let mut out = lander.tick(&blind(t)).unwrap();
+    let lost_at = t;
+    while t < lost_at + timeout + 0.05 {
+        t += 0.01;
+        out = lander.tick(&blind(t)).unwrap();
+        assert_finite(&out);
+    }
+    assert_eq!(out.phase, Phase::Hold);
+    assert_eq!(out.telemetry.last_abort, Some(landing::AbortReason::PlatformLost));
+    // Seen again: back to the approach.
+    t += 0.01;
+    assert_eq!(lander.tick(&input(t)).unwrap().phase, Phase::Approach);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// Whatever finite measurements arrive, in whatever pattern, the command is finite.
+    #[test]
+    fn commands_are_never_nan(
+        samples in prop::collection::vec(
+            (prop::array::uniform3(-50.0..50.0f64), prop::array::uniform4(-1.0..1.0f64),
+             prop::array::uniform3(-50.0..50.0f64), 0u8..8),
+            30..60,
+        ),
+    ) {
+        let mut lander = Lander::new(config()).unwrap();
+        for (k, (p, q, pp, mask)) in samples.into_iter().enumerate() {
+            let inp = LanderInput {
+                time_s: k as f64 * 0.01,
+                vehicle_position_m: (k == 0 || mask & 1 != 0).then(|| Vector3::from(p)),
+                vehicle_attitude: (k == 0 || mask & 2 != 0).then(|| Vector4::from(q) + Vector4::new(1.5, 0.0, 0.0, 0.0)),
+                platform_position_m: (k == 0 || mask & 4 != 0).then(|| Vector3::from(pp)),
+            };
+            let out = lander.tick(&inp).unwrap();
+            assert_finite(&out);
+        }
+    }
+}
+
+#[test]
+fn frame_conversions() {
+    let v = Vector3::new(1.0, 2.0, 3.0);
+    assert_eq!(flu_to_frd(&v), Vector3::new(1.0, -2.0, -3.0));
+    assert_eq!(flu_to_frd(&flu_to_frd(&v)), v);
+    assert_eq!(enu_to_ned(&v), Vector3::new(2.0, 1.0, -3.0));
+    // A vehicle yawed 90 deg in ENU (nose north) has NED yaw 0 (nose north):
+    // its FRD body x maps to NED x, body y (right) to east, body z to down.
+    let q = quat::from_euler(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+    let q_ned = attitude_enu_flu_to_ned_frd(&q);
+    let r = quat::rotation_matrix(&q_ned);
+    assert_relative_eq!(r, nalgebra::Matrix3::identity(), epsilon = 1e-12);
+    // Consistent with the vector maps, for any attitude.
+    let q = quat::from_euler(0.3, -0.2, 1.1);
+    let body = Vector3::new(0.4, -0.7, 0.2);
+    let in_enu = quat::rotation_matrix(&q) * body;
+    let in_ned = quat::rotation_matrix(&attitude_enu_flu_to_ned_frd(&q)) * flu_to_frd(&body);
+    assert_relative_eq!(in_ned, enu_to_ned(&in_enu), epsilon = 1e-12);
+    let back = attitude_ned_frd_to_enu_flu(&attitude_enu_flu_to_ned_frd(&q));
+    assert_relative_eq!(quat::boxminus(&back, &q).norm(), 0.0, epsilon = 1e-12);
+}
+
+#[test]
+fn thrust_map_is_px4s_model() {
+    for k in [0.0, 0.3, 1.0] {
+        let map = ThrustMap {
+            max_thrust_n: 40.0,
+            model_factor: k,
+        };
+        map.validate().unwrap();
+        let mut last = -1.0;
+        for i in 0..=40 {
+            let f = i as f64;
+            let x = map.throttle(f);
+            assert!(x > last, "monotone");
+            last = x;
+            assert_relative_eq!(map.thrust_n(x), f, epsilon = 1e-9);
+        }
+        assert_eq!(map.throttle(-5.0), 0.0);
+        assert_eq!(map.throttle(100.0), 1.0);
+        assert_eq!(map.throttle(f64::NAN), 0.0);
+    }
+    let hover = ThrustMap::from_hover_throttle(0.5, 22.54).unwrap();
+    assert_relative_eq!(hover.throttle(22.54), 0.5, epsilon = 1e-12);
+    assert!(ThrustMap::from_hover_throttle(0.0, 22.0).is_err());
+}
