@@ -9,8 +9,8 @@ use std::hint::black_box;
 
 use aukf::{Adaptation, Filter, FilterConfig, Gate, MeasurementModel, Method, Sensor, SigmaParams};
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use landing::JointModel;
+use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use quad_model::{QuadParams, Quadrotor, quat};
 
 type Joint = SVector<f64, 19>;
@@ -78,7 +78,7 @@ fn bench(c: &mut Criterion) {
             process_noise: SMatrix::identity() * 1e-4,
         };
         let mut filter = Filter::new(
-            JointModel { quad: quad.clone() },
+            JointModel::paper(quad.clone()),
             config,
             x0,
             SMatrix::identity() * 0.1,

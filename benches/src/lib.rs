@@ -24,7 +24,7 @@ pub fn tracking_controller(
     config.backend = backend;
     let hover = quad.hover_input();
     Nmpc::new(
-        QuadNmpcModel { quad, dt_s: TS },
+        QuadNmpcModel::new(quad, TS),
         config,
         Quadrotor::hover_state(&Vector3::zeros()),
         hover,

@@ -3,9 +3,12 @@
 //! motion, with N(0, 0.01 m^2) noise on both positions.
 //!
 //! Prints the phase timeline and the touchdown figures, and writes a CSV
-//! log and SVG plots to `out/dynamic_landing/`.
+//! log and SVG plots to `out/dynamic_landing/`. The lander runs
+//! `LanderConfig::robust()` (constant-acceleration platform model,
+//! disturbance estimation); `--paper` runs the paper's filter instead
+//! (`LanderConfig::default()`: constant velocity, 18-dimensional).
 //!
-//! Run: `cargo run --release --example dynamic_landing [-- --seed N]`
+//! Run: `cargo run --release --example dynamic_landing [-- --seed N] [--paper]`
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -19,14 +22,34 @@ const OUT: &str = "out/dynamic_landing";
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed = seed_arg()?;
-    let config = LanderConfig::default();
+    let paper = std::env::args().any(|a| a == "--paper");
+    let config = if paper {
+        LanderConfig::default()
+    } else {
+        LanderConfig::robust()
+    };
     let quad = Quadrotor::new(config.vehicle.clone())?;
     let scenario = Scenario::paper_like(seed);
     println!(
-        "Dynamic landing (paper scenario, seed {seed}): vehicle from {:?}, platform from {:?}, {}",
+        "Dynamic landing (paper scenario, seed {seed}): vehicle from {:?}, platform from {:?}, {} motion",
         scenario.vehicle_start_m.as_slice(),
         scenario.platform_start_m.as_slice(),
         scenario.platform.name(),
+    );
+    println!(
+        "controller: {} ({}-dimensional joint filter)",
+        if paper {
+            "LanderConfig::default(), the paper's"
+        } else {
+            "LanderConfig::robust()"
+        },
+        if paper {
+            18
+        } else if config.estimator.estimate_disturbance {
+            24
+        } else {
+            21
+        },
     );
     let result = Simulation::new(config, scenario)?.run()?;
     print_timeline(&result);

@@ -4,16 +4,38 @@ use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use nmpc::{
     Condensing, DiscreteModel, InputConstraint, NmpcConfig, SoftConstraint, SolverSettings, SqpMode,
 };
-use quad_model::{Input, Quadrotor, State, Tangent};
+use quad_model::{Disturbance, Input, Quadrotor, State, Tangent};
 
 /// The vehicle as an NMPC model: one RK4 step of `dt_s`, exact error-state
-/// Jacobians, the attitude error a body-frame rotation vector.
+/// Jacobians, the attitude error a body-frame rotation vector, and an
+/// optional known disturbance acceleration (the estimator's; offset-free
+/// tracking in steady wind).
 #[derive(Debug, Clone)]
 pub struct QuadNmpcModel {
     /// The vehicle.
     pub quad: Quadrotor,
     /// Controller sample time, s.
     pub dt_s: f64,
+    /// Acceleration acting on the vehicle besides rotors and gravity, ENU, m/s^2.
+    pub disturbance_mps2: Vector3<f64>,
+}
+
+impl QuadNmpcModel {
+    /// The model of `quad` stepped by `dt_s`, undisturbed.
+    pub fn new(quad: Quadrotor, dt_s: f64) -> Self {
+        Self {
+            quad,
+            dt_s,
+            disturbance_mps2: Vector3::zeros(),
+        }
+    }
+
+    fn push(&self) -> Disturbance {
+        Disturbance {
+            force_n: self.disturbance_mps2 * self.quad.params().mass_kg,
+            wind_mps: Vector3::zeros(),
+        }
+    }
 }
 
 impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
@@ -21,7 +43,7 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
         // A step that cannot be taken (non-finite data) yields NaN, which the
         // controller detects and answers with its fallback.
         self.quad
-            .step(x, u, self.dt_s)
+            .step_disturbed(x, u, &self.push(), self.dt_s)
             .unwrap_or(State::repeat(f64::NAN))
     }
 
@@ -30,8 +52,11 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
         x: &State,
         u: &Input,
     ) -> (State, SMatrix<f64, 12, 12>, SMatrix<f64, 12, 4>) {
+        // A constant force enters the rigid body additively: the Jacobians
+        // are the undisturbed ones, the next state is the disturbed step.
         match self.quad.step_tangent_jacobians(x, u, self.dt_s) {
-            Ok(j) => (j.next, j.a, j.b),
+            Ok(j) if self.disturbance_mps2 == Vector3::zeros() => (j.next, j.a, j.b),
+            Ok(j) => (self.step(x, u), j.a, j.b),
             Err(_) => (
                 State::repeat(f64::NAN),
                 SMatrix::repeat(f64::NAN),

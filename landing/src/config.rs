@@ -91,6 +91,24 @@ impl Default for LanderConfig {
 }
 
 impl LanderConfig {
+    /// The configuration this crate recommends beyond the paper's: the
+    /// constant-acceleration platform model (jerk sigma 2 m/s^3), which
+    /// follows turning platforms, and estimation of an unmodelled vehicle
+    /// acceleration, which the NMPC then cancels (steady wind, drag).
+    ///
+    /// With the default (the paper's constant-velocity filter) the vehicle
+    /// trails a 0.8 m/s, 2 m circle by about 0.25 m and never settles to
+    /// descend, and a 2 m/s wind on an airframe with drag leaves an offset
+    /// that keeps the dwell from completing; this configuration lands in
+    /// both (`landing/tests/landing_sim.rs`).
+    pub fn robust() -> Self {
+        let mut c = Self::default();
+        c.estimator.platform_model = crate::PlatformModel::ConstantAcceleration;
+        c.estimator.platform_manoeuvre_sigma = 2.0;
+        c.estimator.estimate_disturbance = true;
+        c
+    }
+
     /// The default configuration for another vehicle (its thrust map too).
     pub fn for_vehicle(vehicle: QuadParams) -> Self {
         Self {
@@ -135,9 +153,9 @@ impl Default for ApproachConfig {
             approach_acceleration_mps2: 0.5,
             capture_radius_m: 0.2,
             dwell_position_tolerance_m: 0.15,
-            dwell_velocity_tolerance_mps: 0.15,
+            dwell_velocity_tolerance_mps: 0.2,
             dwell_s: 1.5,
-            dwell_smoothing_s: 0.3,
+            dwell_smoothing_s: 0.5,
         }
     }
 }
@@ -156,6 +174,12 @@ pub struct DescentConfig {
     /// vehicle hovering a hair above a pad whose height is only estimated.
     /// Default 0.2.
     pub sink_rate_mps: f64,
+    /// Past the prescribed touchdown the reference keeps sinking into the
+    /// pad until contact is detected, but no deeper than this, m. Default
+    /// 0.06: deeper than the few centimetres by which the pad height and the
+    /// vehicle height are uncertain under 0.1 m measurement noise, so that
+    /// contact happens.
+    pub max_press_m: f64,
     /// Largest tilt the descent may ask for, rad (feasibility check). Default 30 deg.
     pub tilt_max_rad: f64,
     /// Largest roll/pitch rate the descent may ask for, rad/s. Default 3.
@@ -178,6 +202,7 @@ impl Default for DescentConfig {
             duration_s: 1.5,
             gear_height_m: 0.1,
             sink_rate_mps: 0.2,
+            max_press_m: 0.06,
             tilt_max_rad: 30f64.to_radians(),
             body_rate_max_radps: 3.0,
             thrust_margin: 0.8,
@@ -307,6 +332,7 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
         ("approach.dwell_smoothing_s", a.dwell_smoothing_s),
         ("descent.gear_height_m", c.descent.gear_height_m),
         ("descent.sink_rate_mps", c.descent.sink_rate_mps),
+        ("descent.max_press_m", c.descent.max_press_m),
         ("descent.freeze_time_s", c.descent.freeze_time_s),
         ("touchdown.clearance_m", c.touchdown.clearance_m),
         ("touchdown.settle_s", c.touchdown.settle_s),

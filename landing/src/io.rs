@@ -98,6 +98,9 @@ pub struct Telemetry {
     pub platform_sigma: (Vector3<f64>, Vector3<f64>),
     /// Measurement-noise estimates.
     pub noise: NoiseEstimates,
+    /// Estimated unmodelled acceleration of the vehicle, ENU, m/s^2 (zero
+    /// unless [`crate::EstimatorConfig::estimate_disturbance`]).
+    pub disturbance_mps2: Vector3<f64>,
     /// Reference position for this instant, ENU, m.
     pub reference_position_m: Vector3<f64>,
     /// Reference velocity for this instant, ENU, m/s.

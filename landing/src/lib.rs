@@ -66,8 +66,8 @@ pub use config::{
 };
 pub use error::LanderError;
 pub use estimator::{
-    Estimator, EstimatorConfig, JointModel, NoiseEstimates, PlatformEstimate, PlatformModel,
-    PlatformPosition, VehicleAttitude, VehiclePosition,
+    Estimator, EstimatorConfig, JointModel, Layout, NoiseEstimates, PlatformEstimate,
+    PlatformModel, PlatformPosition, VehicleAttitude, VehiclePosition,
 };
 pub use io::{AbortReason, Command, LanderInput, LanderOutput, Phase, Telemetry};
 pub use lander::Lander;

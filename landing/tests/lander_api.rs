@@ -2,7 +2,9 @@
 //! commands that are never NaN, frames and the thrust map.
 
 use approx::assert_relative_eq;
-use landing::frames::{attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, enu_to_ned, flu_to_frd};
+use landing::frames::{
+    attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, enu_to_ned, flu_to_frd,
+};
 use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, ThrustMap};
 use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
@@ -42,20 +44,28 @@ fn assert_finite(out: &LanderOutput) {
 
 #[test]
 fn bad_configuration_is_refused_by_name() {
-    let cases: [(&str, fn(&mut LanderConfig)); 6] = [
+    type Breaker = fn(&mut LanderConfig);
+    let cases: [(&str, Breaker); 6] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
-        ("approach.tracking_height_m", |c| c.approach.tracking_height_m = 0.05),
+        ("approach.tracking_height_m", |c| {
+            c.approach.tracking_height_m = 0.05
+        }),
         ("descent.thrust_margin", |c| c.descent.thrust_margin = 1.5),
-        ("thrust_map.max_thrust_n", |c| c.thrust_map.max_thrust_n = -1.0),
+        ("thrust_map.max_thrust_n", |c| {
+            c.thrust_map.max_thrust_n = -1.0
+        }),
     ];
     for (field, break_it) in cases {
         let mut c = config();
         break_it(&mut c);
         match Lander::new(c) {
             Err(LanderError::InvalidConfig { name, .. }) => assert_eq!(name, field),
-            other => panic!("{field}: expected InvalidConfig, got {:?}", other.map(|_| ())),
+            other => panic!(
+                "{field}: expected InvalidConfig, got {:?}",
+                other.map(|_| ())
+            ),
         }
     }
     let mut c = config();
@@ -91,20 +101,35 @@ fn bad_ticks_are_errors_that_change_nothing() {
                 vehicle_position_m: Some(Vector3::new(f64::NAN, 0.0, 0.0)),
                 ..input(t)
             };
-            assert_eq!(probed.tick(&nan), Err(LanderError::BadMeasurement("vehicle position")));
+            assert_eq!(
+                probed.tick(&nan),
+                Err(LanderError::BadMeasurement("vehicle position"))
+            );
             let zero_q = LanderInput {
                 vehicle_attitude: Some(Vector4::zeros()),
                 ..input(t)
             };
-            assert_eq!(probed.tick(&zero_q), Err(LanderError::BadMeasurement("vehicle attitude")));
+            assert_eq!(
+                probed.tick(&zero_q),
+                Err(LanderError::BadMeasurement("vehicle attitude"))
+            );
             let inf = LanderInput {
                 platform_position_m: Some(Vector3::new(0.0, f64::INFINITY, 0.0)),
                 ..input(t)
             };
-            assert_eq!(probed.tick(&inf), Err(LanderError::BadMeasurement("platform position")));
+            assert_eq!(
+                probed.tick(&inf),
+                Err(LanderError::BadMeasurement("platform position"))
+            );
             let back = input((k - 1) as f64 * 0.01);
-            assert!(matches!(probed.tick(&back), Err(LanderError::TimeNotIncreasing { .. })));
-            assert!(matches!(probed.tick(&input(f64::NAN)), Err(LanderError::TimeNotIncreasing { .. })));
+            assert!(matches!(
+                probed.tick(&back),
+                Err(LanderError::TimeNotIncreasing { .. })
+            ));
+            assert!(matches!(
+                probed.tick(&input(f64::NAN)),
+                Err(LanderError::TimeNotIncreasing { .. })
+            ));
         }
         let a = clean.tick(&input(t)).unwrap();
         let b = probed.tick(&input(t)).unwrap();
@@ -136,7 +161,10 @@ fn platform_lost_makes_the_lander_hold() {
         assert_finite(&out);
     }
     assert_eq!(out.phase, Phase::Hold);
-    assert_eq!(out.telemetry.last_abort, Some(landing::AbortReason::PlatformLost));
+    assert_eq!(
+        out.telemetry.last_abort,
+        Some(landing::AbortReason::PlatformLost)
+    );
     // Seen again: back to the approach.
     t += 0.01;
     assert_eq!(lander.tick(&input(t)).unwrap().phase, Phase::Approach);

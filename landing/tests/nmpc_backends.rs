@@ -18,7 +18,7 @@ fn controller(n: usize, backend: Backend) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0
     config.solver.time_limit_s = 10.0;
     let hover = quad.hover_input();
     let mut c = Nmpc::new(
-        QuadNmpcModel { quad, dt_s: 0.01 },
+        QuadNmpcModel::new(quad, 0.01),
         config,
         Quadrotor::hover_state(&Vector3::zeros()),
         hover,

@@ -16,16 +16,7 @@ fn nmpc_recovers_hover_from_a_one_metre_offset() {
     config.solver.time_limit_s = 1.0;
     let hover = quad.hover_input();
     let level = Quadrotor::hover_state(&Vector3::new(0.0, 0.0, 1.0));
-    let mut nmpc = Nmpc::new(
-        QuadNmpcModel {
-            quad: quad.clone(),
-            dt_s: 0.01,
-        },
-        config,
-        level,
-        hover,
-    )
-    .unwrap();
+    let mut nmpc = Nmpc::new(QuadNmpcModel::new(quad.clone(), 0.01), config, level, hover).unwrap();
     let target = Vector3::new(0.0, 0.0, 1.0);
     let states = vec![reference_state(&target, &Vector3::zeros()); 81];
     let inputs = vec![hover; 80];

@@ -53,10 +53,13 @@ fn lander_ticks_allocate_nothing() {
         horizon: 20,
         ..LanderConfig::default()
     };
-    let flight = Simulation::new(config.clone(), Scenario::with_motion(3, landing::sim::PlatformMotion::Stationary))
-        .unwrap()
-        .run()
-        .unwrap();
+    let flight = Simulation::new(
+        config.clone(),
+        Scenario::with_motion(3, landing::sim::PlatformMotion::Stationary),
+    )
+    .unwrap()
+    .run()
+    .unwrap();
     let inputs: Vec<LanderInput> = flight.log.iter().map(|row| row.input).collect();
     let mut lander = Lander::new(config).unwrap();
     let mut phases = Vec::with_capacity(16);
@@ -68,8 +71,16 @@ fn lander_ticks_allocate_nothing() {
         }
     }
     let during = allocations() - before;
-    assert!(phases.contains(&Phase::Descend), "the replay descends: {phases:?}");
-    assert_eq!(during, 0, "allocations over {} ticks through {phases:?}", inputs.len());
+    assert!(
+        phases.contains(&Phase::Descend),
+        "the replay descends: {phases:?}"
+    );
+    assert_eq!(
+        during,
+        0,
+        "allocations over {} ticks through {phases:?}",
+        inputs.len()
+    );
 }
 
 #[test]
@@ -93,10 +104,7 @@ fn allocations_in_ticks(backend: Backend) -> usize {
     config.solver.time_limit_s = 10.0;
     let hover = quad.hover_input();
     let mut nmpc = Nmpc::new(
-        QuadNmpcModel {
-            quad: quad.clone(),
-            dt_s: 0.01,
-        },
+        QuadNmpcModel::new(quad.clone(), 0.01),
         config,
         Quadrotor::hover_state(&Vector3::zeros()),
         hover,

@@ -195,6 +195,14 @@ where
         &self.model
     }
 
+    /// The model, to update its parameters between ticks (an estimated
+    /// disturbance, a payload's mass). Its Jacobian sparsity must stay
+    /// within the pattern declared at construction; a tick that finds
+    /// otherwise falls back ([`Fallback::StructureChanged`]).
+    pub fn model_mut(&mut self) -> &mut M {
+        &mut self.model
+    }
+
     /// Number of QP variables (for Clarabel, depends on the condensing mode).
     pub fn qp_variables(&self) -> usize {
         match &self.qp {

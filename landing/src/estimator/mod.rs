@@ -3,7 +3,7 @@
 mod model;
 
 pub(crate) use model::unit_quaternion;
-pub use model::{JointModel, PlatformPosition, VehicleAttitude, VehiclePosition};
+pub use model::{JointModel, Layout, PlatformPosition, VehicleAttitude, VehiclePosition};
 
 use aukf::{
     Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
@@ -12,7 +12,7 @@ use aukf::{
 use nalgebra::{SMatrix, Vector3, Vector4};
 use quad_model::{Input, Quadrotor, State};
 
-use model::{PLATFORM, PLATFORM_TANGENT, platform, platform_step, vehicle};
+use model::{disturbance, platform, platform_step, vehicle};
 
 /// How the platform is assumed to move between measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -39,6 +39,16 @@ pub struct EstimatorConfig {
     pub adaptation: Adaptation,
     /// Platform motion model. Default constant velocity.
     pub platform_model: PlatformModel,
+    /// Estimate an unmodelled acceleration of the vehicle (steady wind on
+    /// the airframe, drag, a payload's pull) as a random walk, and hand it
+    /// to the controller, which then has no steady-state offset. Adds 3
+    /// states. Default false (the paper's filter); on in
+    /// [`crate::LanderConfig::robust`].
+    pub estimate_disturbance: bool,
+    /// Random-walk rate of the unmodelled acceleration, m/s^2 per sqrt(s). Default 0.05: a slowly changing wind, not gusts, which would put position noise into the command.
+    pub disturbance_drift_sigma: f64,
+    /// Initial uncertainty of the unmodelled acceleration, m/s^2. Default 0.5.
+    pub initial_disturbance_sigma_mps2: f64,
     /// Time step the process noise is built for, s. Default 0.01 (100 Hz).
     pub nominal_dt_s: f64,
     /// Vehicle position measurement noise, m. Default 0.1 (the paper's
@@ -52,10 +62,15 @@ pub struct EstimatorConfig {
     pub vehicle_acceleration_sigma_mps2: f64,
     /// Unmodelled vehicle angular acceleration, rad/s^2. Default 2.
     pub vehicle_angular_acceleration_sigma_radps2: f64,
-    /// Platform manoeuvre noise: white acceleration (m/s^2) for the
-    /// constant-velocity model, white jerk (m/s^3) for constant
+    /// Platform manoeuvre noise, horizontal: white acceleration (m/s^2)
+    /// for the constant-velocity model, white jerk (m/s^3) for constant
     /// acceleration. Default 0.5.
     pub platform_manoeuvre_sigma: f64,
+    /// Platform manoeuvre noise, vertical, same units. Default 0.05: a
+    /// ground robot or a truck hardly moves vertically, and a loose
+    /// vertical model lets the pad's estimated height wander by centimetres
+    /// under 0.1 m measurement noise. Raise it for a heaving deck.
+    pub platform_vertical_manoeuvre_sigma: f64,
     /// Initial uncertainty of the velocities (vehicle and platform), m/s. Default 1.
     pub initial_velocity_sigma_mps: f64,
     /// Initial uncertainty of the platform acceleration, m/s^2. Default 1.
@@ -72,6 +87,9 @@ impl Default for EstimatorConfig {
             method: Method::Unscented(SigmaParams::default()),
             adaptation: Adaptation::default(),
             platform_model: PlatformModel::ConstantVelocity,
+            estimate_disturbance: false,
+            disturbance_drift_sigma: 0.05,
+            initial_disturbance_sigma_mps2: 0.5,
             nominal_dt_s: 0.01,
             vehicle_position_sigma_m: 0.1,
             vehicle_attitude_sigma_rad: 0.01,
@@ -79,6 +97,7 @@ impl Default for EstimatorConfig {
             vehicle_acceleration_sigma_mps2: 0.3,
             vehicle_angular_acceleration_sigma_radps2: 2.0,
             platform_manoeuvre_sigma: 0.5,
+            platform_vertical_manoeuvre_sigma: 0.05,
             initial_velocity_sigma_mps: 1.0,
             initial_acceleration_sigma_mps2: 1.0,
             gate_probability: Some(0.9999),
@@ -129,15 +148,20 @@ pub struct NoiseEstimates {
 }
 
 struct Joint<const X: usize, const D: usize> {
+    layout: Layout,
     filter: Filter<JointModel, X, D, 4>,
     vehicle_position: Sensor<VehiclePosition, 3, 3>,
     attitude: Sensor<VehicleAttitude, 4, 3>,
     platform_position: Sensor<PlatformPosition, 3, 3>,
 }
 
+/// The four layouts: constant velocity or acceleration, with or without
+/// the disturbance.
 enum Inner {
     Cv(Box<Joint<19, 18>>),
+    CvDisturbance(Box<Joint<22, 21>>),
     Ca(Box<Joint<22, 21>>),
+    CaDisturbance(Box<Joint<25, 24>>),
 }
 
 /// Runs `$body` with `$j` bound to the joint filter, whatever its size.
@@ -145,7 +169,9 @@ macro_rules! with_joint {
     ($self:expr, $j:ident => $body:expr) => {
         match $self {
             Inner::Cv($j) => $body,
+            Inner::CvDisturbance($j) => $body,
             Inner::Ca($j) => $body,
+            Inner::CaDisturbance($j) => $body,
         }
     };
 }
@@ -180,19 +206,20 @@ impl Estimator {
     ) -> Result<Self, FilterError> {
         validate(config)?;
         let x0 = first_vehicle_state(vehicle_position_m, vehicle_attitude, platform_position_m)?;
-        let inner = match config.platform_model {
-            PlatformModel::ConstantVelocity => Inner::Cv(Box::new(Joint::new(
-                quad,
-                config,
-                &x0,
-                platform_position_m,
-            )?)),
-            PlatformModel::ConstantAcceleration => Inner::Ca(Box::new(Joint::new(
-                quad,
-                config,
-                &x0,
-                platform_position_m,
-            )?)),
+        let p = platform_position_m;
+        let inner = match (config.platform_model, config.estimate_disturbance) {
+            (PlatformModel::ConstantVelocity, false) => {
+                Inner::Cv(Box::new(Joint::new(quad, config, &x0, p)?))
+            }
+            (PlatformModel::ConstantVelocity, true) => {
+                Inner::CvDisturbance(Box::new(Joint::new(quad, config, &x0, p)?))
+            }
+            (PlatformModel::ConstantAcceleration, false) => {
+                Inner::Ca(Box::new(Joint::new(quad, config, &x0, p)?))
+            }
+            (PlatformModel::ConstantAcceleration, true) => {
+                Inner::CaDisturbance(Box::new(Joint::new(quad, config, &x0, p)?))
+            }
         };
         Ok(Self {
             inner,
@@ -257,7 +284,7 @@ impl Estimator {
 
     /// The platform's estimated state.
     pub fn platform(&self) -> PlatformEstimate {
-        let (p, v, a) = with_joint!(&self.inner, j => platform(j.filter.state()));
+        let (p, v, a) = with_joint!(&self.inner, j => platform(j.filter.state(), &j.layout));
         PlatformEstimate {
             position_m: p,
             velocity_mps: v,
@@ -269,9 +296,10 @@ impl Estimator {
     pub fn platform_sigma(&self) -> (Vector3<f64>, Vector3<f64>) {
         with_joint!(&self.inner, j => {
             let p = j.filter.covariance();
+            let o = j.layout.platform_tangent();
             (
-                Vector3::from_fn(|i, _| p[(PLATFORM_TANGENT + i, PLATFORM_TANGENT + i)].sqrt()),
-                Vector3::from_fn(|i, _| p[(PLATFORM_TANGENT + 3 + i, PLATFORM_TANGENT + 3 + i)].sqrt()),
+                Vector3::from_fn(|i, _| p[(o + i, o + i)].sqrt()),
+                Vector3::from_fn(|i, _| p[(o + 3 + i, o + 3 + i)].sqrt()),
             )
         })
     }
@@ -286,11 +314,18 @@ impl Estimator {
         })
     }
 
-    /// Dimension of the joint covariance (18 or 21).
+    /// The unmodelled acceleration of the vehicle, ENU, m/s^2 (zero unless
+    /// [`EstimatorConfig::estimate_disturbance`]).
+    pub fn disturbance_mps2(&self) -> Vector3<f64> {
+        with_joint!(&self.inner, j => disturbance(j.filter.state(), &j.layout))
+    }
+
+    /// Dimension of the joint covariance: 18 (the paper's), 21 or 24.
     pub fn tangent_dim(&self) -> usize {
         match self.inner {
             Inner::Cv(_) => 18,
-            Inner::Ca(_) => 21,
+            Inner::CvDisturbance(_) | Inner::Ca(_) => 21,
+            Inner::CaDisturbance(_) => 24,
         }
     }
 }
@@ -308,8 +343,12 @@ where
         vehicle0: &State,
         platform_position_m: &Vector3<f64>,
     ) -> Result<Self, FilterError> {
-        let (x0, p0) = Self::initial(c, vehicle0, platform_position_m);
-        let platform_blocks = (D - PLATFORM_TANGENT) / 3;
+        let layout = Layout {
+            disturbance: c.estimate_disturbance,
+        };
+        let (x0, p0) = Self::initial(c, &layout, vehicle0, platform_position_m);
+        let o = layout.platform_tangent();
+        let platform_blocks = (D - o) / 3;
         let mut q = SMatrix::<f64, D, D>::zeros();
         let dt = c.nominal_dt_s;
         // Vehicle: piecewise-constant acceleration on (p, v) and angular
@@ -318,19 +357,30 @@ where
             (0, 6, c.vehicle_acceleration_sigma_mps2),
             (3, 9, c.vehicle_angular_acceleration_sigma_radps2),
         ] {
-            add_kinematic_noise(&mut q, &[base_pos, base_rate], sigma, dt);
+            add_kinematic_noise(&mut q, &[base_pos, base_rate], [sigma; 3], dt);
         }
         // Platform: the same on its chain p <- v (<- a).
-        let chain: Vec<usize> = (0..platform_blocks)
-            .map(|b| PLATFORM_TANGENT + 3 * b)
-            .collect();
-        add_kinematic_noise(&mut q, &chain, c.platform_manoeuvre_sigma, dt);
+        let chain: Vec<usize> = (0..platform_blocks).map(|b| o + 3 * b).collect();
+        let (h, v) = (
+            c.platform_manoeuvre_sigma,
+            c.platform_vertical_manoeuvre_sigma,
+        );
+        add_kinematic_noise(&mut q, &chain, [h, h, v], dt);
+        if layout.disturbance {
+            let d = Layout::DISTURBANCE_TANGENT;
+            for i in 0..3 {
+                q[(d + i, d + i)] += c.disturbance_drift_sigma.powi(2) * dt;
+            }
+        }
         // A floor keeps Q definite where the kinematic form is rank-deficient.
         for i in 0..D {
             q[(i, i)] += 1e-12;
         }
         let filter = Filter::new(
-            JointModel { quad: quad.clone() },
+            JointModel {
+                quad: quad.clone(),
+                layout,
+            },
             FilterConfig {
                 method: c.method,
                 adaptation: c.adaptation,
@@ -342,32 +392,46 @@ where
         let gate = c.gate_probability.map_or(Gate::Off, Gate::ChiSquare);
         let r = |s: f64| SMatrix::<f64, 3, 3>::identity() * (s * s);
         Ok(Self {
+            layout,
             filter,
             vehicle_position: Sensor::new(VehiclePosition, r(c.vehicle_position_sigma_m), gate)?,
             attitude: Sensor::new(VehicleAttitude, r(c.vehicle_attitude_sigma_rad), gate)?,
-            platform_position: Sensor::new(PlatformPosition, r(c.platform_position_sigma_m), gate)?,
+            platform_position: Sensor::new(
+                PlatformPosition { layout },
+                r(c.platform_position_sigma_m),
+                gate,
+            )?,
         })
     }
 
     /// Mean and covariance from first measurements.
     fn initial(
         c: &EstimatorConfig,
+        layout: &Layout,
         vehicle0: &State,
         platform_position_m: &Vector3<f64>,
     ) -> (nalgebra::SVector<f64, X>, SMatrix<f64, D, D>) {
         let mut x0 = nalgebra::SVector::<f64, X>::zeros();
         x0.fixed_rows_mut::<13>(0).copy_from(vehicle0);
-        x0.fixed_rows_mut::<3>(PLATFORM)
+        x0.fixed_rows_mut::<3>(layout.platform())
             .copy_from(platform_position_m);
-        let sigmas = [
-            c.vehicle_position_sigma_m,
-            c.vehicle_attitude_sigma_rad,
-            c.initial_velocity_sigma_mps,
-            INITIAL_RATE_SIGMA_RADPS,
-            c.platform_position_sigma_m,
-            c.initial_velocity_sigma_mps,
-            c.initial_acceleration_sigma_mps2,
-        ];
+        // Standard deviations per 3-block of the tangent, in its order.
+        let mut sigmas = [0.0; 8];
+        let mut n = 0;
+        let mut push = |s: f64| {
+            sigmas[n] = s;
+            n += 1;
+        };
+        push(c.vehicle_position_sigma_m);
+        push(c.vehicle_attitude_sigma_rad);
+        push(c.initial_velocity_sigma_mps);
+        push(INITIAL_RATE_SIGMA_RADPS);
+        if layout.disturbance {
+            push(c.initial_disturbance_sigma_mps2);
+        }
+        push(c.platform_position_sigma_m);
+        push(c.initial_velocity_sigma_mps);
+        push(c.initial_acceleration_sigma_mps2);
         let p0 = SMatrix::from_diagonal(&nalgebra::SVector::<f64, D>::from_fn(|i, _| {
             sigmas[i / 3].powi(2)
         }));
@@ -380,7 +444,7 @@ where
         vehicle0: &State,
         platform_position_m: &Vector3<f64>,
     ) -> Result<(), FilterError> {
-        let (x0, p0) = Self::initial(c, vehicle0, platform_position_m);
+        let (x0, p0) = Self::initial(c, &self.layout, vehicle0, platform_position_m);
         self.filter.reset(x0, p0)?;
         self.vehicle_position.reset_noise();
         self.attitude.reset_noise();
@@ -391,11 +455,12 @@ where
 
 /// Adds Bar-Shalom's piecewise-constant white noise of the highest
 /// derivative in a kinematic chain of 3-blocks starting at `chain[k]`
-/// (derivative order k): `Q_ij = sigma^2 g_i g_j` with `g_i = dt^(n-i) / (n-i)!`.
+/// (derivative order k): `Q_ij = sigma_a^2 g_i g_j` on each axis a, with
+/// `g_i = dt^(n-i+1) / (n-i+1)!`.
 fn add_kinematic_noise<const D: usize>(
     q: &mut SMatrix<f64, D, D>,
     chain: &[usize],
-    sigma: f64,
+    sigma: [f64; 3],
     dt: f64,
 ) {
     let n = chain.len() - 1;
@@ -405,9 +470,8 @@ fn add_kinematic_noise<const D: usize>(
     };
     for (i, &bi) in chain.iter().enumerate() {
         for (j, &bj) in chain.iter().enumerate() {
-            let v = sigma * sigma * g(i) * g(j);
             for a in 0..3 {
-                q[(bi + a, bj + a)] += v;
+                q[(bi + a, bj + a)] += sigma[a] * sigma[a] * g(i) * g(j);
             }
         }
     }
@@ -438,11 +502,14 @@ fn validate(c: &EstimatorConfig) -> Result<(), FilterError> {
         c.platform_position_sigma_m,
         c.initial_velocity_sigma_mps,
         c.initial_acceleration_sigma_mps2,
+        c.initial_disturbance_sigma_mps2,
     ];
     let nonnegative = [
+        c.disturbance_drift_sigma,
         c.vehicle_acceleration_sigma_mps2,
         c.vehicle_angular_acceleration_sigma_radps2,
         c.platform_manoeuvre_sigma,
+        c.platform_vertical_manoeuvre_sigma,
     ];
     if !positive.iter().all(|v| v.is_finite() && *v > 0.0)
         || !nonnegative.iter().all(|v| v.is_finite() && *v >= 0.0)

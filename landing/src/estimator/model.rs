@@ -1,27 +1,61 @@
 //! The joint vehicle-platform model as `aukf` sees it.
 //!
 //! Storage: the vehicle's 13 numbers `[p, q, v, w]` (quad-model's
-//! [`State`]), then the platform's position and velocity (constant-velocity
-//! model: 19 numbers, an 18-dimensional tangent) or position, velocity and
-//! acceleration (constant-acceleration model: 22 numbers, 21-dimensional
-//! tangent). The tangent is the vehicle's 12-dimensional error state
-//! followed by the platform block, which is a plain vector.
+//! [`State`]); optionally an unmodelled acceleration `d` acting on the
+//! vehicle (wind, drag, a tether: 3 numbers, a random walk); then the
+//! platform's position and velocity (constant-velocity model) or position,
+//! velocity and acceleration (constant-acceleration model). The tangent is
+//! the vehicle's 12-dimensional error state followed by the rest, which is
+//! a plain vector. Sizes: 19 / 18 (the paper's), 22 / 21 (with `d`, or
+//! constant acceleration), 25 / 24 (both).
 
 use aukf::{MeasurementModel, ProcessModel};
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
-use quad_model::{Input, Quadrotor, State, Tangent, quat};
+use quad_model::{Disturbance, Input, Quadrotor, State, Tangent, quat};
 
-/// Where the platform block starts in the stored state.
-pub(crate) const PLATFORM: usize = 13;
-/// Where the platform block starts in the tangent.
-pub(crate) const PLATFORM_TANGENT: usize = 12;
+/// Where the blocks after the vehicle sit, in storage and in the tangent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// Whether the state carries the unmodelled acceleration `d`.
+    pub disturbance: bool,
+}
 
-/// The vehicle (quad-model dynamics driven by the command last applied)
-/// and the platform (a kinematic model) in one filter.
+impl Layout {
+    /// Storage offset of `d` (valid when present).
+    pub(crate) const DISTURBANCE: usize = 13;
+    /// Tangent offset of `d`.
+    pub(crate) const DISTURBANCE_TANGENT: usize = 12;
+
+    /// Storage offset of the platform block.
+    pub(crate) fn platform(&self) -> usize {
+        13 + 3 * self.disturbance as usize
+    }
+
+    /// Tangent offset of the platform block.
+    pub(crate) fn platform_tangent(&self) -> usize {
+        12 + 3 * self.disturbance as usize
+    }
+}
+
+/// The vehicle (quad-model dynamics driven by the wrench its rotors
+/// produce, plus the estimated unmodelled acceleration) and the platform
+/// (a kinematic model) in one filter.
 #[derive(Debug, Clone)]
 pub struct JointModel {
     /// The vehicle.
     pub quad: Quadrotor,
+    /// Which blocks the state holds.
+    pub layout: Layout,
+}
+
+impl JointModel {
+    /// The paper's layout: vehicle and platform, no disturbance.
+    pub fn paper(quad: Quadrotor) -> Self {
+        Self {
+            quad,
+            layout: Layout { disturbance: false },
+        }
+    }
 }
 
 /// The vehicle part of a joint state.
@@ -29,15 +63,26 @@ pub(crate) fn vehicle<const X: usize>(x: &SVector<f64, X>) -> State {
     x.fixed_rows::<13>(0).into_owned()
 }
 
+/// The unmodelled acceleration, m/s^2 (zero when the layout has none).
+pub(crate) fn disturbance<const X: usize>(x: &SVector<f64, X>, layout: &Layout) -> Vector3<f64> {
+    if layout.disturbance {
+        x.fixed_rows::<3>(Layout::DISTURBANCE).into_owned()
+    } else {
+        Vector3::zeros()
+    }
+}
+
 /// Platform `(position, velocity, acceleration)`; zero acceleration for the
 /// constant-velocity layout.
 pub(crate) fn platform<const X: usize>(
     x: &SVector<f64, X>,
+    layout: &Layout,
 ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
-    let p = x.fixed_rows::<3>(PLATFORM).into_owned();
-    let v = x.fixed_rows::<3>(PLATFORM + 3).into_owned();
-    let a = if X >= PLATFORM + 9 {
-        x.fixed_rows::<3>(PLATFORM + 6).into_owned()
+    let o = layout.platform();
+    let p = x.fixed_rows::<3>(o).into_owned();
+    let v = x.fixed_rows::<3>(o + 3).into_owned();
+    let a = if X >= o + 9 {
+        x.fixed_rows::<3>(o + 6).into_owned()
     } else {
         Vector3::zeros()
     };
@@ -53,23 +98,29 @@ pub(crate) fn platform_step(
 }
 
 fn propagate<const X: usize>(
-    quad: &Quadrotor,
+    m: &JointModel,
     x: &SVector<f64, X>,
     u: &Input,
     dt: f64,
 ) -> SVector<f64, X> {
     let mut y = *x;
+    let push = Disturbance {
+        force_n: disturbance(x, &m.layout) * m.quad.params().mass_kg,
+        wind_mps: Vector3::zeros(),
+    };
     // A step that cannot be taken (non-finite data) propagates NaN, which
     // the filter reports as divergence and refuses.
-    let v = quad
-        .step(&vehicle(x), u, dt)
+    let v = m
+        .quad
+        .step_disturbed(&vehicle(x), u, &push, dt)
         .unwrap_or(State::repeat(f64::NAN));
     y.fixed_rows_mut::<13>(0).copy_from(&v);
-    let (p, v, a) = platform_step(platform(x), dt);
-    y.fixed_rows_mut::<3>(PLATFORM).copy_from(&p);
-    y.fixed_rows_mut::<3>(PLATFORM + 3).copy_from(&v);
-    if X >= PLATFORM + 9 {
-        y.fixed_rows_mut::<3>(PLATFORM + 6).copy_from(&a);
+    let o = m.layout.platform();
+    let (p, v, a) = platform_step(platform(x, &m.layout), dt);
+    y.fixed_rows_mut::<3>(o).copy_from(&p);
+    y.fixed_rows_mut::<3>(o + 3).copy_from(&v);
+    if X >= o + 9 {
+        y.fixed_rows_mut::<3>(o + 6).copy_from(&a);
     }
     y
 }
@@ -82,8 +133,10 @@ fn boxplus<const X: usize, const D: usize>(
     let dv: Tangent = dx.fixed_rows::<12>(0).into_owned();
     y.fixed_rows_mut::<13>(0)
         .copy_from(&quad_model::boxplus(&vehicle(x), &dv));
-    for i in 0..X - PLATFORM {
-        y[PLATFORM + i] += dx[PLATFORM_TANGENT + i];
+    // Everything after the vehicle is a plain vector, one storage slot per
+    // tangent slot.
+    for i in 0..X - 13 {
+        y[13 + i] += dx[12 + i];
     }
     y
 }
@@ -95,31 +148,40 @@ fn boxminus<const X: usize, const D: usize>(
     let mut d = SVector::<f64, D>::zeros();
     d.fixed_rows_mut::<12>(0)
         .copy_from(&quad_model::boxminus(&vehicle(a), &vehicle(b)));
-    for i in 0..X - PLATFORM {
-        d[PLATFORM_TANGENT + i] = a[PLATFORM + i] - b[PLATFORM + i];
+    for i in 0..X - 13 {
+        d[12 + i] = a[13 + i] - b[13 + i];
     }
     d
 }
 
 fn jacobian<const X: usize, const D: usize>(
-    quad: &Quadrotor,
+    m: &JointModel,
     x: &SVector<f64, X>,
     u: &Input,
     dt: f64,
 ) -> Option<SMatrix<f64, D, D>> {
-    let j = quad.step_tangent_jacobians(&vehicle(x), u, dt).ok()?;
+    // A constant force enters the rigid body additively, so the vehicle's
+    // Jacobian does not depend on it.
+    let j = m.quad.step_tangent_jacobians(&vehicle(x), u, dt).ok()?;
     let mut f = SMatrix::<f64, D, D>::identity();
     f.fixed_view_mut::<12, 12>(0, 0).copy_from(&j.a);
-    // Kinematic chain p <- v <- a.
-    let blocks = (D - PLATFORM_TANGENT) / 3;
-    for i in 0..3 {
-        let o = PLATFORM_TANGENT + i;
-        if blocks >= 2 {
-            f[(o, o + 3)] = dt;
+    if m.layout.disturbance {
+        // Position and velocity feel d as they feel a constant acceleration.
+        let c = Layout::DISTURBANCE_TANGENT;
+        for i in 0..3 {
+            f[(i, c + i)] = 0.5 * dt * dt;
+            f[(6 + i, c + i)] = dt;
         }
+    }
+    // Kinematic chain p <- v <- a.
+    let o = m.layout.platform_tangent();
+    let blocks = (D - o) / 3;
+    for i in 0..3 {
+        let r = o + i;
+        f[(r, r + 3)] = dt;
         if blocks >= 3 {
-            f[(o, o + 6)] = 0.5 * dt * dt;
-            f[(o + 3, o + 6)] = dt;
+            f[(r, r + 6)] = 0.5 * dt * dt;
+            f[(r + 3, r + 6)] = dt;
         }
     }
     Some(f)
@@ -129,7 +191,7 @@ macro_rules! joint_process {
     ($x:literal, $d:literal) => {
         impl ProcessModel<$x, $d, 4> for JointModel {
             fn propagate(&self, x: &SVector<f64, $x>, u: &Input, dt_s: f64) -> SVector<f64, $x> {
-                propagate(&self.quad, x, u, dt_s)
+                propagate(self, x, u, dt_s)
             }
             fn boxplus(&self, x: &SVector<f64, $x>, dx: &SVector<f64, $d>) -> SVector<f64, $x> {
                 boxplus(x, dx)
@@ -143,13 +205,14 @@ macro_rules! joint_process {
                 u: &Input,
                 dt_s: f64,
             ) -> Option<SMatrix<f64, $d, $d>> {
-                jacobian(&self.quad, x, u, dt_s)
+                jacobian(self, x, u, dt_s)
             }
         }
     };
 }
 joint_process!(19, 18);
 joint_process!(22, 21);
+joint_process!(25, 24);
 
 /// The vehicle's position (ENU, m), e.g. from motion capture or RTK GNSS.
 #[derive(Debug, Clone, Copy, Default)]
@@ -161,8 +224,11 @@ pub struct VehiclePosition;
 pub struct VehicleAttitude;
 
 /// The platform's position (ENU, m): the pad centre's surface point.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PlatformPosition;
+#[derive(Debug, Clone, Copy)]
+pub struct PlatformPosition {
+    /// Where the platform block sits in the state.
+    pub layout: Layout,
+}
 
 /// `d z / d dx`: identity on three tangent components starting at `col`.
 fn selector<const D: usize>(col: usize) -> SMatrix<f64, 3, D> {
@@ -198,16 +264,17 @@ macro_rules! joint_sensors {
         }
         impl MeasurementModel<$x, $d, 3, 3> for PlatformPosition {
             fn measure(&self, x: &SVector<f64, $x>) -> SVector<f64, 3> {
-                x.fixed_rows::<3>(PLATFORM).into_owned()
+                x.fixed_rows::<3>(self.layout.platform()).into_owned()
             }
             fn jacobian(&self, _x: &SVector<f64, $x>) -> Option<SMatrix<f64, 3, $d>> {
-                Some(selector(PLATFORM_TANGENT))
+                Some(selector(self.layout.platform_tangent()))
             }
         }
     };
 }
 joint_sensors!(19, 18);
 joint_sensors!(22, 21);
+joint_sensors!(25, 24);
 
 /// Normalises a measured quaternion, refusing one with no attitude in it.
 pub(crate) fn unit_quaternion(q: &Vector4<f64>) -> Option<Vector4<f64>> {

@@ -28,6 +28,9 @@ impl Lander {
             return (hold, None, 0, 0.0);
         }
         self.fill_references();
+        // Offset-free control: the controller predicts with the
+        // acceleration the estimator attributes to wind and drag.
+        self.nmpc.model_mut().disturbance_mps2 = self.estimator.disturbance_mps2();
         let out = self.nmpc.tick(
             &x,
             &Reference {
@@ -110,7 +113,11 @@ impl Lander {
                 let (target0, target_v0) = self.tracking_point(0);
                 let d = target0 - p;
                 let mut remaining = d.norm();
-                let dir = if remaining > 1e-9 { d / remaining } else { Vector3::zeros() };
+                let dir = if remaining > 1e-9 {
+                    d / remaining
+                } else {
+                    Vector3::zeros()
+                };
                 let v = x.fixed_rows::<3>(quad_model::VEL).into_owned();
                 let closing_now = (v - target_v0).dot(&dir).max(0.0);
                 for k in 0..self.ref_states.len() {
@@ -120,7 +127,12 @@ impl Lander {
                         .min((2.0 * a.approach_acceleration_mps2 * remaining).sqrt())
                         .min(closing_now + a.approach_acceleration_mps2 * k as f64 * dt);
                     let accel = self.prediction[k].acceleration_mps2;
-                    self.set_stage(k, &(target - dir * remaining), &(target_v + dir * speed), &accel);
+                    self.set_stage(
+                        k,
+                        &(target - dir * remaining),
+                        &(target_v + dir * speed),
+                        &accel,
+                    );
                     remaining = (remaining - speed * dt).max(0.0);
                 }
             }

@@ -97,10 +97,7 @@ impl Lander {
         nmpc_config.input_weight = config.input_weight;
         nmpc_config.solver.time_limit_s = config.solver_time_limit_s;
         let nmpc = Nmpc::new(
-            QuadNmpcModel {
-                quad: quad.clone(),
-                dt_s: config.control_period_s,
-            },
+            QuadNmpcModel::new(quad.clone(), config.control_period_s),
             nmpc_config,
             level,
             hover,
@@ -252,6 +249,7 @@ impl Lander {
                 platform: self.estimator.platform(),
                 platform_sigma: self.estimator.platform_sigma(),
                 noise: self.estimator.noise(),
+                disturbance_mps2: self.estimator.disturbance_mps2(),
                 reference_position_m: self.ref_states[0].fixed_rows::<3>(POS).into_owned(),
                 reference_velocity_mps: self.ref_states[0].fixed_rows::<3>(VEL).into_owned(),
                 solver,

@@ -39,16 +39,8 @@ impl Lander {
                 } else if to_target > 2.0 * a.capture_radius_m {
                     // Lost the platform's pace: close in again.
                     self.enter(Phase::Approach);
-                } else if {
-                    let (ep, ev) = self.smoothed_dwell_errors(now, to_target, (v - target_v).norm());
-                    ep < a.dwell_position_tolerance_m && ev < a.dwell_velocity_tolerance_mps
-                } {
-                    let since = *self.state.dwell_since_s.get_or_insert(now);
-                    if now - since >= a.dwell_s {
-                        self.try_descend(now, &x);
-                    }
                 } else {
-                    self.state.dwell_since_s = None;
+                    self.dwell(now, to_target, (v - target_v).norm(), &x);
                 }
             }
             Phase::Descend => self.descend(now, &x, platform_lost, vehicle_lost),
@@ -64,6 +56,21 @@ impl Lander {
                     self.enter(Phase::Approach);
                 }
             }
+        }
+    }
+
+    /// Runs the dwell clock while tracking; starts the descent when it has
+    /// run for [`crate::ApproachConfig::dwell_s`].
+    fn dwell(&mut self, now: f64, position_error_m: f64, velocity_error_mps: f64, x: &State) {
+        let a = self.config.approach;
+        let (ep, ev) = self.smoothed_dwell_errors(now, position_error_m, velocity_error_mps);
+        if ep < a.dwell_position_tolerance_m && ev < a.dwell_velocity_tolerance_mps {
+            let since = *self.state.dwell_since_s.get_or_insert(now);
+            if now - since >= a.dwell_s {
+                self.try_descend(now, x);
+            }
+        } else {
+            self.state.dwell_since_s = None;
         }
     }
 
@@ -116,12 +123,18 @@ impl Lander {
         let pl = self.estimator.platform();
         let sink = self.config.descent.sink_rate_mps;
         let t_f = self.state.touchdown_time_s.unwrap_or(f64::INFINITY);
+        let press = self.config.descent.max_press_m;
         move |t_s: f64| {
             let s = pl.predict(t_s - now);
             let late = (t_s - t_f).max(0.0);
+            // Sinking, but never aiming deeper than the press depth: the
+            // horizon sees past touchdown, and a reference deep in the pad
+            // would pull the vehicle down early.
+            let depth = (sink * late).min(press);
+            let sinking = if sink * late < press { sink } else { 0.0 };
             BoundaryState {
-                position_m: s.position_m - Vector3::new(0.0, 0.0, sink * late),
-                velocity_mps: s.velocity_mps - Vector3::new(0.0, 0.0, sink),
+                position_m: s.position_m - Vector3::new(0.0, 0.0, depth),
+                velocity_mps: s.velocity_mps - Vector3::new(0.0, 0.0, sinking),
                 acceleration_mps2: s.acceleration_mps2,
             }
         }

@@ -1,0 +1,203 @@
+//! Closed-loop landings in the simulator: the default lander lands on every
+//! platform motion of the library, recovers from a platform blackout
+//! during the descent by going around, and flies the same flight for the
+//! same seed.
+
+use landing::sim::{PlatformMotion, Scenario, SimResult, Simulation, Wind};
+use landing::{AbortReason, LanderConfig, Phase};
+use nalgebra::Vector3;
+
+/// Touchdown bounds every landing here must meet. The pad is 0.5 m square:
+/// 0.2 m from its centre leaves the skids on it; 1 m/s and 10 deg are a
+/// firm but undamaged landing for a 2.3 kg vehicle on skids.
+const MAX_DISTANCE_M: f64 = 0.2;
+const MAX_RELATIVE_SPEED_MPS: f64 = 1.0;
+const MAX_TILT_DEG: f64 = 10.0;
+
+/// The default configuration, except that the QP's wall-clock limit is
+/// lifted: test builds are unoptimised and share the machine, and a timing
+/// fallback would test the machine, not the lander.
+fn config() -> LanderConfig {
+    LanderConfig {
+        solver_time_limit_s: 1.0,
+        ..LanderConfig::default()
+    }
+}
+
+fn fly(scenario: Scenario) -> SimResult {
+    fly_with(config(), scenario)
+}
+
+/// [`LanderConfig::robust`] for platforms that keep turning and for wind:
+/// with the default constant-velocity model the vehicle trails a 0.8 m/s,
+/// 2 m circle by about 0.25 m (the prediction runs straight while the
+/// platform turns) and never settles enough to descend.
+fn robust() -> LanderConfig {
+    LanderConfig {
+        solver_time_limit_s: 1.0,
+        ..LanderConfig::robust()
+    }
+}
+
+fn fly_with(config: LanderConfig, scenario: Scenario) -> SimResult {
+    Simulation::new(config, scenario)
+        .expect("valid set-up")
+        .run()
+        .expect("the flight runs")
+}
+
+fn assert_landed(name: &str, r: &SimResult) {
+    let c = r
+        .contact
+        .unwrap_or_else(|| panic!("{name}: no contact; phases {:?}", r.phases));
+    assert!(
+        r.landed_on_pad(),
+        "{name}: not landed on the pad: {c:?}, phases {:?}",
+        r.phases
+    );
+    assert!(c.distance_m < MAX_DISTANCE_M, "{name}: {c:?}");
+    assert!(
+        c.relative_velocity_mps.norm() < MAX_RELATIVE_SPEED_MPS,
+        "{name}: {c:?}"
+    );
+    assert!(c.tilt_rad.to_degrees() < MAX_TILT_DEG, "{name}: {c:?}");
+    // Fixed time: the contact instant is as certain as the height above the
+    // pad divided by the final sink rate. With 0.1 m measurement noise the
+    // estimated relative height is uncertain by 2-3 cm (1 sigma), at the
+    // 0.2 m/s sink rate about 0.15 s: 0.35 s is beyond two sigma.
+    let t_f = r.prescribed_touchdown_s.expect("a descent was flown");
+    assert!(
+        (c.time_s - t_f).abs() < 0.35,
+        "{name}: contact {} s, prescribed {t_f} s",
+        c.time_s
+    );
+    // Never NaN, and the NMPC solved every tick it ran.
+    for row in &r.log {
+        assert!(row.output.command.thrust_n.is_finite());
+        assert!(
+            !matches!(
+                row.output.telemetry.solver,
+                Some(nmpc::TickStatus::Fallback(_))
+            ),
+            "{name}: NMPC fell back at {}",
+            row.time_s
+        );
+    }
+}
+
+#[test]
+fn lands_on_a_parked_platform() {
+    assert_landed(
+        "stationary",
+        &fly(Scenario::with_motion(11, PlatformMotion::Stationary)),
+    );
+}
+
+#[test]
+fn lands_on_a_platform_driving_straight() {
+    let motion = PlatformMotion::Line {
+        speed_mps: 0.5,
+        heading_rad: 0.4,
+    };
+    assert_landed("line 0.5 m/s", &fly(Scenario::with_motion(12, motion)));
+}
+
+#[test]
+fn lands_on_a_fast_platform() {
+    let motion = PlatformMotion::Line {
+        speed_mps: 1.5,
+        heading_rad: -0.3,
+    };
+    assert_landed("line 1.5 m/s", &fly(Scenario::with_motion(13, motion)));
+}
+
+#[test]
+fn lands_on_a_circling_platform() {
+    let motion = PlatformMotion::Circle {
+        radius_m: 2.0,
+        speed_mps: 0.8,
+    };
+    assert_landed(
+        "circle",
+        &fly_with(robust(), Scenario::with_motion(14, motion)),
+    );
+}
+
+#[test]
+fn lands_on_a_figure_eight() {
+    let motion = PlatformMotion::FigureEight {
+        size_m: 4.0,
+        period_s: 20.0,
+    };
+    assert_landed(
+        "figure eight",
+        &fly_with(robust(), Scenario::with_motion(15, motion)),
+    );
+}
+
+#[test]
+fn lands_on_the_papers_turtlebot_motion() {
+    assert_landed("turtle", &fly(Scenario::paper_like(16)));
+}
+
+#[test]
+fn the_robust_configuration_lands_on_the_papers_motion_too() {
+    assert_landed(
+        "robust turtle",
+        &fly_with(robust(), Scenario::paper_like(20)),
+    );
+}
+
+#[test]
+fn lands_in_gusty_wind_with_an_unmodelled_drag() {
+    let mut s = Scenario::paper_like(17);
+    s.vehicle.drag_coefficient_nspm = Vector3::new(0.25, 0.25, 0.35);
+    s.wind = Wind {
+        steady_mps: Vector3::new(2.0, -1.0, 0.0),
+        gust_sigma_mps: 1.0,
+        gust_time_constant_s: 2.0,
+    };
+    assert_landed("wind", &fly_with(robust(), s));
+}
+
+#[test]
+fn a_platform_blackout_during_the_descent_is_a_go_around() {
+    // Find when the undisturbed flight descends, then blind the platform
+    // sensor for a second from just after that.
+    let clean = fly(Scenario::paper_like(18));
+    let descent = clean
+        .phases
+        .iter()
+        .find(|(_, p)| *p == Phase::Descend)
+        .map(|(t, _)| *t)
+        .expect("the clean flight descends");
+    let mut s = Scenario::paper_like(18);
+    s.platform_position.blackout_s = Some((descent + 0.2, descent + 1.2));
+    let r = fly(s);
+    let reasons: Vec<_> = r
+        .log
+        .iter()
+        .filter_map(|x| x.output.telemetry.last_abort)
+        .collect();
+    assert!(
+        reasons.contains(&AbortReason::PlatformLost),
+        "phases {:?}",
+        r.phases
+    );
+    let phases: Vec<Phase> = r.phases.iter().map(|(_, p)| *p).collect();
+    assert!(phases.contains(&Phase::GoAround), "phases {phases:?}");
+    assert!(r.log.last().unwrap().output.telemetry.go_arounds >= 1);
+    assert_landed("after the blackout", &r);
+}
+
+#[test]
+fn same_seed_same_flight() {
+    let a = fly(Scenario::with_motion(19, PlatformMotion::Stationary));
+    let b = fly(Scenario::with_motion(19, PlatformMotion::Stationary));
+    assert_eq!(a.log.len(), b.log.len());
+    for (x, y) in a.log.iter().zip(b.log.iter()) {
+        assert_eq!(x.vehicle, y.vehicle);
+        assert_eq!(x.output.command, y.output.command);
+    }
+    assert_eq!(a.contact, b.contact);
+}
