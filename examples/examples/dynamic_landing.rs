@@ -9,6 +9,9 @@
 //! (`LanderConfig::default()`: constant velocity, 18-dimensional).
 //!
 //! Run: `cargo run --release --example dynamic_landing [-- --seed N] [--paper]`
+//!
+//! `--seeds N` flies seeds 1 to N instead and prints one line per landing
+//! and a summary (no plots).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -21,13 +24,16 @@ use quad_model::Quadrotor;
 const OUT: &str = "out/dynamic_landing";
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let seed = seed_arg()?;
+    let seed = arg("--seed")?.unwrap_or(1);
     let paper = std::env::args().any(|a| a == "--paper");
     let config = if paper {
         LanderConfig::default()
     } else {
         LanderConfig::robust()
     };
+    if let Some(n) = arg("--seeds")? {
+        return many(n, &config);
+    }
     let quad = Quadrotor::new(config.vehicle.clone())?;
     let scenario = Scenario::paper_like(seed);
     println!(
@@ -66,12 +72,58 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-fn seed_arg() -> Result<u64, Box<dyn std::error::Error>> {
+fn arg(name: &str) -> Result<Option<u64>, Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
-    match args.iter().position(|a| a == "--seed") {
-        Some(i) => Ok(args.get(i + 1).ok_or("--seed needs a value")?.parse()?),
-        None => Ok(1),
+    match args.iter().position(|a| a == name) {
+        Some(i) => Ok(Some(
+            args.get(i + 1)
+                .ok_or_else(|| format!("{name} needs a value"))?
+                .parse()?,
+        )),
+        None => Ok(None),
     }
+}
+
+/// Flies seeds 1..=n and prints the touchdown figures of each and their summary.
+fn many(n: u64, config: &LanderConfig) -> Result<(), Box<dyn std::error::Error>> {
+    println!("seed  outcome       distance_m  rel_speed_mps  tilt_deg  time_error_s");
+    let (mut d, mut v, mut dt, mut landed) = (Vec::new(), Vec::new(), Vec::new(), 0);
+    for seed in 1..=n {
+        let r = Simulation::new(config.clone(), Scenario::paper_like(seed))?.run()?;
+        let outcome = if r.landed_on_pad() { "on the pad" } else { "MISSED" };
+        landed += r.landed_on_pad() as usize;
+        match (r.contact, r.prescribed_touchdown_s) {
+            (Some(c), Some(t_f)) => {
+                println!(
+                    "{seed:4}  {outcome:12}  {:10.4}  {:13.3}  {:8.2}  {:+12.3}",
+                    c.distance_m,
+                    c.relative_velocity_mps.norm(),
+                    c.tilt_rad.to_degrees(),
+                    c.time_s - t_f
+                );
+                d.push(c.distance_m);
+                v.push(c.relative_velocity_mps.norm());
+                dt.push((c.time_s - t_f).abs());
+            }
+            _ => println!("{seed:4}  {outcome:12}  no touchdown"),
+        }
+    }
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len().max(1) as f64;
+    let max = |x: &[f64]| x.iter().copied().fold(0.0, f64::max);
+    println!(
+        "\n{landed} of {n} on the pad; distance from centre mean {:.4} m, max {:.4} m; \
+         relative speed mean {:.3} m/s, max {:.3} m/s; |time error| mean {:.3} s, max {:.3} s",
+        mean(&d),
+        max(&d),
+        mean(&v),
+        max(&v),
+        mean(&dt),
+        max(&dt)
+    );
+    if landed as u64 != n {
+        return Err("not every flight landed on the pad".into());
+    }
+    Ok(())
 }
 
 fn print_timeline(r: &SimResult) {
