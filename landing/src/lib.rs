@@ -9,7 +9,14 @@
 //!   whatever measurements arrived ([`LanderInput`]); it answers with a
 //!   [`Command`] (wrench, rotor thrusts, body-rate setpoint in FLU and FRD,
 //!   normalised throttle, motors-off flag), the [`Phase`] and [`Telemetry`].
+//! - [`LanderConfig`]: plain data, every threshold named with a documented
+//!   default. [`LanderConfig::default`] is the paper's algorithm (its
+//!   constant-velocity, 18-dimensional joint filter);
+//!   [`LanderConfig::robust`] is the one this crate recommends (a
+//!   constant-acceleration platform model, and an estimated unmodelled
+//!   acceleration that the NMPC cancels).
 //! - [`Estimator`]: the joint vehicle-platform filter on `aukf`.
+//! - [`frames`]: the one place where ENU / FLU meets PX4's NED / FRD.
 //! - [`sim`]: a seeded closed-loop simulator (plant, platform motions,
 //!   wind, sensors, pad contact) for tests, examples and benches.
 //! - The adapters that present the quadrotor to the controller
@@ -35,6 +42,8 @@
 //!
 //! # Departures from the paper
 //!
+//! (The crate README gives the measurements behind each.)
+//!
 //! - The paper leaves approach to "conventional navigation"; here the
 //!   approach reference closes in on the tracking point at a bounded speed
 //!   ([`ApproachConfig::approach_speed_mps`]) instead of a position step.
@@ -46,6 +55,11 @@
 //!   prescribed time; motors stop on estimated contact or at that time.
 //! - Every threshold the paper leaves unnamed (tracking height, dwell,
 //!   touchdown tolerances, aborts) is a parameter with a documented default.
+//! - The NMPC's body-rate weight is 4e2, not 4e3 ([`landing_state_weight`]),
+//!   and the references carry the attitude and thrust of the reference
+//!   acceleration (the paper's are level, at hover thrust).
+//! - The estimator predicts with the wrench the rotors produce (the
+//!   command through the vehicle's motor lag), not the command.
 #![deny(missing_docs)]
 
 mod adapters;
