@@ -90,7 +90,11 @@ fn many(n: u64, config: &LanderConfig) -> Result<(), Box<dyn std::error::Error>>
     let (mut d, mut v, mut dt, mut landed) = (Vec::new(), Vec::new(), Vec::new(), 0);
     for seed in 1..=n {
         let r = Simulation::new(config.clone(), Scenario::paper_like(seed))?.run()?;
-        let outcome = if r.landed_on_pad() { "on the pad" } else { "MISSED" };
+        let outcome = if r.landed_on_pad() {
+            "on the pad"
+        } else {
+            "MISSED"
+        };
         landed += r.landed_on_pad() as usize;
         match (r.contact, r.prescribed_touchdown_s) {
             (Some(c), Some(t_f)) => {
@@ -411,36 +415,22 @@ fn plot(r: &SimResult, quad: &Quadrotor, dir: &Path) -> std::io::Result<()> {
         "time [s]",
         "relative position [m]",
     );
-    mjt.series.push(Series::line(
-        "reference x",
-        "lightsteelblue",
-        rel(&|x| x.output.telemetry.reference_position_m.x - x.platform.position_m.x),
-    ));
-    mjt.series.push(Series::line(
-        "flown x",
-        "steelblue",
-        rel(&|x| x.vehicle[0] - x.platform.position_m.x),
-    ));
-    mjt.series.push(Series::line(
-        "reference y",
-        "lightpink",
-        rel(&|x| x.output.telemetry.reference_position_m.y - x.platform.position_m.y),
-    ));
-    mjt.series.push(Series::line(
-        "flown y",
-        "crimson",
-        rel(&|x| x.vehicle[1] - x.platform.position_m.y),
-    ));
-    mjt.series.push(Series::line(
-        "reference z",
-        "palegreen",
-        rel(&|x| x.output.telemetry.reference_position_m.z - x.platform.position_m.z),
-    ));
-    mjt.series.push(Series::line(
-        "flown z",
-        "seagreen",
-        rel(&|x| x.vehicle[2] - x.platform.position_m.z),
-    ));
+    for (axis, name, (light, dark)) in [
+        (0, "x", ("lightsteelblue", "steelblue")),
+        (1, "y", ("lightpink", "crimson")),
+        (2, "z", ("palegreen", "seagreen")),
+    ] {
+        mjt.series.push(Series::line(
+            &format!("reference {name}"),
+            light,
+            rel(&|x| x.output.telemetry.reference_position_m[axis] - x.platform.position_m[axis]),
+        ));
+        mjt.series.push(Series::line(
+            &format!("flown {name}"),
+            dark,
+            rel(&|x| x.vehicle[axis] - x.platform.position_m[axis]),
+        ));
+    }
     mjt.save(dir.join("descent.svg"))?;
 
     let flying: Vec<&LogRow> = r
