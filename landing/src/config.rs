@@ -224,6 +224,15 @@ pub struct TouchdownConfig {
     pub relative_speed_tolerance_mps: f64,
     /// Time with the motors off before the phase becomes landed, s. Default 0.5.
     pub settle_s: f64,
+    /// Past the prescribed touchdown time, a vehicle whose estimated
+    /// vertical speed relative to the pad stays under this, m/s, ...
+    /// Default 0.1.
+    pub stall_speed_mps: f64,
+    /// ... for this long, s, ... Default 0.2.
+    pub stall_time_s: f64,
+    /// ... with an estimated clearance under this, m, is down (it is
+    /// pressing on the pad). Default 0.1.
+    pub stall_clearance_m: f64,
 }
 
 impl Default for TouchdownConfig {
@@ -233,6 +242,9 @@ impl Default for TouchdownConfig {
             horizontal_tolerance_m: 0.2,
             relative_speed_tolerance_mps: 0.5,
             settle_s: 0.5,
+            stall_speed_mps: 0.1,
+            stall_time_s: 0.2,
+            stall_clearance_m: 0.1,
         }
     }
 }
@@ -314,6 +326,7 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
             "touchdown.relative_speed_tolerance_mps",
             c.touchdown.relative_speed_tolerance_mps,
         ),
+        ("touchdown.stall_speed_mps", c.touchdown.stall_speed_mps),
         ("abort.platform_timeout_s", c.abort.platform_timeout_s),
         ("abort.vehicle_timeout_s", c.abort.vehicle_timeout_s),
         (
@@ -336,6 +349,8 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
         ("descent.freeze_time_s", c.descent.freeze_time_s),
         ("touchdown.clearance_m", c.touchdown.clearance_m),
         ("touchdown.settle_s", c.touchdown.settle_s),
+        ("touchdown.stall_time_s", c.touchdown.stall_time_s),
+        ("touchdown.stall_clearance_m", c.touchdown.stall_clearance_m),
         ("abort.touchdown_grace_s", c.abort.touchdown_grace_s),
     ] {
         if !nonneg(v) {

@@ -161,6 +161,34 @@ fn lands_in_gusty_wind_with_an_unmodelled_drag() {
 }
 
 #[test]
+fn lands_through_latency_dropouts_outliers_and_growing_noise() {
+    use landing::sim::NoiseSigma;
+    let mut s = Scenario::paper_like(21);
+    for sensor in [&mut s.vehicle_position, &mut s.platform_position] {
+        sensor.latency_s = 0.02;
+        sensor.dropout_probability = 0.1;
+        sensor.outlier_probability = 0.01;
+        sensor.outlier_magnitude = 1.0;
+    }
+    // The platform seen by a camera: noisier far away.
+    s.platform_position.sigma = NoiseSigma::DistanceRamp {
+        near: 0.02,
+        far: 0.2,
+        near_m: 1.0,
+        far_m: 5.0,
+    };
+    let r = fly_with(robust(), s);
+    assert_landed("sensor faults", &r);
+    // The gate saw the outliers.
+    let rejected = r
+        .log
+        .iter()
+        .filter(|x| x.output.telemetry.rejected.iter().any(|b| *b))
+        .count();
+    assert!(rejected > 0, "no measurement was gated");
+}
+
+#[test]
 fn a_platform_blackout_during_the_descent_is_a_go_around() {
     // Find when the undisturbed flight descends, then blind the platform
     // sensor for a second from just after that.

@@ -57,6 +57,8 @@ struct MachineState {
     /// The platform estimate the current descent plan was made with, and when.
     descent_platform: (PlatformEstimate, f64),
     touched_down_s: f64,
+    /// Since when the descending vehicle has stopped sinking, s.
+    stalled_since_s: Option<f64>,
     hold_position_m: Vector3<f64>,
     go_arounds: u32,
     last_abort: Option<AbortReason>,
@@ -144,6 +146,7 @@ impl Lander {
                 touchdown_time_s: None,
                 descent_platform: (PlatformEstimate::default(), 0.0),
                 touched_down_s: 0.0,
+                stalled_since_s: None,
                 hold_position_m: Vector3::zeros(),
                 go_arounds: 0,
                 last_abort: None,

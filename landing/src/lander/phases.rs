@@ -171,6 +171,7 @@ impl Lander {
             })
             .is_ok_and(|(_, fresh)| fresh);
         if feasible {
+            self.state.stalled_since_s = None;
             self.state.descent_platform = (self.estimator.platform(), now);
             self.state.touchdown_time_s = Some(t_f);
             self.state.nmpc_failures = 0;
@@ -258,7 +259,19 @@ impl Lander {
         let clearance = rel[2] - self.config.descent.gear_height_m;
         let horizontal = rel.xy().norm();
         let rel_speed = (v - pl.velocity_mps).norm();
-        if clearance <= td.clearance_m
+        // Past the prescribed time the reference presses into the pad: a
+        // vehicle that no longer sinks, low over the pad, is down (the
+        // estimated clearance alone is uncertain by centimetres).
+        let stalled = now >= t_f
+            && clearance <= td.stall_clearance_m
+            && (v[2] - pl.velocity_mps[2]).abs() < td.stall_speed_mps;
+        let stalled_long = if stalled {
+            now - *self.state.stalled_since_s.get_or_insert(now) >= td.stall_time_s
+        } else {
+            self.state.stalled_since_s = None;
+            false
+        };
+        if (clearance <= td.clearance_m || stalled_long)
             && horizontal <= td.horizontal_tolerance_m
             && rel_speed <= td.relative_speed_tolerance_mps
         {

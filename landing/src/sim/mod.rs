@@ -7,10 +7,12 @@
 //! The pad is a square aligned with the platform's heading.
 
 mod platform;
+mod random;
 mod rng;
 mod sensors;
 
 pub use platform::{PlatformMotion, PlatformState, PlatformTrack, RAMP_S};
+pub use random::{MotionKind, ScenarioRanges};
 pub use rng::Rng;
 pub use sensors::{NoiseSigma, SensorSpec};
 
@@ -138,7 +140,8 @@ pub struct SimResult {
     pub log: Vec<LogRow>,
     /// Phase changes `(time, new phase)`, the first at t = 0.
     pub phases: Vec<(f64, Phase)>,
-    /// The first contact with the pad or the ground.
+    /// The last contact with the pad or the ground (a vehicle that lifts
+    /// off again, going around, and lands later reports the later one).
     pub contact: Option<Contact>,
     /// The phase when the flight ended.
     pub final_phase: Phase,
@@ -164,6 +167,9 @@ impl SimResult {
 
 /// Plant and contact step, s.
 const PHYSICS_STEP_S: f64 = 1e-3;
+
+/// Commanded rotor thrust over weight above which a vehicle on the pad lifts off.
+const LIFTOFF_THRUST_RATIO: f64 = 1.1;
 
 /// A lander flying a scenario.
 pub struct Simulation {
@@ -325,8 +331,15 @@ impl Simulation {
             }
             let pad = self.track.state(t);
             if self.riding.is_some() {
-                self.ride(&pad);
-                continue;
+                // Down until the rotors lift more than the weight (a
+                // go-around from the pad): then it flies again.
+                let lift: f64 = thrusts.iter().sum();
+                let weight = self.scenario.vehicle.mass_kg * self.scenario.vehicle.gravity_mps2;
+                if lift <= LIFTOFF_THRUST_RATIO * weight {
+                    self.ride(&pad);
+                    continue;
+                }
+                self.riding = None;
             }
             // Infallible: finite wind, finite thrusts.
             let _ = self.plant.set_disturbance(Disturbance {
@@ -379,7 +392,9 @@ impl Simulation {
         let offset = Vector2::new(ch * rel[0] + sh * rel[1], -sh * rel[0] + ch * rel[1]);
         let half = self.scenario.pad_half_size_m;
         let over_pad = offset.x.abs() <= half && offset.y.abs() <= half;
-        let hit_pad = over_pad && skid <= pad.position_m[2];
+        // Coming down onto it: a vehicle lifting off the surface is not a contact.
+        let closing = s[VEL + 2] - pad.velocity_mps[2] <= 0.0;
+        let hit_pad = over_pad && skid <= pad.position_m[2] && closing;
         let hit_ground = skid <= 0.0;
         (hit_pad || hit_ground).then(|| Contact {
             time_s: t,

@@ -1,0 +1,406 @@
+//! Monte Carlo landings: N seeded trials drawn from `ScenarioRanges`
+//! (platform motion and speed, start, noise, wind, latency), flown with
+//! `LanderConfig::robust()` on both cores.
+//!
+//! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
+//! [--scenario full|paper] [--json PATH]`
+//!
+//! A trial succeeds when the vehicle comes down on the pad with a relative
+//! speed under `MAX_SPEED_MPS` and a tilt under `MAX_TILT_DEG`, and the
+//! lander ends landed (go-arounds on the way are counted, not failures).
+//! Writes `out/monte_carlo/touchdowns.svg`, the touchdown points on the pad.
+
+use std::fmt::Write as _;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use examples::svg::{Chart, Series};
+use landing::sim::{ScenarioRanges, SimResult, Simulation};
+use landing::{LanderConfig, Phase};
+
+/// Largest relative speed at contact of a success, m/s: a firm landing on skids.
+const MAX_SPEED_MPS: f64 = 1.0;
+/// Largest tilt at contact of a success, deg.
+const MAX_TILT_DEG: f64 = 10.0;
+
+struct Args {
+    trials: usize,
+    seed: u64,
+    paper: bool,
+    json: Option<String>,
+}
+
+fn args() -> Result<Args, Box<dyn std::error::Error>> {
+    let a: Vec<String> = std::env::args().collect();
+    let value = |name: &str| {
+        a.iter()
+            .position(|x| x == name)
+            .and_then(|i| a.get(i + 1).cloned())
+    };
+    let scenario = value("--scenario").unwrap_or_else(|| "full".into());
+    if scenario != "full" && scenario != "paper" {
+        return Err(format!("--scenario must be full or paper, got {scenario}").into());
+    }
+    Ok(Args {
+        trials: value("--trials")
+            .map(|v| v.parse())
+            .transpose()?
+            .unwrap_or(200),
+        seed: value("--seed").map(|v| v.parse()).transpose()?.unwrap_or(1),
+        paper: scenario == "paper",
+        json: value("--json"),
+    })
+}
+
+/// One trial's outcome and figures.
+struct Trial {
+    seed: u64,
+    scenario: String,
+    outcome: &'static str,
+    distance_m: Option<f64>,
+    offset_m: Option<(f64, f64)>,
+    rel_speed_mps: Option<f64>,
+    tilt_deg: Option<f64>,
+    time_error_s: Option<f64>,
+    go_arounds: u32,
+    solve_ms: Vec<f64>,
+}
+
+fn judge(seed: u64, scenario: String, r: &SimResult) -> Trial {
+    let go_arounds = r.log.last().map_or(0, |x| x.output.telemetry.go_arounds);
+    let solve_ms = r.solve_times_s().iter().map(|s| s * 1e3).collect();
+    let c = r.contact;
+    let outcome = match c {
+        None if r.final_phase == Phase::Hold => "aborted",
+        None => "timeout",
+        Some(c) if !c.on_pad => "off-pad",
+        Some(c) if c.relative_velocity_mps.norm() > MAX_SPEED_MPS => "hard",
+        Some(c) if c.tilt_rad.to_degrees() > MAX_TILT_DEG => "tilted",
+        Some(_) if r.final_phase != Phase::Landed => "not-landed",
+        Some(_) => "success",
+    };
+    Trial {
+        seed,
+        scenario,
+        outcome,
+        distance_m: c.map(|c| c.distance_m),
+        offset_m: c.map(|c| (c.offset_on_pad_m.x, c.offset_on_pad_m.y)),
+        rel_speed_mps: c.map(|c| c.relative_velocity_mps.norm()),
+        tilt_deg: c.map(|c| c.tilt_rad.to_degrees()),
+        time_error_s: c.zip(r.prescribed_touchdown_s).map(|(c, t)| c.time_s - t),
+        go_arounds,
+        solve_ms,
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let a = args()?;
+    let ranges = if a.paper {
+        ScenarioRanges::paper()
+    } else {
+        ScenarioRanges::full()
+    };
+    let config = LanderConfig::robust();
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results = Mutex::new(Vec::with_capacity(a.trials));
+    let workers = std::thread::available_parallelism()
+        .map_or(2, |n| n.get())
+        .min(a.trials.max(1));
+    eprintln!(
+        "{} trials, scenario {}, {workers} threads",
+        a.trials,
+        if a.paper { "paper" } else { "full" }
+    );
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= a.trials {
+                        break;
+                    }
+                    let seed = a.seed + i as u64;
+                    let scenario = ranges.sample(seed);
+                    let name = describe(&scenario);
+                    let trial =
+                        match Simulation::new(config.clone(), scenario).and_then(|sim| sim.run()) {
+                            Ok(r) => judge(seed, name, &r),
+                            Err(e) => Trial {
+                                seed,
+                                scenario: format!("{name} (error: {e})"),
+                                outcome: "error",
+                                distance_m: None,
+                                offset_m: None,
+                                rel_speed_mps: None,
+                                tilt_deg: None,
+                                time_error_s: None,
+                                go_arounds: 0,
+                                solve_ms: Vec::new(),
+                            },
+                        };
+                    results.lock().expect("no worker panics").push(trial);
+                    let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    progress(n, a.trials);
+                }
+            });
+        }
+    });
+    eprintln!();
+    let mut trials = results.into_inner().expect("no worker panics");
+    trials.sort_by_key(|t| t.seed);
+    let summary = Summary::of(&trials);
+    summary.print(&trials);
+    plot(&trials, a.paper)?;
+    if let Some(path) = &a.json {
+        std::fs::write(path, json(&summary, &trials))?;
+        println!("wrote {path}");
+    }
+    Ok(())
+}
+
+fn describe(s: &landing::sim::Scenario) -> String {
+    use landing::sim::PlatformMotion as M;
+    let speed = match s.platform {
+        M::Stationary => 0.0,
+        M::Line { speed_mps, .. } | M::Circle { speed_mps, .. } | M::Turtle { speed_mps, .. } => {
+            speed_mps
+        }
+        M::FigureEight { size_m, period_s } => {
+            0.5 * size_m * 2f64.sqrt() * std::f64::consts::TAU / period_s
+        }
+    };
+    let sigma = match s.vehicle_position.sigma {
+        landing::sim::NoiseSigma::Constant(v) => v,
+        _ => f64::NAN,
+    };
+    format!(
+        "{} {:.2} m/s, sigma {:.3} m, wind {:.1} m/s, latency {:.0} ms",
+        s.platform.name(),
+        speed,
+        sigma,
+        s.wind.steady_mps.norm(),
+        s.vehicle_position.latency_s * 1e3
+    )
+}
+
+fn progress(done: usize, total: usize) {
+    let width = 40;
+    let filled = done * width / total.max(1);
+    eprint!(
+        "\r[{}{}] {done}/{total}",
+        "#".repeat(filled),
+        " ".repeat(width - filled)
+    );
+}
+
+struct Summary {
+    trials: usize,
+    successes: usize,
+    aborts: usize,
+    go_arounds: u32,
+    distance: Vec<f64>,
+    speed: Vec<f64>,
+    tilt: Vec<f64>,
+    time_error: Vec<f64>,
+    solve_ms: Vec<f64>,
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len().max(1) as f64
+}
+
+fn max(x: &[f64]) -> f64 {
+    x.iter().copied().fold(0.0, f64::max)
+}
+
+/// The `p` quantile of sorted `x` (nearest rank).
+fn quantile(x: &[f64], p: f64) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    x[((x.len() - 1) as f64 * p).round() as usize]
+}
+
+impl Summary {
+    fn of(trials: &[Trial]) -> Self {
+        let ok: Vec<&Trial> = trials.iter().filter(|t| t.outcome == "success").collect();
+        let mut distance: Vec<f64> = ok.iter().filter_map(|t| t.distance_m).collect();
+        distance.sort_by(f64::total_cmp);
+        let mut solve_ms: Vec<f64> = trials
+            .iter()
+            .flat_map(|t| t.solve_ms.iter().copied())
+            .collect();
+        solve_ms.sort_by(f64::total_cmp);
+        Self {
+            trials: trials.len(),
+            successes: ok.len(),
+            aborts: trials.iter().filter(|t| t.outcome == "aborted").count(),
+            go_arounds: trials.iter().map(|t| t.go_arounds).sum(),
+            distance,
+            speed: ok.iter().filter_map(|t| t.rel_speed_mps).collect(),
+            tilt: ok.iter().filter_map(|t| t.tilt_deg).collect(),
+            time_error: ok
+                .iter()
+                .filter_map(|t| t.time_error_s.map(f64::abs))
+                .collect(),
+            solve_ms,
+        }
+    }
+
+    fn print(&self, trials: &[Trial]) {
+        let mut outcomes: Vec<(&str, usize)> = Vec::new();
+        for t in trials {
+            match outcomes.iter_mut().find(|(o, _)| *o == t.outcome) {
+                Some((_, n)) => *n += 1,
+                None => outcomes.push((t.outcome, 1)),
+            }
+        }
+        println!("\noutcomes: {outcomes:?}");
+        for t in trials.iter().filter(|t| t.outcome != "success") {
+            println!("  seed {} {}: {}", t.seed, t.outcome, t.scenario);
+        }
+        println!("\n| figure | value |\n|---|---|");
+        println!("| trials | {} |", self.trials);
+        println!(
+            "| success rate | {:.1} % ({} of {}) |",
+            100.0 * self.successes as f64 / self.trials.max(1) as f64,
+            self.successes,
+            self.trials
+        );
+        println!("| aborts | {} |", self.aborts);
+        println!("| go-arounds | {} |", self.go_arounds);
+        println!(
+            "| touchdown error, mean / p95 / max | {:.4} / {:.4} / {:.4} m |",
+            mean(&self.distance),
+            quantile(&self.distance, 0.95),
+            max(&self.distance)
+        );
+        println!(
+            "| relative speed at contact, mean / max | {:.3} / {:.3} m/s |",
+            mean(&self.speed),
+            max(&self.speed)
+        );
+        println!("| tilt at contact, max | {:.2} deg |", max(&self.tilt));
+        println!(
+            "| touchdown time error, mean / max abs | {:.3} / {:.3} s |",
+            mean(&self.time_error),
+            max(&self.time_error)
+        );
+        println!(
+            "| NMPC tick time, median / p99 / max | {:.3} / {:.3} / {:.3} ms |",
+            quantile(&self.solve_ms, 0.5),
+            quantile(&self.solve_ms, 0.99),
+            max(&self.solve_ms)
+        );
+    }
+}
+
+fn plot(trials: &[Trial], paper: bool) -> std::io::Result<()> {
+    let half = 0.25;
+    let mut chart = Chart::new(
+        &format!(
+            "Touchdown points on the 0.5 m x 0.5 m pad ({} trials, {} scenario)",
+            trials.len(),
+            if paper { "paper" } else { "full" }
+        ),
+        "pad x (forward) [m]",
+        "pad y (left) [m]",
+    );
+    chart.equal_axes = true;
+    chart.series.push(Series::line(
+        "pad edge",
+        "gray",
+        vec![
+            (-half, -half),
+            (half, -half),
+            (half, half),
+            (-half, half),
+            (-half, -half),
+        ],
+    ));
+    let points = |ok: bool| {
+        trials
+            .iter()
+            .filter(|t| (t.outcome == "success") == ok)
+            .filter_map(|t| t.offset_m)
+            .collect::<Vec<_>>()
+    };
+    chart
+        .series
+        .push(Series::scatter("success", "steelblue", points(true)));
+    chart
+        .series
+        .push(Series::scatter("other contact", "crimson", points(false)));
+    let name = if paper {
+        "touchdowns_paper.svg"
+    } else {
+        "touchdowns.svg"
+    };
+    chart.save(format!("out/monte_carlo/{name}"))?;
+    println!("wrote out/monte_carlo/{name}");
+    Ok(())
+}
+
+/// The JSON report, written by hand: flat numbers and strings need no
+/// serialisation crate.
+fn json(s: &Summary, trials: &[Trial]) -> String {
+    let num = |v: Option<f64>| match v {
+        Some(x) if x.is_finite() => format!("{x:.6}"),
+        _ => "null".into(),
+    };
+    let mut out = String::new();
+    let _ = write!(
+        out,
+        "{{\n  \"trials\": {},\n  \"successes\": {},\n  \"success_rate\": {:.6},\n  \"aborts\": {},\n  \"go_arounds\": {},\n",
+        s.trials,
+        s.successes,
+        s.successes as f64 / s.trials.max(1) as f64,
+        s.aborts,
+        s.go_arounds
+    );
+    let _ = write!(
+        out,
+        "  \"touchdown_error_m\": {{\"mean\": {}, \"p95\": {}, \"max\": {}}},\n",
+        num(Some(mean(&s.distance))),
+        num(Some(quantile(&s.distance, 0.95))),
+        num(Some(max(&s.distance)))
+    );
+    let _ = write!(
+        out,
+        "  \"touchdown_rel_speed_mps\": {{\"mean\": {}, \"max\": {}}},\n  \"touchdown_tilt_deg\": {{\"max\": {}}},\n",
+        num(Some(mean(&s.speed))),
+        num(Some(max(&s.speed))),
+        num(Some(max(&s.tilt)))
+    );
+    let _ = write!(
+        out,
+        "  \"touchdown_time_error_s\": {{\"mean_abs\": {}, \"max_abs\": {}}},\n",
+        num(Some(mean(&s.time_error))),
+        num(Some(max(&s.time_error)))
+    );
+    let _ = write!(
+        out,
+        "  \"nmpc_solve_ms\": {{\"median\": {}, \"p99\": {}, \"max\": {}}},\n  \"records\": [\n",
+        num(Some(quantile(&s.solve_ms, 0.5))),
+        num(Some(quantile(&s.solve_ms, 0.99))),
+        num(Some(max(&s.solve_ms)))
+    );
+    for (i, t) in trials.iter().enumerate() {
+        let _ = write!(
+            out,
+            "    {{\"seed\": {}, \"scenario\": \"{}\", \"outcome\": \"{}\", \"touchdown_error_m\": {}, \"rel_speed_mps\": {}, \"tilt_deg\": {}, \"time_error_s\": {}, \"go_arounds\": {}}}{}\n",
+            t.seed,
+            t.scenario.replace('\\', "\\\\").replace('"', "\\\""),
+            t.outcome,
+            num(t.distance_m),
+            num(t.rel_speed_mps),
+            num(t.tilt_deg),
+            num(t.time_error_s),
+            t.go_arounds,
+            if i + 1 < trials.len() { "," } else { "" }
+        );
+    }
+    out.push_str("  ]\n}\n");
+    out
+}

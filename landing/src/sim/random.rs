@@ -1,0 +1,165 @@
+//! Seeded random scenarios for Monte Carlo evaluation.
+
+use nalgebra::Vector3;
+use quad_model::QuadParams;
+
+use super::{PlatformMotion, Rng, Scenario, SensorSpec, Wind};
+
+/// The ranges a random scenario is drawn from (uniformly unless said
+/// otherwise). Plain data; [`ScenarioRanges::full`] and
+/// [`ScenarioRanges::paper`] are the two documented sets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioRanges {
+    /// Which motions to draw from (uniformly).
+    pub motions: Vec<MotionKind>,
+    /// Platform cruise speed, m/s (for the figure eight: its peak speed).
+    pub speed_mps: (f64, f64),
+    /// Horizontal distance of the vehicle's start from the platform's, m.
+    pub start_distance_m: (f64, f64),
+    /// Height of the vehicle's start, m.
+    pub start_height_m: (f64, f64),
+    /// Position noise sigma of both position sensors, m.
+    pub position_sigma_m: (f64, f64),
+    /// Steady wind speed (horizontal, random direction), m/s.
+    pub wind_mps: (f64, f64),
+    /// Gust sigma per axis, m/s (time constant 2 s).
+    pub gust_sigma_mps: (f64, f64),
+    /// Latency of both position sensors, s.
+    pub latency_s: (f64, f64),
+    /// Linear drag of the simulated airframe (what the wind acts through), N s/m.
+    pub drag_nspm: Vector3<f64>,
+}
+
+/// A kind of platform motion, before its parameters are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MotionKind {
+    /// [`PlatformMotion::Stationary`].
+    Stationary,
+    /// [`PlatformMotion::Line`], random heading.
+    Line,
+    /// [`PlatformMotion::Circle`], radius 2 to 5 m.
+    Circle,
+    /// [`PlatformMotion::FigureEight`], 4 to 6 m across.
+    FigureEight,
+    /// [`PlatformMotion::Turtle`], the paper's TurtleBot-like motion.
+    Turtle,
+}
+
+impl ScenarioRanges {
+    /// Everything the simulator's library offers: all five motions at 0.1
+    /// to 1.5 m/s, starts 2 to 6 m away at 1.5 to 3 m, sigma 0.01 to 0.1 m,
+    /// wind up to 3 m/s with gusts up to 1 m/s on an airframe with drag,
+    /// latency up to 30 ms.
+    pub fn full() -> Self {
+        Self {
+            motions: vec![
+                MotionKind::Stationary,
+                MotionKind::Line,
+                MotionKind::Circle,
+                MotionKind::FigureEight,
+                MotionKind::Turtle,
+            ],
+            speed_mps: (0.1, 1.5),
+            start_distance_m: (2.0, 6.0),
+            start_height_m: (1.5, 3.0),
+            position_sigma_m: (0.01, 0.1),
+            wind_mps: (0.0, 3.0),
+            gust_sigma_mps: (0.0, 1.0),
+            latency_s: (0.0, 0.03),
+            drag_nspm: Vector3::new(0.25, 0.25, 0.35),
+        }
+    }
+
+    /// The paper's conditions: the TurtleBot-like motion at up to 0.26 m/s,
+    /// sigma = 0.1 m, no wind, no latency, the start 4 to 5 m away at 1.5 to
+    /// 2.5 m (the paper's (2, 2, 2) from (4, 6, 0.1) is 4.5 m at 2 m), the
+    /// paper's vehicle without drag.
+    pub fn paper() -> Self {
+        Self {
+            motions: vec![MotionKind::Turtle],
+            speed_mps: (0.1, 0.26),
+            start_distance_m: (4.0, 5.0),
+            start_height_m: (1.5, 2.5),
+            position_sigma_m: (0.1, 0.1),
+            wind_mps: (0.0, 0.0),
+            gust_sigma_mps: (0.0, 0.0),
+            latency_s: (0.0, 0.0),
+            drag_nspm: Vector3::zeros(),
+        }
+    }
+
+    /// A scenario drawn with `seed` (the scenario's own seed is `seed` too).
+    pub fn sample(&self, seed: u64) -> Scenario {
+        // A stream of its own, so that drawing the set-up does not shift the
+        // flight's noise.
+        let mut r = Rng::new(seed ^ 0x5EED_5CE7_A810_0001);
+        let draw = |r: &mut Rng, (lo, hi): (f64, f64)| r.range(lo, hi.max(lo));
+        let kind = self.motions[(r.next_u64() % self.motions.len().max(1) as u64) as usize];
+        let speed = draw(&mut r, self.speed_mps);
+        let heading = r.range(-std::f64::consts::PI, std::f64::consts::PI);
+        let platform = match kind {
+            MotionKind::Stationary => PlatformMotion::Stationary,
+            MotionKind::Line => PlatformMotion::Line {
+                speed_mps: speed,
+                heading_rad: heading,
+            },
+            MotionKind::Circle => PlatformMotion::Circle {
+                radius_m: r.range(2.0, 5.0),
+                speed_mps: speed,
+            },
+            MotionKind::FigureEight => {
+                // Peak speed of the lemniscate x = a sin(wt), y = a/2 sin(2wt)
+                // is a w sqrt(2) at its centre crossing.
+                let size = r.range(4.0, 6.0);
+                let w = speed / (0.5 * size * 2f64.sqrt());
+                PlatformMotion::FigureEight {
+                    size_m: size,
+                    period_s: std::f64::consts::TAU / w,
+                }
+            }
+            MotionKind::Turtle => PlatformMotion::turtle(speed),
+        };
+        let platform_start = Vector3::new(4.0, 6.0, 0.1);
+        let d = draw(&mut r, self.start_distance_m);
+        let bearing = r.range(-std::f64::consts::PI, std::f64::consts::PI);
+        let vehicle_start = Vector3::new(
+            platform_start.x + d * bearing.cos(),
+            platform_start.y + d * bearing.sin(),
+            draw(&mut r, self.start_height_m),
+        );
+        let sigma = draw(&mut r, self.position_sigma_m);
+        let latency = draw(&mut r, self.latency_s);
+        let sensor = SensorSpec {
+            latency_s: latency,
+            ..SensorSpec::gaussian(sigma)
+        };
+        let wind_speed = draw(&mut r, self.wind_mps);
+        let wind_dir = r.range(-std::f64::consts::PI, std::f64::consts::PI);
+        let wind = Wind {
+            steady_mps: Vector3::new(
+                wind_speed * wind_dir.cos(),
+                wind_speed * wind_dir.sin(),
+                0.0,
+            ),
+            gust_sigma_mps: draw(&mut r, self.gust_sigma_mps),
+            gust_time_constant_s: 2.0,
+        };
+        let mut vehicle = QuadParams::paper();
+        vehicle.drag_coefficient_nspm = self.drag_nspm;
+        Scenario {
+            seed,
+            vehicle,
+            vehicle_start_m: vehicle_start,
+            platform,
+            platform_start_m: platform_start,
+            wind,
+            vehicle_position: sensor,
+            vehicle_attitude: SensorSpec {
+                latency_s: latency,
+                ..SensorSpec::gaussian(0.01)
+            },
+            platform_position: sensor,
+            ..Scenario::paper_like(seed)
+        }
+    }
+}
