@@ -1,0 +1,240 @@
+//! The paper's estimator comparison, honestly: the same measurement streams
+//! fed to four filters with the same nominal tuning (the paper's
+//! constant-velocity joint model, 18-dimensional), and the platform-velocity
+//! RMSE per axis in the paper's format.
+//!
+//! - AUKF (fading memory): this crate's default adaptive filter;
+//! - AUKF (paper's 1/k MAP): the paper's estimator as printed;
+//! - UKF: fixed noise;
+//! - EKF: fixed noise, analytic Jacobians.
+//!
+//! Scenarios: (a) the paper's conditions (TurtleBot-like motion at
+//! 0.26 m/s, sigma = 0.1 m constant); (b) the same motion with noise that
+//! changes: the vehicle's position sigma steps from 0.02 m to 0.2 m at
+//! 6 s, the platform's grows with distance from 0.02 m (at 0.5 m) to
+//! 0.2 m (at 5 m). The filters are told 0.1 m in both.
+//!
+//! The streams are recorded from closed-loop landings (the lander flies
+//! with its own estimator); each filter then replays the measurements and
+//! the commands. RMSE over every tick from 2 s to touchdown, pooled over
+//! `--seeds` flights (default 10).
+//!
+//! Run: `cargo run --release --example estimator_comparison -- [--seeds 10] [--json PATH]`
+
+use std::fmt::Write as _;
+
+use aukf::{Adaptation, Method, SigmaParams};
+use examples::svg::{Chart, Series};
+use landing::sim::{LogRow, NoiseSigma, Scenario, Simulation};
+use landing::{Estimator, EstimatorConfig, LanderConfig};
+use nalgebra::Vector3;
+use quad_model::{Input, Quadrotor};
+
+/// Ticks before this are the filters' convergence, not their accuracy, s.
+const SKIP_S: f64 = 2.0;
+
+const FILTERS: [&str; 4] = ["AUKF (fading memory)", "AUKF (paper 1/k MAP)", "UKF", "EKF"];
+
+fn filter_config(i: usize) -> EstimatorConfig {
+    let base = EstimatorConfig::default();
+    let ukf = Method::Unscented(SigmaParams::default());
+    let (method, adaptation) = match i {
+        0 => (ukf, Adaptation::default()),
+        1 => (ukf, Adaptation::PaperMap),
+        2 => (ukf, Adaptation::None),
+        _ => (Method::Extended, Adaptation::None),
+    };
+    EstimatorConfig {
+        method,
+        adaptation,
+        ..base
+    }
+}
+
+fn scenario(name: &str, seed: u64) -> Scenario {
+    let mut s = Scenario::paper_like(seed);
+    if name == "changing_noise" {
+        s.vehicle_position.sigma = NoiseSigma::Step {
+            before: 0.02,
+            at_s: 6.0,
+            after: 0.2,
+        };
+        s.platform_position.sigma = NoiseSigma::DistanceRamp {
+            near: 0.02,
+            far: 0.2,
+            near_m: 0.5,
+            far_m: 5.0,
+        };
+    }
+    s
+}
+
+/// Squared platform-velocity errors per axis, their count, and whether the filter failed.
+#[derive(Clone, Default)]
+struct Score {
+    sum_sq: Vector3<f64>,
+    n: usize,
+    faults: usize,
+    diverged: bool,
+}
+
+/// Replays one flight's measurements and commands through filter `i`.
+fn replay(
+    i: usize,
+    log: &[LogRow],
+    quad: &Quadrotor,
+    score: &mut Score,
+    trace: Option<&mut Vec<(f64, f64)>>,
+) {
+    let first = &log[0].input;
+    let (Some(p), Some(q), Some(pp)) = (
+        first.vehicle_position_m,
+        first.vehicle_attitude,
+        first.platform_position_m,
+    ) else {
+        score.diverged = true;
+        return;
+    };
+    let Ok(mut e) = Estimator::new(quad, &filter_config(i), &p, &q, &pp) else {
+        score.diverged = true;
+        return;
+    };
+    let mut trace = trace;
+    for w in log.windows(2) {
+        let (prev, row) = (&w[0], &w[1]);
+        if row.output.command.motors_off {
+            break;
+        }
+        let c = &prev.output.command;
+        let u = Input::new(c.thrust_n, c.torque_nm.x, c.torque_nm.y, c.torque_nm.z);
+        let mut ok = e.predict(&u, row.time_s - prev.time_s).is_ok();
+        if let Some(z) = row.input.vehicle_position_m {
+            ok &= e.update_vehicle_position(&z).is_ok();
+        }
+        if let Some(z) = row.input.vehicle_attitude {
+            ok &= e.update_vehicle_attitude(&z).is_ok();
+        }
+        if let Some(z) = row.input.platform_position_m {
+            ok &= e.update_platform_position(&z).is_ok();
+        }
+        score.faults += (!ok) as usize;
+        let err = e.platform().velocity_mps - row.platform.velocity_mps;
+        if !err.iter().all(|x| x.is_finite()) || err.norm() > 100.0 {
+            score.diverged = true;
+            return;
+        }
+        if row.time_s >= SKIP_S {
+            score.sum_sq += err.component_mul(&err);
+            score.n += 1;
+        }
+        if let Some(t) = trace.as_deref_mut() {
+            t.push((row.time_s, err.norm()));
+        }
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let a: Vec<String> = std::env::args().collect();
+    let value = |name: &str| {
+        a.iter()
+            .position(|x| x == name)
+            .and_then(|i| a.get(i + 1).cloned())
+    };
+    let seeds: u64 = value("--seeds")
+        .map(|v| v.parse())
+        .transpose()?
+        .unwrap_or(10);
+    let json_path = value("--json");
+    let quad = Quadrotor::new(LanderConfig::default().vehicle)?;
+    let mut json = String::from("{\n  \"scenarios\": {\n");
+    for (si, name) in ["paper", "changing_noise"].iter().enumerate() {
+        let mut scores = vec![Score::default(); FILTERS.len()];
+        let mut traces: Vec<Vec<(f64, f64)>> = vec![Vec::new(); FILTERS.len()];
+        for seed in 1..=seeds {
+            let flight = Simulation::new(LanderConfig::robust(), scenario(name, seed))?.run()?;
+            for i in 0..FILTERS.len() {
+                let trace = (seed == 1).then_some(&mut traces[i]);
+                replay(i, &flight.log, &quad, &mut scores[i], trace);
+            }
+        }
+        let rmse: Vec<Option<Vector3<f64>>> = scores
+            .iter()
+            .map(|s| (!s.diverged && s.n > 0).then(|| (s.sum_sq / s.n as f64).map(f64::sqrt)))
+            .collect();
+        print_table(name, seeds, &rmse, &scores);
+        plot(name, &traces)?;
+        let _ = write!(json, "    \"{name}\": {{\n");
+        for (i, r) in rmse.iter().enumerate() {
+            let value = match r {
+                Some(r) => format!("{{\"rmse_mps\": [{:.6}, {:.6}, {:.6}]}}", r.x, r.y, r.z),
+                None => "{\"rmse_mps\": null, \"diverged\": true}".into(),
+            };
+            let comma = if i + 1 < FILTERS.len() { "," } else { "" };
+            let _ = writeln!(json, "      \"{}\": {value}{comma}", FILTERS[i]);
+        }
+        let _ = writeln!(json, "    }}{}", if si == 0 { "," } else { "" });
+    }
+    json.push_str("  }\n}\n");
+    if let Some(path) = json_path {
+        std::fs::write(&path, json)?;
+        println!("wrote {path}");
+    }
+    Ok(())
+}
+
+fn print_table(name: &str, seeds: u64, rmse: &[Option<Vector3<f64>>], scores: &[Score]) {
+    println!(
+        "\nscenario {name}: platform-velocity RMSE, m/s, over {seeds} flights (from {SKIP_S} s to touchdown)"
+    );
+    println!("| filter | x | y | z | mean | vs UKF | vs EKF | steps refused |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let mean = |r: &Vector3<f64>| r.mean();
+    for (i, r) in rmse.iter().enumerate() {
+        match r {
+            Some(r) => {
+                let rel = |j: usize| match &rmse[j] {
+                    Some(b) if j != i => format!("{:+.1} %", 100.0 * (mean(r) - mean(b)) / mean(b)),
+                    _ => "".into(),
+                };
+                println!(
+                    "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} | {} |",
+                    FILTERS[i],
+                    r.x,
+                    r.y,
+                    r.z,
+                    mean(r),
+                    rel(2),
+                    rel(3),
+                    scores[i].faults
+                );
+            }
+            None => println!(
+                "| {} | diverged | | | | | | {} |",
+                FILTERS[i], scores[i].faults
+            ),
+        }
+    }
+    println!(
+        "(paper, its Table: AUKF 0.025 / 0.026 / 0.022, UKF 0.038 / 0.039 / 0.028, EKF 0.067 / 0.096 / 0.048)"
+    );
+}
+
+fn plot(name: &str, traces: &[Vec<(f64, f64)>]) -> std::io::Result<()> {
+    let mut chart = Chart::new(
+        &format!("Platform velocity error, scenario {name}, seed 1"),
+        "time [s]",
+        "|v_est - v_true| [m/s]",
+    );
+    for (i, color) in ["steelblue", "darkorange", "seagreen", "crimson"]
+        .iter()
+        .enumerate()
+    {
+        chart
+            .series
+            .push(Series::line(FILTERS[i], color, traces[i].clone()));
+    }
+    let path = format!("out/estimator_comparison/{name}.svg");
+    chart.save(&path)?;
+    println!("wrote {path}");
+    Ok(())
+}
