@@ -126,9 +126,9 @@ fn replay(
         if row.time_s >= SKIP_S {
             score.sum_sq += err.component_mul(&err);
             score.n += 1;
-        }
-        if let Some(t) = trace.as_deref_mut() {
-            t.push((row.time_s, err.norm()));
+            if let Some(t) = trace.as_deref_mut() {
+                t.push((row.time_s, err.norm()));
+            }
         }
     }
 }
@@ -163,7 +163,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         print_table(name, seeds, &rmse, &scores);
         plot(name, &traces)?;
-        let _ = write!(json, "    \"{name}\": {{\n");
+        let _ = writeln!(json, "    \"{name}\": {{");
         for (i, r) in rmse.iter().enumerate() {
             let value = match r {
                 Some(r) => format!("{{\"rmse_mps\": [{:.6}, {:.6}, {:.6}]}}", r.x, r.y, r.z),
@@ -219,22 +219,27 @@ fn print_table(name: &str, seeds: u64, rmse: &[Option<Vector3<f64>>], scores: &[
     );
 }
 
+/// Two charts: all four filters, and without the paper's 1/k estimator,
+/// whose errors would flatten the others'.
 fn plot(name: &str, traces: &[Vec<(f64, f64)>]) -> std::io::Result<()> {
-    let mut chart = Chart::new(
-        &format!("Platform velocity error, scenario {name}, seed 1"),
-        "time [s]",
-        "|v_est - v_true| [m/s]",
-    );
-    for (i, color) in ["steelblue", "darkorange", "seagreen", "crimson"]
-        .iter()
-        .enumerate()
-    {
-        chart
-            .series
-            .push(Series::line(FILTERS[i], color, traces[i].clone()));
+    let colors = ["steelblue", "darkorange", "seagreen", "crimson"];
+    for (suffix, filters, note) in [
+        ("", &[0usize, 1, 2, 3][..], ""),
+        ("_zoom", &[0, 2, 3][..], ", without the paper's 1/k AUKF"),
+    ] {
+        let mut chart = Chart::new(
+            &format!("Platform velocity error, scenario {name}, seed 1{note}"),
+            "time [s]",
+            "|v_est - v_true| [m/s]",
+        );
+        for &i in filters {
+            chart
+                .series
+                .push(Series::line(FILTERS[i], colors[i], traces[i].clone()));
+        }
+        let path = format!("out/estimator_comparison/{name}{suffix}.svg");
+        chart.save(&path)?;
+        println!("wrote {path}");
     }
-    let path = format!("out/estimator_comparison/{name}.svg");
-    chart.save(&path)?;
-    println!("wrote {path}");
     Ok(())
 }

@@ -350,46 +350,46 @@ fn json(s: &Summary, trials: &[Trial]) -> String {
         _ => "null".into(),
     };
     let mut out = String::new();
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "{{\n  \"trials\": {},\n  \"successes\": {},\n  \"success_rate\": {:.6},\n  \"aborts\": {},\n  \"go_arounds\": {},\n",
+        "{{\n  \"trials\": {},\n  \"successes\": {},\n  \"success_rate\": {:.6},\n  \"aborts\": {},\n  \"go_arounds\": {},",
         s.trials,
         s.successes,
         s.successes as f64 / s.trials.max(1) as f64,
         s.aborts,
         s.go_arounds
     );
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "  \"touchdown_error_m\": {{\"mean\": {}, \"p95\": {}, \"max\": {}}},\n",
+        "  \"touchdown_error_m\": {{\"mean\": {}, \"p95\": {}, \"max\": {}}},",
         num(Some(mean(&s.distance))),
         num(Some(quantile(&s.distance, 0.95))),
         num(Some(max(&s.distance)))
     );
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "  \"touchdown_rel_speed_mps\": {{\"mean\": {}, \"max\": {}}},\n  \"touchdown_tilt_deg\": {{\"max\": {}}},\n",
+        "  \"touchdown_rel_speed_mps\": {{\"mean\": {}, \"max\": {}}},\n  \"touchdown_tilt_deg\": {{\"max\": {}}},",
         num(Some(mean(&s.speed))),
         num(Some(max(&s.speed))),
         num(Some(max(&s.tilt)))
     );
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "  \"touchdown_time_error_s\": {{\"mean_abs\": {}, \"max_abs\": {}}},\n",
+        "  \"touchdown_time_error_s\": {{\"mean_abs\": {}, \"max_abs\": {}}},",
         num(Some(mean(&s.time_error))),
         num(Some(max(&s.time_error)))
     );
-    let _ = write!(
+    let _ = writeln!(
         out,
-        "  \"nmpc_solve_ms\": {{\"median\": {}, \"p99\": {}, \"max\": {}}},\n  \"records\": [\n",
+        "  \"nmpc_solve_ms\": {{\"median\": {}, \"p99\": {}, \"max\": {}}},\n  \"records\": [",
         num(Some(quantile(&s.solve_ms, 0.5))),
         num(Some(quantile(&s.solve_ms, 0.99))),
         num(Some(max(&s.solve_ms)))
     );
     for (i, t) in trials.iter().enumerate() {
-        let _ = write!(
+        let _ = writeln!(
             out,
-            "    {{\"seed\": {}, \"scenario\": \"{}\", \"outcome\": \"{}\", \"touchdown_error_m\": {}, \"rel_speed_mps\": {}, \"tilt_deg\": {}, \"time_error_s\": {}, \"go_arounds\": {}}}{}\n",
+            "    {{\"seed\": {}, \"scenario\": \"{}\", \"outcome\": \"{}\", \"touchdown_error_m\": {}, \"rel_speed_mps\": {}, \"tilt_deg\": {}, \"time_error_s\": {}, \"go_arounds\": {}}}{}",
             t.seed,
             t.scenario.replace('\\', "\\\\").replace('"', "\\\""),
             t.outcome,
