@@ -168,6 +168,9 @@ impl SimResult {
 /// Plant and contact step, s.
 const PHYSICS_STEP_S: f64 = 1e-3;
 
+/// Longest flight a scenario may ask for, s: a day (the log is kept in memory).
+pub const MAX_FLIGHT_S: f64 = 86_400.0;
+
 /// Commanded rotor thrust over weight above which a vehicle on the pad lifts off.
 const LIFTOFF_THRUST_RATIO: f64 = 1.1;
 
@@ -196,10 +199,10 @@ impl Simulation {
             Quadrotor::hover_state(&scenario.vehicle_start_m),
             PlantConfig::default(),
         )?;
-        if !(scenario.max_time_s.is_finite() && scenario.max_time_s > 0.0) {
+        if !(scenario.max_time_s > 0.0 && scenario.max_time_s <= MAX_FLIGHT_S) {
             return Err(LanderError::InvalidConfig {
                 name: "scenario.max_time_s",
-                reason: "must be positive and finite",
+                reason: "must be positive and at most a day (MAX_FLIGHT_S)",
             });
         }
         let track = PlatformTrack::new(

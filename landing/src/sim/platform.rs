@@ -156,11 +156,17 @@ pub struct PlatformTrack {
 }
 
 impl PlatformTrack {
-    /// Tabulates `motion` from `start_m` over `[0, span_s]` (beyond it, evaluation is slower but exact).
+    /// Tabulates `motion` from `start_m` over `[0, span_s]`, at most a day
+    /// (beyond it, evaluation is slower but exact).
     pub fn new(motion: PlatformMotion, start_m: Vector3<f64>, span_s: f64) -> Self {
         let mut knots_m = Vec::new();
         if let PlatformMotion::Turtle { .. } = motion {
-            let n = (span_s.max(0.0) / PANEL_S).ceil() as usize + 1;
+            let span = if span_s.is_finite() {
+                span_s.clamp(0.0, super::MAX_FLIGHT_S)
+            } else {
+                0.0
+            };
+            let n = (span / PANEL_S).ceil() as usize + 1;
             let mut p = start_m;
             knots_m.push(p);
             for k in 1..n {
