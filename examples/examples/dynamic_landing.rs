@@ -49,13 +49,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         } else {
             "LanderConfig::robust()"
         },
-        if paper {
-            18
-        } else if config.estimator.estimate_disturbance {
-            24
-        } else {
-            21
-        },
+        landing::Lander::new(config.clone())?
+            .estimator()
+            .tangent_dim(),
     );
     let result = Simulation::new(config, scenario)?.run()?;
     print_timeline(&result);

@@ -3,7 +3,13 @@
 //! `LanderConfig::robust()` on both cores.
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
-//! [--scenario full|paper] [--json PATH]`
+//! [--scenario full|paper] [--faults] [--json PATH]`
+//!
+//! `--faults` adds to every trial a random mix of faults
+//! (`landing::sim::with_random_faults`) and judges it as landed, aborted
+//! safely (no contact at the end, or a safe contact it lifted off from) or
+//! unsafe (contact off the pad, vertical speed at contact above
+//! `UNSAFE_VERTICAL_MPS`, tilt above `UNSAFE_TILT_DEG`).
 //!
 //! A trial succeeds when the vehicle comes down on the pad with a relative
 //! speed under `MAX_SPEED_MPS` and a tilt under `MAX_TILT_DEG`, and the
@@ -22,11 +28,16 @@ use landing::{LanderConfig, Phase};
 const MAX_SPEED_MPS: f64 = 1.0;
 /// Largest tilt at contact of a success, deg.
 const MAX_TILT_DEG: f64 = 10.0;
+/// With `--faults`: vertical speed relative to the pad above which a contact is unsafe, m/s.
+const UNSAFE_VERTICAL_MPS: f64 = 0.5;
+/// With `--faults`: tilt above which a contact is unsafe, deg.
+const UNSAFE_TILT_DEG: f64 = 30.0;
 
 struct Args {
     trials: usize,
     seed: u64,
     paper: bool,
+    faults: bool,
     json: Option<String>,
 }
 
@@ -48,6 +59,7 @@ fn args() -> Result<Args, Box<dyn std::error::Error>> {
             .unwrap_or(200),
         seed: value("--seed").map(|v| v.parse()).transpose()?.unwrap_or(1),
         paper: scenario == "paper",
+        faults: a.iter().any(|x| x == "--faults"),
         json: value("--json"),
     })
 }
@@ -60,17 +72,31 @@ struct Trial {
     distance_m: Option<f64>,
     offset_m: Option<(f64, f64)>,
     rel_speed_mps: Option<f64>,
+    vertical_speed_mps: Option<f64>,
     tilt_deg: Option<f64>,
     time_error_s: Option<f64>,
     go_arounds: u32,
     solve_ms: Vec<f64>,
+    faults: Vec<&'static str>,
 }
 
-fn judge(seed: u64, scenario: String, r: &SimResult) -> Trial {
+fn judge(seed: u64, scenario: String, r: &SimResult, faults: Vec<&'static str>) -> Trial {
     let go_arounds = r.log.last().map_or(0, |x| x.output.telemetry.go_arounds);
     let solve_ms = r.solve_times_s().iter().map(|s| s * 1e3).collect();
     let c = r.contact;
+    let fault_outcome = match c {
+        Some(c)
+            if !c.on_pad
+                || c.relative_velocity_mps.z.abs() > UNSAFE_VERTICAL_MPS
+                || c.tilt_rad.to_degrees() > UNSAFE_TILT_DEG =>
+        {
+            "unsafe"
+        }
+        Some(_) if r.final_phase == Phase::Landed => "landed",
+        _ => "aborted safely",
+    };
     let outcome = match c {
+        _ if !faults.is_empty() => fault_outcome,
         None if r.final_phase == Phase::Hold => "aborted",
         None => "timeout",
         Some(c) if !c.on_pad => "off-pad",
@@ -86,10 +112,12 @@ fn judge(seed: u64, scenario: String, r: &SimResult) -> Trial {
         distance_m: c.map(|c| c.distance_m),
         offset_m: c.map(|c| (c.offset_on_pad_m.x, c.offset_on_pad_m.y)),
         rel_speed_mps: c.map(|c| c.relative_velocity_mps.norm()),
+        vertical_speed_mps: c.map(|c| c.relative_velocity_mps.z),
         tilt_deg: c.map(|c| c.tilt_rad.to_degrees()),
         time_error_s: c.zip(r.prescribed_touchdown_s).map(|(c, t)| c.time_s - t),
         go_arounds,
         solve_ms,
+        faults,
     }
 }
 
@@ -121,11 +149,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         break;
                     }
                     let seed = a.seed + i as u64;
-                    let scenario = ranges.sample(seed);
+                    let mut scenario = ranges.sample(seed);
+                    let mut faults = Vec::new();
+                    if a.faults {
+                        (scenario, faults) = landing::sim::with_random_faults(scenario, seed);
+                    }
                     let name = describe(&scenario);
                     let trial =
                         match Simulation::new(config.clone(), scenario).and_then(|sim| sim.run()) {
-                            Ok(r) => judge(seed, name, &r),
+                            Ok(r) => judge(seed, name, &r, faults),
                             Err(e) => Trial {
                                 seed,
                                 scenario: format!("{name} (error: {e})"),
@@ -133,10 +165,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                 distance_m: None,
                                 offset_m: None,
                                 rel_speed_mps: None,
+                                vertical_speed_mps: None,
                                 tilt_deg: None,
                                 time_error_s: None,
                                 go_arounds: 0,
                                 solve_ms: Vec::new(),
+                                faults,
                             },
                         };
                     results.lock().expect("no worker panics").push(trial);
@@ -198,6 +232,7 @@ struct Summary {
     trials: usize,
     successes: usize,
     aborts: usize,
+    unsafe_: usize,
     go_arounds: u32,
     distance: Vec<f64>,
     speed: Vec<f64>,
@@ -224,7 +259,10 @@ fn quantile(x: &[f64], p: f64) -> f64 {
 
 impl Summary {
     fn of(trials: &[Trial]) -> Self {
-        let ok: Vec<&Trial> = trials.iter().filter(|t| t.outcome == "success").collect();
+        let ok: Vec<&Trial> = trials
+            .iter()
+            .filter(|t| t.outcome == "success" || t.outcome == "landed")
+            .collect();
         let mut distance: Vec<f64> = ok.iter().filter_map(|t| t.distance_m).collect();
         distance.sort_by(f64::total_cmp);
         let mut solve_ms: Vec<f64> = trials
@@ -235,7 +273,11 @@ impl Summary {
         Self {
             trials: trials.len(),
             successes: ok.len(),
-            aborts: trials.iter().filter(|t| t.outcome == "aborted").count(),
+            aborts: trials
+                .iter()
+                .filter(|t| t.outcome == "aborted" || t.outcome == "aborted safely")
+                .count(),
+            unsafe_: trials.iter().filter(|t| t.outcome == "unsafe").count(),
             go_arounds: trials.iter().map(|t| t.go_arounds).sum(),
             distance,
             speed: ok.iter().filter_map(|t| t.rel_speed_mps).collect(),
@@ -257,8 +299,14 @@ impl Summary {
             }
         }
         println!("\noutcomes: {outcomes:?}");
-        for t in trials.iter().filter(|t| t.outcome != "success") {
-            println!("  seed {} {}: {}", t.seed, t.outcome, t.scenario);
+        for t in trials
+            .iter()
+            .filter(|t| t.outcome != "success" && t.outcome != "landed")
+        {
+            println!(
+                "  seed {} {}: {} {:?}",
+                t.seed, t.outcome, t.scenario, t.faults
+            );
         }
         println!("\n| figure | value |\n|---|---|");
         println!("| trials | {} |", self.trials);
@@ -269,6 +317,7 @@ impl Summary {
             self.trials
         );
         println!("| aborts | {} |", self.aborts);
+        println!("| unsafe | {} |", self.unsafe_);
         println!("| go-arounds | {} |", self.go_arounds);
         println!(
             "| touchdown error, mean / p95 / max | {:.4} / {:.4} / {:.4} m |",
@@ -352,11 +401,12 @@ fn json(s: &Summary, trials: &[Trial]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{{\n  \"trials\": {},\n  \"successes\": {},\n  \"success_rate\": {:.6},\n  \"aborts\": {},\n  \"go_arounds\": {},",
+        "{{\n  \"trials\": {},\n  \"successes\": {},\n  \"success_rate\": {:.6},\n  \"aborts\": {},\n  \"unsafe\": {},\n  \"go_arounds\": {},",
         s.trials,
         s.successes,
         s.successes as f64 / s.trials.max(1) as f64,
         s.aborts,
+        s.unsafe_,
         s.go_arounds
     );
     let _ = writeln!(
@@ -389,7 +439,7 @@ fn json(s: &Summary, trials: &[Trial]) -> String {
     for (i, t) in trials.iter().enumerate() {
         let _ = writeln!(
             out,
-            "    {{\"seed\": {}, \"scenario\": \"{}\", \"outcome\": \"{}\", \"touchdown_error_m\": {}, \"rel_speed_mps\": {}, \"tilt_deg\": {}, \"time_error_s\": {}, \"go_arounds\": {}}}{}",
+            "    {{\"seed\": {}, \"scenario\": \"{}\", \"outcome\": \"{}\", \"touchdown_error_m\": {}, \"rel_speed_mps\": {}, \"tilt_deg\": {}, \"time_error_s\": {}, \"vertical_speed_mps\": {}, \"go_arounds\": {}, \"faults\": [{}]}}{}",
             t.seed,
             t.scenario.replace('\\', "\\\\").replace('"', "\\\""),
             t.outcome,
@@ -397,7 +447,13 @@ fn json(s: &Summary, trials: &[Trial]) -> String {
             num(t.rel_speed_mps),
             num(t.tilt_deg),
             num(t.time_error_s),
+            num(t.vertical_speed_mps),
             t.go_arounds,
+            t.faults
+                .iter()
+                .map(|f| format!("\"{f}\""))
+                .collect::<Vec<_>>()
+                .join(", "),
             if i + 1 < trials.len() { "," } else { "" }
         );
     }

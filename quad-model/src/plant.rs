@@ -96,6 +96,11 @@ impl Plant {
         Ok(())
     }
 
+    /// Each rotor's thrust efficiency.
+    pub fn rotor_efficiency(&self) -> &Vector4<f64> {
+        &self.efficiency
+    }
+
     /// Sets each rotor's thrust efficiency in [0, 1] (0.8 = lost 20 %).
     pub fn set_rotor_efficiency(&mut self, efficiency: Vector4<f64>) -> Result<(), ModelError> {
         if let Some(&e) = efficiency.iter().find(|e| !(0.0..=1.0).contains(*e)) {

@@ -6,13 +6,15 @@
 //! Plant and contact are stepped at 1 ms, the lander at its control period.
 //! The pad is a square aligned with the platform's heading.
 
+mod faults;
 mod platform;
 mod random;
 mod rng;
 mod sensors;
 
+pub use faults::{GustEvent, PlatformEvent, RotorFault};
 pub use platform::{PlatformMotion, PlatformState, PlatformTrack, RAMP_S};
-pub use random::{MotionKind, ScenarioRanges};
+pub use random::{MotionKind, ScenarioRanges, with_random_faults};
 pub use rng::Rng;
 pub use sensors::{NoiseSigma, SensorSpec};
 
@@ -22,6 +24,7 @@ use quad_model::{
 };
 
 use crate::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
+use faults::WarpedTrack;
 use sensors::Sensor;
 
 /// Wind: a steady part plus first-order Gauss-Markov gusts per axis. It
@@ -66,6 +69,12 @@ pub struct Scenario {
     pub max_time_s: f64,
     /// Time simulated after the lander reports landed, s.
     pub after_landed_s: f64,
+    /// A discrete gust on top of the wind.
+    pub gust_event: Option<GustEvent>,
+    /// A rotor losing thrust.
+    pub rotor_fault: Option<RotorFault>,
+    /// The platform braking or accelerating during the descent.
+    pub platform_event: Option<PlatformEvent>,
 }
 
 impl Scenario {
@@ -87,6 +96,9 @@ impl Scenario {
             pad_half_size_m: 0.25,
             max_time_s: 40.0,
             after_landed_s: 0.5,
+            gust_event: None,
+            rotor_fault: None,
+            platform_event: None,
         }
     }
 
@@ -179,7 +191,7 @@ pub struct Simulation {
     lander: Lander,
     scenario: Scenario,
     plant: Plant,
-    track: PlatformTrack,
+    track: WarpedTrack,
     rng: Rng,
     gust: Vector3<f64>,
     /// After contact: where on the pad (its frame) the vehicle sits.
@@ -210,10 +222,18 @@ impl Simulation {
             scenario.platform_start_m,
             scenario.max_time_s + 1.0,
         );
+        if let Some(f) = scenario.rotor_fault
+            && !(f.rotor < 4 && (0.0..=1.0).contains(&f.efficiency) && f.at_s.is_finite())
+        {
+            return Err(LanderError::InvalidConfig {
+                name: "scenario.rotor_fault",
+                reason: "needs a rotor 0 to 3, an efficiency in [0, 1] and a finite time",
+            });
+        }
         Ok(Self {
             lander,
             plant,
-            track,
+            track: WarpedTrack::new(track),
             rng: Rng::new(scenario.seed),
             gust: Vector3::zeros(),
             riding: None,
@@ -262,6 +282,10 @@ impl Simulation {
             };
             if phases.last().is_none_or(|(_, p)| *p != output.phase) {
                 phases.push((t, output.phase));
+                if let (Phase::Descend, Some(e)) = (output.phase, self.scenario.platform_event) {
+                    self.track
+                        .start(t + e.after_descent_s.max(0.0), e.accel_mps2);
+                }
             }
             if output.telemetry.touchdown_time_s.is_some() {
                 prescribed = output.telemetry.touchdown_time_s;
@@ -332,6 +356,15 @@ impl Simulation {
                     self.gust[j] += -a * self.gust[j] + drive * self.rng.normal();
                 }
             }
+            if let Some(f) = self.scenario.rotor_fault
+                && t >= f.at_s
+                && self.plant.rotor_efficiency()[f.rotor] != f.efficiency
+            {
+                let mut e = *self.plant.rotor_efficiency();
+                e[f.rotor] = f.efficiency;
+                // Validated at construction.
+                let _ = self.plant.set_rotor_efficiency(e);
+            }
             let pad = self.track.state(t);
             if self.riding.is_some() {
                 // Down until the rotors lift more than the weight (a
@@ -347,7 +380,12 @@ impl Simulation {
             // Infallible: finite wind, finite thrusts.
             let _ = self.plant.set_disturbance(Disturbance {
                 force_n: Vector3::zeros(),
-                wind_mps: w.steady_mps + self.gust,
+                wind_mps: w.steady_mps
+                    + self.gust
+                    + self
+                        .scenario
+                        .gust_event
+                        .map_or(Vector3::zeros(), |g| g.wind_mps(t)),
             });
             let _ = self.plant.step(thrusts, h);
             if let Some(c) = self.touch(t, &pad, thrusts.iter().all(|x| *x == 0.0)) {

@@ -163,3 +163,79 @@ impl ScenarioRanges {
         }
     }
 }
+
+/// Adds a random mix of faults to `scenario` (each with probability 0.35,
+/// at least one), drawn with `seed`, and names them:
+/// platform measurements lost for 0.2 to 1 s; vehicle measurements lost
+/// for 0.1 to 0.3 s; 10-sigma outliers in 1 % of position samples; a noise
+/// burst (sigma x 5 for 2 s); a gust of up to 4 m/s; one rotor losing 20 %
+/// of its thrust; the platform braking or accelerating at 2 m/s^2 during the
+/// descent; latency of 30 to 50 ms.
+pub fn with_random_faults(mut s: Scenario, seed: u64) -> (Scenario, Vec<&'static str>) {
+    use super::{GustEvent, NoiseSigma, PlatformEvent, RotorFault};
+    let mut r = Rng::new(seed ^ 0xFA17_FA17_0000_0002);
+    let mut names = Vec::new();
+    while names.is_empty() {
+        let mut pick = |r: &mut Rng, name| {
+            let on = r.chance(0.35);
+            if on {
+                names.push(name);
+            }
+            on
+        };
+        if pick(&mut r, "platform dropout") {
+            let at = r.range(3.0, 20.0);
+            s.platform_position.blackout_s = Some((at, at + r.range(0.2, 1.0)));
+        }
+        if pick(&mut r, "vehicle dropout") {
+            let at = r.range(3.0, 20.0);
+            s.vehicle_position.blackout_s = Some((at, at + r.range(0.1, 0.3)));
+        }
+        if pick(&mut r, "outliers") {
+            for sensor in [&mut s.vehicle_position, &mut s.platform_position] {
+                sensor.outlier_probability = 0.01;
+                sensor.outlier_magnitude = 10.0 * sensor.sigma.at(0.0, 0.0);
+            }
+        }
+        if pick(&mut r, "noise burst") {
+            let at = r.range(3.0, 20.0);
+            for sensor in [&mut s.vehicle_position, &mut s.platform_position] {
+                sensor.sigma = NoiseSigma::Burst {
+                    base: sensor.sigma.at(0.0, 0.0),
+                    factor: 5.0,
+                    from_s: at,
+                    to_s: at + 2.0,
+                };
+            }
+        }
+        if pick(&mut r, "gust") {
+            let dir = r.range(-std::f64::consts::PI, std::f64::consts::PI);
+            let peak = r.range(1.0, 4.0);
+            s.gust_event = Some(GustEvent {
+                at_s: r.range(3.0, 20.0),
+                duration_s: r.range(1.0, 3.0),
+                peak_mps: Vector3::new(peak * dir.cos(), peak * dir.sin(), 0.0),
+            });
+        }
+        if pick(&mut r, "rotor loss") {
+            s.rotor_fault = Some(RotorFault {
+                at_s: r.range(2.0, 20.0),
+                rotor: (r.next_u64() % 4) as usize,
+                efficiency: 0.8,
+            });
+        }
+        if pick(&mut r, "platform speed change") {
+            s.platform_event = Some(PlatformEvent {
+                after_descent_s: r.range(0.0, 1.2),
+                accel_mps2: if r.chance(0.5) { -2.0 } else { 2.0 },
+            });
+        }
+        if pick(&mut r, "latency") {
+            let l = r.range(0.03, 0.05);
+            s.vehicle_position.latency_s = l;
+            s.vehicle_attitude.latency_s = l;
+            s.platform_position.latency_s = l;
+        }
+    }
+    (s, names)
+}

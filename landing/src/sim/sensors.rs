@@ -20,6 +20,17 @@ pub enum NoiseSigma {
         /// Sigma after it.
         after: f64,
     },
+    /// `base`, times `factor` over `[from_s, to_s)`: a noise burst.
+    Burst {
+        /// Sigma outside the burst.
+        base: f64,
+        /// Multiplier inside it.
+        factor: f64,
+        /// Start, s.
+        from_s: f64,
+        /// End, s.
+        to_s: f64,
+    },
     /// Sigma growing linearly with the vehicle-platform distance, from
     /// `near` at `near_m` to `far` at `far_m` (clamped outside): e.g. a
     /// camera seeing the pad.
@@ -49,6 +60,18 @@ impl NoiseSigma {
                     before
                 } else {
                     after
+                }
+            }
+            NoiseSigma::Burst {
+                base,
+                factor,
+                from_s,
+                to_s,
+            } => {
+                if t_s >= from_s && t_s < to_s {
+                    base * factor
+                } else {
+                    base
                 }
             }
             NoiseSigma::DistanceRamp {
