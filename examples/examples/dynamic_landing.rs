@@ -16,6 +16,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use examples::stats::{max, mean, quantile};
 use examples::svg::{Chart, Series};
 use landing::sim::{LogRow, Scenario, SimResult, Simulation};
 use landing::{LanderConfig, Phase};
@@ -108,8 +109,6 @@ fn many(n: u64, config: &LanderConfig) -> Result<(), Box<dyn std::error::Error>>
             _ => println!("{seed:4}  {outcome:12}  no touchdown"),
         }
     }
-    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len().max(1) as f64;
-    let max = |x: &[f64]| x.iter().copied().fold(0.0, f64::max);
     println!(
         "\n{landed} of {n} on the pad; distance from centre mean {:.4} m, max {:.4} m; \
          relative speed mean {:.3} m/s, max {:.3} m/s; |time error| mean {:.3} s, max {:.3} s",
@@ -175,7 +174,7 @@ fn print_solver(r: &SimResult) {
         return;
     }
     ms.sort_by(f64::total_cmp);
-    let q = |p: f64| ms[((ms.len() - 1) as f64 * p).round() as usize];
+    let q = |p: f64| quantile(&ms, p);
     println!(
         "\nNMPC tick time over {} ticks: median {:.3} ms, p99 {:.3} ms, max {:.3} ms",
         ms.len(),

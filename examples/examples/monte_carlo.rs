@@ -20,6 +20,7 @@ use std::fmt::Write as _;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use examples::stats::{max, mean, quantile};
 use examples::svg::{Chart, Series};
 use landing::sim::{ScenarioRanges, SimResult, Simulation};
 use landing::{LanderConfig, Phase};
@@ -239,22 +240,6 @@ struct Summary {
     tilt: Vec<f64>,
     time_error: Vec<f64>,
     solve_ms: Vec<f64>,
-}
-
-fn mean(x: &[f64]) -> f64 {
-    x.iter().sum::<f64>() / x.len().max(1) as f64
-}
-
-fn max(x: &[f64]) -> f64 {
-    x.iter().copied().fold(0.0, f64::max)
-}
-
-/// The `p` quantile of sorted `x` (nearest rank).
-fn quantile(x: &[f64], p: f64) -> f64 {
-    if x.is_empty() {
-        return f64::NAN;
-    }
-    x[((x.len() - 1) as f64 * p).round() as usize]
 }
 
 impl Summary {

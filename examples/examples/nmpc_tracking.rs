@@ -61,7 +61,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let cold = times[0];
         let mut sorted = times.clone();
         sorted.sort_by(f64::total_cmp);
-        let q = |p: f64| sorted[((sorted.len() - 1) as f64 * p).round() as usize];
+        let q = |p: f64| examples::stats::quantile(&sorted, p);
         println!(
             "{:<14} {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>7.3}ms {:>9.1} {:>10} {:>7.3}m",
             name,

@@ -4,4 +4,5 @@
 //! touchdown points) into `./out/*.svg`. A few hundred lines of SVG need no
 //! plotting crate, so none is pulled in.
 
+pub mod stats;
 pub mod svg;
