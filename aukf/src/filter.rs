@@ -60,7 +60,6 @@ pub struct Filter<P, const X: usize, const D: usize, const U: usize> {
     /// validates its covariance by factoring it, and the next step reuses it.
     p_sqrt: SMatrix<f64, D, D>,
     q: SMatrix<f64, D, D>,
-    sigmas: Vec<SVector<f64, X>>,
     updates: u64,
     // The paper's MAP process statistics: sums of corrections x_k ⊟ x_k|k-1.
     map_count: u64,
@@ -98,7 +97,6 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
             p: p0,
             p_sqrt,
             q: config.process_noise,
-            sigmas: vec![SVector::zeros(); 2 * D + 1],
             updates: 0,
             map_count: 0,
             map_sum: SVector::zeros(),
@@ -159,16 +157,7 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         check_step(u, dt_s)?;
         let bias = self.map_bias();
         let (x, p) = match self.weights {
-            Some(w) => unscented_predict(
-                &self.model,
-                &w,
-                &self.x,
-                &self.p_sqrt,
-                &self.q,
-                u,
-                dt_s,
-                Some(&mut self.sigmas),
-            )?,
+            Some(w) => unscented_predict(&self.model, &w, &self.x, &self.p_sqrt, &self.q, u, dt_s)?,
             None => extended_predict(&self.model, &self.x, &self.p, &self.q, u, dt_s)?,
         };
         let x = match bias {
@@ -229,7 +218,6 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
                     &self.q,
                     u,
                     dt_s,
-                    None,
                 )?,
                 None => extended_predict(&self.model, &x, &p, &self.q, u, dt_s)?,
             };
@@ -265,14 +253,9 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
             _ => None,
         };
         let lin = match self.weights {
-            Some(w) => unscented_measurement(
-                &self.model,
-                &w,
-                &self.x,
-                &self.p_sqrt,
-                &sensor.model,
-                &mut self.sigmas,
-            )?,
+            Some(w) => {
+                unscented_measurement(&self.model, &w, &self.x, &self.p_sqrt, &sensor.model)?
+            }
             None => extended_measurement(&self.model, &self.x, &self.p, &sensor.model)?,
         };
         let z_pred = match map_r {
@@ -281,7 +264,7 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         };
         let innovation = sensor.model.residual(z, &z_pred);
         let s = lin.pzz + sensor.noise();
-        let (s_chol, s) = sqrt_covariance(&s, "innovation covariance")?;
+        let (s_chol, _) = sqrt_covariance(&s, "innovation covariance")?;
         let s_inv = cholesky_inverse(&s_chol);
         let nis = innovation.dot(&(s_inv * innovation));
         if !nis.is_finite() {
@@ -297,7 +280,8 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         let k = lin.pxz * s_inv;
         let correction = k * innovation;
         let x_new = self.model.boxplus(&self.x, &correction);
-        let p_new = self.p - k * s * k.transpose();
+        // K S K' = Pxz S^-1 Pxz' = K Pxz': one product fewer.
+        let p_new = self.p - k * lin.pxz.transpose();
         let (p_sqrt, p_new) = sqrt_covariance(&p_new, "posterior covariance")?;
         if x_new.iter().any(|v| !v.is_finite()) {
             return Err(FilterError::ModelDiverged("update"));
@@ -425,26 +409,19 @@ fn cholesky_inverse<const N: usize>(l: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N
     inv
 }
 
-/// The sigma points' i-th tangent offset: `+/- spread L_j`.
-fn offset<const D: usize>(l: &SMatrix<f64, D, D>, w: &SigmaWeights, i: usize) -> SVector<f64, D> {
-    match i {
-        0 => SVector::zeros(),
-        i if i <= D => l.column(i - 1) * w.spread,
-        i => -l.column(i - 1 - D) * w.spread,
-    }
-}
-
-fn weight_m(w: &SigmaWeights, i: usize) -> f64 {
-    if i == 0 { w.mean0 } else { w.other }
-}
-
-fn weight_c(w: &SigmaWeights, i: usize) -> f64 {
-    if i == 0 { w.cov0 } else { w.other }
-}
-
-/// Unscented prediction of `(x, P)`. With a buffer the propagated points are
-/// stored once; without, they are recomputed for the covariance pass.
-#[allow(clippy::type_complexity)]
+/// Unscented prediction of `(x, P)`, in one pass over the sigma points.
+///
+/// Each propagated point is compared once, with the central point `y0`:
+/// `e_i = y_i ⊟ y0`. The mean is the Gauss-Newton step `y0 ⊞ dm` with
+/// `dm = sum w_i e_i`, and the covariance is re-centred on it as
+/// `sum w_i (e_i - dm)(e_i - dm)'`, expanded so that no second pass (and no
+/// second `⊟` per point) is needed: `e_0 = 0` and the weights of the other
+/// points are equal, so `sum w_i e_i = dm` and the expansion reduces to
+/// `sum w_i e_i e_i' + (W - 2) dm dm'` with `W` the sum of covariance
+/// weights. For vector states this is exactly the textbook transform; on a
+/// manifold it takes `y_i ⊟ mean` as `e_i - dm`, which differs at second
+/// order in the (small) mean shift `dm` -- the same approximation as the
+/// Gauss-Newton mean itself.
 fn unscented_predict<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize>(
     model: &P,
     w: &SigmaWeights,
@@ -453,33 +430,26 @@ fn unscented_predict<P: ProcessModel<X, D, U>, const X: usize, const D: usize, c
     q: &SMatrix<f64, D, D>,
     u: &SVector<f64, U>,
     dt_s: f64,
-    mut buf: Option<&mut Vec<SVector<f64, X>>>,
 ) -> Result<(SVector<f64, X>, SMatrix<f64, D, D>), FilterError> {
-    let point = |i: usize| model.propagate(&model.boxplus(x, &offset(l, w, i)), u, dt_s);
-    let y0 = point(0);
-    // Mean as one Gauss-Newton step from the central point: exact for vectors.
-    let mut dmean = SVector::<f64, D>::zeros();
-    for i in 0..=2 * D {
-        let yi = if i == 0 { y0 } else { point(i) };
-        if let Some(b) = buf.as_deref_mut() {
-            b[i] = yi;
-        }
-        dmean += model.boxminus(&yi, &y0) * weight_m(w, i);
-    }
-    let mean = model.boxplus(&y0, &dmean);
+    let y0 = model.propagate(x, u, dt_s);
+    let mut sum = SVector::<f64, D>::zeros();
     let mut cov = *q;
-    for i in 0..=2 * D {
-        let yi = match buf.as_deref() {
-            Some(b) => b[i],
-            None => point(i),
-        };
-        let e = model.boxminus(&yi, &mean);
-        cov.ger(weight_c(w, i), &e, &e, 1.0);
+    for j in 0..D {
+        let (plus, minus) = model.boxplus_pair(x, &(l.column(j) * w.spread));
+        for point in [plus, minus] {
+            let e = model.boxminus(&model.propagate(&point, u, dt_s), &y0);
+            sum += e;
+            add_outer_lower(&mut cov, w.other, &e);
+        }
     }
+    let dmean = sum * w.other;
+    add_outer_lower(&mut cov, w.total_cov() - 2.0, &dmean);
+    mirror_lower(&mut cov);
+    let mean = model.boxplus(&y0, &dmean);
     if cov.iter().chain(mean.iter()).any(|v| !v.is_finite()) {
         return Err(FilterError::ModelDiverged("process"));
     }
-    Ok((mean, (cov + cov.transpose()) * 0.5))
+    Ok((mean, cov))
 }
 
 fn extended_predict<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize>(
@@ -499,6 +469,26 @@ fn extended_predict<P: ProcessModel<X, D, U>, const X: usize, const D: usize, co
         return Err(FilterError::ModelDiverged("process"));
     }
     Ok((mean, (cov + cov.transpose()) * 0.5))
+}
+
+/// `m += a e e'` on the lower triangle only: covariances are symmetric, and
+/// half the products suffice (see [`mirror_lower`]).
+fn add_outer_lower<const N: usize>(m: &mut SMatrix<f64, N, N>, a: f64, e: &SVector<f64, N>) {
+    for c in 0..N {
+        let ec = a * e[c];
+        for r in c..N {
+            m[(r, c)] += e[r] * ec;
+        }
+    }
+}
+
+/// Copies the lower triangle onto the upper: the result is exactly symmetric.
+fn mirror_lower<const N: usize>(m: &mut SMatrix<f64, N, N>) {
+    for c in 0..N {
+        for r in c + 1..N {
+            m[(c, r)] = m[(r, c)];
+        }
+    }
 }
 
 /// The measurement's predicted mean, its covariance without noise, and the
@@ -523,30 +513,33 @@ fn unscented_measurement<
     x: &SVector<f64, X>,
     l: &SMatrix<f64, D, D>,
     sensor: &M,
-    points: &mut [SVector<f64, X>],
 ) -> Result<Linearised<D, Z, R>, FilterError>
 where
     P: ProcessModel<X, D, U>,
     M: MeasurementModel<X, D, Z, R>,
 {
     // Points are redrawn from (x, P): the prediction's points do not carry Q.
-    for (i, point) in points.iter_mut().enumerate() {
-        *point = model.boxplus(x, &offset(l, w, i));
-    }
-    let g0 = sensor.measure(&points[0]);
-    let mut dz = SVector::<f64, R>::zeros();
-    for point in &points[1..] {
-        dz += sensor.residual(&sensor.measure(point), &g0) * w.other;
-    }
-    let z_mean = sensor.boxplus(&g0, &dz);
+    // One pass, re-centred on the mean as in `unscented_predict`; the
+    // cross-covariance needs no re-centring, as the offsets sum to zero.
+    let g0 = sensor.measure(x);
+    let mut sum = SVector::<f64, R>::zeros();
     let mut pzz = SMatrix::<f64, R, R>::zeros();
     let mut pxz = SMatrix::<f64, D, R>::zeros();
-    for (i, point) in points.iter().enumerate() {
-        let e = sensor.residual(&sensor.measure(point), &z_mean);
-        let wc = weight_c(w, i);
-        pzz.ger(wc, &e, &e, 1.0);
-        pxz.ger(wc, &offset(l, w, i), &e, 1.0);
+    for j in 0..D {
+        let di = l.column(j) * w.spread;
+        let (plus, minus) = model.boxplus_pair(x, &di);
+        let ep = sensor.residual(&sensor.measure(&plus), &g0);
+        let em = sensor.residual(&sensor.measure(&minus), &g0);
+        sum += ep + em;
+        add_outer_lower(&mut pzz, w.other, &ep);
+        add_outer_lower(&mut pzz, w.other, &em);
+        // The pair's offsets are +di and -di.
+        pxz.ger(w.other, &di, &(ep - em), 1.0);
     }
+    let dz = sum * w.other;
+    add_outer_lower(&mut pzz, w.total_cov() - 2.0, &dz);
+    mirror_lower(&mut pzz);
+    let z_mean = sensor.boxplus(&g0, &dz);
     if pzz.iter().chain(z_mean.iter()).any(|v| !v.is_finite()) {
         return Err(FilterError::ModelDiverged("measurement"));
     }

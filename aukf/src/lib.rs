@@ -21,9 +21,9 @@
 //! - [`Filter::lookahead_mean`] / [`Filter::lookahead`]: predictions over a
 //!   horizon into the caller's buffer, for a predictive controller.
 //!
-//! Construction validates and allocates (one buffer of `2 D + 1` sigma
-//! points); predict and update allocate nothing, and on any error leave the
-//! filter exactly as it was.
+//! Construction validates; predict and update allocate nothing (one pass
+//! over the sigma points, which are never stored), and on any error leave
+//! the filter exactly as it was.
 //!
 //! # Example: tracking a platform with a constant-velocity model
 //!
@@ -75,7 +75,11 @@
 //!   ([`JITTER_LADDER`]) or refused with an error (erratum 4).
 //! - Quaternions through boxplus / boxminus, not additive sigma points
 //!   (erratum 5); the mean on a manifold is one Gauss-Newton step from the
-//!   central point (exact for vector states).
+//!   central point, and the spread about it is taken as the points' offsets
+//!   from the central point minus that step (both exact for vector states;
+//!   on a manifold they differ from an iterated mean at second order in the
+//!   mean shift). Each point then costs one `⊟`, and each symmetric pair one
+//!   [`ProcessModel::boxplus_pair`].
 //! - Sigma points are redrawn from the predicted mean and covariance before
 //!   an update, so that the update sees the process noise.
 //! - The default noise estimator is the fading-memory one (erratum 8); the

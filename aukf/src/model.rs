@@ -19,6 +19,17 @@ pub trait ProcessModel<const X: usize, const D: usize, const U: usize> {
         SVector::from_fn(|i, _| x[i] + if i < D { dx[i] } else { 0.0 })
     }
 
+    /// `(x ⊞ dx, x ⊞ -dx)`: sigma points come in such symmetric pairs.
+    /// Default: two calls of [`Self::boxplus`]. Override where the two share
+    /// work -- for a unit quaternion `exp(-d)` is the conjugate of `exp(d)`.
+    fn boxplus_pair(
+        &self,
+        x: &SVector<f64, X>,
+        dx: &SVector<f64, D>,
+    ) -> (SVector<f64, X>, SVector<f64, X>) {
+        (self.boxplus(x, dx), self.boxplus(x, &-dx))
+    }
+
     /// `a ⊟ b`, the tangent vector taking `b` to `a`. Default: subtraction.
     fn boxminus(&self, a: &SVector<f64, X>, b: &SVector<f64, X>) -> SVector<f64, D> {
         SVector::from_fn(|i, _| if i < X { a[i] - b[i] } else { 0.0 })

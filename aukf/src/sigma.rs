@@ -62,6 +62,12 @@ pub struct SigmaWeights {
 }
 
 impl SigmaWeights {
+    /// Sum of the covariance weights, `2 - alpha^2 + beta` (the mean
+    /// weights sum to one, so the other points share `1 - mean0`).
+    pub fn total_cov(&self) -> f64 {
+        self.cov0 + 1.0 - self.mean0
+    }
+
     /// Weights for tangent dimension `n`; errors where they are undefined.
     pub fn new(params: &SigmaParams, n: usize) -> Result<Self, FilterError> {
         let SigmaParams { alpha, beta, kappa } = *params;

@@ -42,6 +42,11 @@ where
     // rounding ~ 1e-16 / h = 1e-10; 1e-7 is comfortably above both.
     let err = (analytic - numeric).abs().max();
     assert!(err < 1e-7, "layout {layout:?}, X = {X}: max error {err:e}");
+    // The sigma-point pair shortcut is the two single steps (to rounding).
+    let dx = SVector::<f64, D>::from_fn(|i, _| 0.03 * ((i * 5 % 7) as f64 - 3.0));
+    let (a, b) = model.boxplus_pair(&x, &dx);
+    assert!((a - model.boxplus(&x, &dx)).amax() < 1e-15);
+    assert!((b - model.boxplus(&x, &(-dx))).amax() < 1e-15);
 }
 
 #[test]

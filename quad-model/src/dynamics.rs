@@ -407,15 +407,31 @@ fn normalized(mut s: State) -> Result<State, ModelError> {
 
 /// `s ⊞ dx`: positions, velocities and rates add; attitude is `q ⊗ exp(dtheta)`.
 pub fn boxplus(s: &State, dx: &Tangent) -> State {
-    let mut out = *s;
-    out.fixed_rows_mut::<3>(POS)
-        .copy_from(&(s.fixed_rows::<3>(POS) + dx.fixed_rows::<3>(0)));
     let q: Vector4<f64> = s.fixed_rows::<4>(QUAT).into_owned();
     let dtheta: Vector3<f64> = dx.fixed_rows::<3>(3).into_owned();
-    out.fixed_rows_mut::<4>(QUAT)
-        .copy_from(&quat::boxplus(&q, &dtheta));
+    with_attitude(s, dx, 1.0, &quat::boxplus(&q, &dtheta))
+}
+
+/// `(s ⊞ dx, s ⊞ -dx)`, sharing one quaternion `exp` (see
+/// [`quat::boxplus_pair`]): what symmetric sigma points need.
+pub fn boxplus_pair(s: &State, dx: &Tangent) -> (State, State) {
+    let q: Vector4<f64> = s.fixed_rows::<4>(QUAT).into_owned();
+    let dtheta: Vector3<f64> = dx.fixed_rows::<3>(3).into_owned();
+    let (plus, minus) = quat::boxplus_pair(&q, &dtheta);
+    (
+        with_attitude(s, dx, 1.0, &plus),
+        with_attitude(s, dx, -1.0, &minus),
+    )
+}
+
+/// `s` with `sign dx` added to its vector parts and attitude `q`.
+fn with_attitude(s: &State, dx: &Tangent, sign: f64, q: &Vector4<f64>) -> State {
+    let mut out = *s;
+    out.fixed_rows_mut::<3>(POS)
+        .axpy(sign, &dx.fixed_rows::<3>(0), 1.0);
+    out.fixed_rows_mut::<4>(QUAT).copy_from(q);
     out.fixed_rows_mut::<6>(VEL)
-        .copy_from(&(s.fixed_rows::<6>(VEL) + dx.fixed_rows::<6>(6)));
+        .axpy(sign, &dx.fixed_rows::<6>(6), 1.0);
     out
 }
 

@@ -61,7 +61,7 @@ pub use allocation::{Allocation, Saturation, Wrench, WrenchBox};
 pub use dynamics::{
     Disturbance, INPUT_DIM, Input, InputJacobian, POS, QUAT, Quadrotor, RATE, STATE_DIM, State,
     StateJacobian, StepJacobians, TANGENT_DIM, Tangent, TangentInputJacobian, TangentJacobian,
-    TangentStepJacobians, VEL, boxminus, boxplus, tangent_lift, tangent_projection,
+    TangentStepJacobians, VEL, boxminus, boxplus, boxplus_pair, tangent_lift, tangent_projection,
 };
 pub use error::ModelError;
 pub use params::{QuadParams, Rotor, Spin, quad_x_rotors};

@@ -7,9 +7,44 @@
 
 use nalgebra::{Matrix3, Matrix3x4, Matrix4, Matrix4x3, Vector3, Vector4};
 
-/// Rotation angle below which `exp` and `log` use their Taylor series, rad.
-/// At 1e-8 the series' first neglected term is below 1e-24, far under rounding.
-const SMALL_ANGLE_RAD: f64 = 1e-8;
+/// Squared rotation angle below which [`exp`] uses its series, rad^2
+/// (angle 0.1 rad). There the first neglected terms of `sin(h)/h`
+/// (`h^10 / 11!`) and `cos(h)` (`h^10 / 10!`), `h` the half angle, are below
+/// 3e-20, under rounding: the series is as exact as `sin_cos` and needs
+/// neither it nor a square root -- sigma-point filters call this hundreds of
+/// times a step, nearly always at such angles.
+const EXP_SERIES_MAX_ANGLE_SQ: f64 = 0.01;
+
+/// `tan^2` of the half angle below which [`log`] uses the series of
+/// `atan(t) / t` (angle about 0.1 rad): the first neglected term,
+/// `t^14 / 15`, is below 1e-19.
+const LOG_SERIES_MAX_TAN_SQ: f64 = 0.0025;
+
+/// Taylor coefficients of `sin(h) / h` in powers of `h^2`.
+const SINC_SERIES: [f64; 5] = [1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0];
+
+/// Taylor coefficients of `cos(h)` in powers of `h^2`.
+const COS_SERIES: [f64; 5] = [1.0, -1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0];
+
+/// Taylor coefficients of `atan(t) / t` in powers of `t^2`.
+const ATANC_SERIES: [f64; 7] = [
+    1.0,
+    -1.0 / 3.0,
+    1.0 / 5.0,
+    -1.0 / 7.0,
+    1.0 / 9.0,
+    -1.0 / 11.0,
+    1.0 / 13.0,
+];
+
+/// `sum c_k x^k` by Horner's rule.
+fn horner(x: f64, c: &[f64]) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &ck| acc * x + ck)
+}
+
+/// Largest `| |q|^2 - 1 |` that [`boxplus`] renormalises by one Newton step
+/// of `1 / sqrt` (error `1.5 e^2`, below 2e-16) instead of a square root.
+const NEWTON_RENORM_MAX_DEVIATION: f64 = 1e-8;
 
 /// The identity attitude `[1, 0, 0, 0]`.
 pub fn identity() -> Vector4<f64> {
@@ -103,12 +138,16 @@ pub fn right_pure(v: &Vector3<f64>) -> Matrix4<f64> {
 
 /// Unit quaternion of a rotation vector (axis times angle, rad).
 pub fn exp(delta: &Vector3<f64>) -> Vector4<f64> {
-    let angle = delta.norm();
-    let half = 0.5 * angle;
-    let (s, c) = if angle < SMALL_ANGLE_RAD {
-        (0.5 - angle * angle / 48.0, 1.0 - angle * angle / 8.0)
+    let angle_sq = delta.norm_squared();
+    let (s, c) = if angle_sq < EXP_SERIES_MAX_ANGLE_SQ {
+        // sin(h) / (2h) and cos(h) in powers of h^2 = angle^2 / 4.
+        let h2 = 0.25 * angle_sq;
+        let sinc = horner(h2, &SINC_SERIES);
+        let cos = horner(h2, &COS_SERIES);
+        (0.5 * sinc, cos)
     } else {
-        let (sin, cos) = half.sin_cos();
+        let angle = angle_sq.sqrt();
+        let (sin, cos) = (0.5 * angle).sin_cos();
         (sin / angle, cos)
     };
     Vector4::new(c, s * delta[0], s * delta[1], s * delta[2])
@@ -119,17 +158,40 @@ pub fn log(q: &Vector4<f64>) -> Vector3<f64> {
     // q and -q are the same rotation: take the one with w >= 0.
     let q = if q[0] < 0.0 { -q } else { *q };
     let v = Vector3::new(q[1], q[2], q[3]);
-    let vn = v.norm();
-    if vn < SMALL_ANGLE_RAD {
-        // 2 atan2(|v|, w) / |v| -> 2 / w as |v| -> 0.
-        return v * (2.0 / q[0]);
+    let vn_sq = v.norm_squared();
+    // angle = 2 atan(t), t = |v| / w, and log = v (2 / w) atan(t) / t.
+    let tan_sq = vn_sq / (q[0] * q[0]);
+    if tan_sq < LOG_SERIES_MAX_TAN_SQ {
+        let atanc = horner(tan_sq, &ATANC_SERIES);
+        return v * (2.0 * atanc / q[0]);
     }
+    let vn = vn_sq.sqrt();
     v * (2.0 * vn.atan2(q[0]) / vn)
 }
 
 /// `q ⊞ delta = q ⊗ exp(delta)`, renormalised against rounding.
 pub fn boxplus(q: &Vector4<f64>, delta: &Vector3<f64>) -> Vector4<f64> {
-    multiply(q, &exp(delta)).normalize()
+    renormalised(multiply(q, &exp(delta)))
+}
+
+/// `(q ⊞ delta, q ⊞ -delta)` with one `exp`: `exp(-delta)` is the
+/// conjugate of `exp(delta)`.
+pub fn boxplus_pair(q: &Vector4<f64>, delta: &Vector3<f64>) -> (Vector4<f64>, Vector4<f64>) {
+    let e = exp(delta);
+    (
+        renormalised(multiply(q, &e)),
+        renormalised(multiply(q, &conjugate(&e))),
+    )
+}
+
+/// Scales a product of unit quaternions back to unit length.
+fn renormalised(r: Vector4<f64>) -> Vector4<f64> {
+    let n_sq = r.norm_squared();
+    if (n_sq - 1.0).abs() < NEWTON_RENORM_MAX_DEVIATION {
+        r * (1.5 - 0.5 * n_sq)
+    } else {
+        r / n_sq.sqrt()
+    }
 }
 
 /// `q ⊟ q0 = log(q0^-1 ⊗ q)`: the body-frame rotation vector taking `q0` to `q`.

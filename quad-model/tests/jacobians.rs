@@ -11,7 +11,7 @@ mod common;
 use approx::assert_abs_diff_eq;
 use common::{central_difference, input, state};
 use proptest::prelude::*;
-use quad_model::{QuadParams, Quadrotor, Tangent, boxminus, boxplus};
+use quad_model::{QuadParams, Quadrotor, Tangent, boxminus, boxplus, boxplus_pair};
 
 const H: f64 = 1e-6;
 const DT: f64 = 0.01;
@@ -70,5 +70,8 @@ proptest! {
         let dx = Tangent::from(dx);
         // Rotation vectors of norm below pi are recovered exactly (up to rounding).
         assert_abs_diff_eq!(boxminus(&boxplus(&s, &dx), &s), dx, epsilon = 1e-12);
+        let (plus, minus) = boxplus_pair(&s, &dx);
+        assert_abs_diff_eq!(plus, boxplus(&s, &dx), epsilon = 1e-15);
+        assert_abs_diff_eq!(minus, boxplus(&s, &-dx), epsilon = 1e-15);
     }
 }

@@ -137,6 +137,41 @@ proptest! {
         prop_assert!(alloc.is_feasible(&corner, 1e-9));
     }
 
+    /// The series `exp` and `log` use at small angles against the closed
+    /// forms: within 4 ulp of the unit-size components.
+    #[test]
+    fn small_angle_series_match_the_closed_forms(
+        axis in (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64),
+        angle in prop_oneof![0.0..1e-6f64, 0.0..0.2f64, 0.15..0.6f64],
+    ) {
+        let axis = Vector3::new(axis.0, axis.1, axis.2);
+        prop_assume!(axis.norm() > 1e-3);
+        let delta = axis.normalize() * angle;
+        let (sin, cos) = (0.5 * angle).sin_cos();
+        let closed = if angle > 0.0 {
+            Vector4::new(cos, 0.0, 0.0, 0.0)
+                + Vector4::new(0.0, delta[0], delta[1], delta[2]) * (sin / angle)
+        } else {
+            quat::identity()
+        };
+        let q = quat::exp(&delta);
+        assert_abs_diff_eq!(q, closed, epsilon = 1e-15);
+        let v = Vector3::new(q[1], q[2], q[3]);
+        let vn = v.norm();
+        let closed_log = if vn > 0.0 { v * (2.0 * vn.atan2(q[0]) / vn) } else { v };
+        assert_abs_diff_eq!(quat::log(&q), closed_log, epsilon = 1e-15);
+        assert_abs_diff_eq!(quat::log(&q), delta, epsilon = 1e-14);
+        // Renormalised to unit length to rounding, by Newton or by sqrt.
+        let r = quat::boxplus(&(q * (1.0 + 1e-9)), &delta);
+        prop_assert!((r.norm() - 1.0).abs() < 1e-15);
+        let r = quat::boxplus(&(q * 2.0), &delta);
+        prop_assert!((r.norm() - 1.0).abs() < 1e-15);
+        // The pair is the two single steps.
+        let (plus, minus) = quat::boxplus_pair(&q, &delta);
+        assert_abs_diff_eq!(plus, quat::boxplus(&q, &delta), epsilon = 1e-15);
+        assert_abs_diff_eq!(minus, quat::boxplus(&q, &-delta), epsilon = 1e-15);
+    }
+
     #[test]
     fn exp_and_log_are_inverse(q in unit_quaternion()) {
         let r = quat::exp(&quat::log(&q));

@@ -129,14 +129,34 @@ fn boxplus<const X: usize, const D: usize>(
     x: &SVector<f64, X>,
     dx: &SVector<f64, D>,
 ) -> SVector<f64, X> {
-    let mut y = *x;
     let dv: Tangent = dx.fixed_rows::<12>(0).into_owned();
-    y.fixed_rows_mut::<13>(0)
-        .copy_from(&quad_model::boxplus(&vehicle(x), &dv));
-    // Everything after the vehicle is a plain vector, one storage slot per
-    // tangent slot.
+    with_vehicle(x, dx, 1.0, &quad_model::boxplus(&vehicle(x), &dv))
+}
+
+fn boxplus_pair<const X: usize, const D: usize>(
+    x: &SVector<f64, X>,
+    dx: &SVector<f64, D>,
+) -> (SVector<f64, X>, SVector<f64, X>) {
+    let dv: Tangent = dx.fixed_rows::<12>(0).into_owned();
+    let (plus, minus) = quad_model::boxplus_pair(&vehicle(x), &dv);
+    (
+        with_vehicle(x, dx, 1.0, &plus),
+        with_vehicle(x, dx, -1.0, &minus),
+    )
+}
+
+/// `x` with vehicle `v` and `sign dx` added to everything after the
+/// vehicle: plain vectors, one storage slot per tangent slot.
+fn with_vehicle<const X: usize, const D: usize>(
+    x: &SVector<f64, X>,
+    dx: &SVector<f64, D>,
+    sign: f64,
+    v: &State,
+) -> SVector<f64, X> {
+    let mut y = *x;
+    y.fixed_rows_mut::<13>(0).copy_from(v);
     for i in 0..X - 13 {
-        y[13 + i] += dx[12 + i];
+        y[13 + i] += sign * dx[12 + i];
     }
     y
 }
@@ -195,6 +215,13 @@ macro_rules! joint_process {
             }
             fn boxplus(&self, x: &SVector<f64, $x>, dx: &SVector<f64, $d>) -> SVector<f64, $x> {
                 boxplus(x, dx)
+            }
+            fn boxplus_pair(
+                &self,
+                x: &SVector<f64, $x>,
+                dx: &SVector<f64, $d>,
+            ) -> (SVector<f64, $x>, SVector<f64, $x>) {
+                boxplus_pair(x, dx)
             }
             fn boxminus(&self, a: &SVector<f64, $x>, b: &SVector<f64, $x>) -> SVector<f64, $d> {
                 boxminus(a, b)
