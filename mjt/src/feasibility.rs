@@ -214,22 +214,45 @@ struct Polys {
     jerk: [Poly; 3],
 }
 
+/// The three axes' accelerations as polynomials.
+fn accelerations(traj: &Trajectory) -> [Poly; 3] {
+    derivatives(&derivatives(&traj.position_polys()))
+}
+
+/// Derivatives of three polynomials, built in place (`array::map` copies
+/// each 144-byte polynomial through a temporary).
+fn derivatives(p: &[Poly; 3]) -> [Poly; 3] {
+    [p[0].derivative(), p[1].derivative(), p[2].derivative()]
+}
+
+/// `||jerk||^2`.
+fn jerk_squared(jerk: &[Poly; 3]) -> Poly {
+    jerk[0]
+        .mul(&jerk[0])
+        .add(&jerk[1].mul(&jerk[1]))
+        .add(&jerk[2].mul(&jerk[2]))
+}
+
+/// `||j||^2 ||a_g||^2 - (a_g . j)^2`, with `a_g . j = (||a_g||^2)' / 2`.
+fn rate_numerator(jerk: &[Poly; 3], thrust2: &Poly) -> Poly {
+    let dot = thrust2.derivative().scale(0.5);
+    jerk_squared(jerk)
+        .mul(thrust2)
+        .add(&dot.mul(&dot).scale(-1.0))
+}
+
 impl Polys {
     fn new(traj: &Trajectory, g: f64) -> Self {
         let pos = traj.position_polys();
-        let accel = pos.map(|p| p.derivative().derivative());
-        let jerk = accel.map(|a| a.derivative());
+        let accel = derivatives(&derivatives(&pos));
+        let jerk = derivatives(&accel);
         let az = accel[2].add(&Poly::constant(g));
         let thrust2 = accel[0]
             .mul(&accel[0])
             .add(&accel[1].mul(&accel[1]))
             .add(&az.mul(&az));
-        let jerk2 = jerk[0]
-            .mul(&jerk[0])
-            .add(&jerk[1].mul(&jerk[1]))
-            .add(&jerk[2].mul(&jerk[2]));
-        let dot = thrust2.derivative().scale(0.5);
-        let rate2_num = jerk2.mul(&thrust2).add(&dot.mul(&dot).scale(-1.0));
+        let jerk2 = jerk_squared(&jerk);
+        let rate2_num = rate_numerator(&jerk, &thrust2);
         Self {
             t_end: traj.duration_s(),
             thrust2,
@@ -455,25 +478,39 @@ impl BoxBounds {
     }
 }
 
-/// Number of sample points of the cheap violation search.
-const WITNESS_SAMPLES: usize = 9;
+/// Number of sample points of the cheap violation search. It pays only for
+/// infeasible candidates and is spent on every undecided one: on the
+/// duration-search benchmark 5 was fastest (9: +4 %, 17: +14 %, 3: +10 %).
+const WITNESS_SAMPLES: usize = 5;
 
 /// A limit violated at one of a few sample times: a certain "infeasible"
 /// without root finding (a sampled violation is a real one).
 fn sampled_violation(traj: &Trajectory, lim: &VehicleLimits) -> bool {
     let t_end = traj.duration_s();
+    // Compared squared and through cosines: no acos, sqrt or division per
+    // sample (tilt > max  <=>  a_gz < |a_g| cos(max), as acos decreases).
+    let cos_tilt_max = lim.tilt_max_rad.cos();
+    let f_min = (lim.thrust_min_n / lim.mass_kg).powi(2);
+    let f_max = (lim.thrust_max_n / lim.mass_kg).powi(2);
+    let w_max = lim.body_rate_max_radps.powi(2);
     (0..WITNESS_SAMPLES).any(|k| {
-        let s = traj.sample(t_end * k as f64 / (WITNESS_SAMPLES - 1) as f64);
-        let ag = s.acceleration_mps2 + Vector3::new(0.0, 0.0, lim.gravity_mps2);
-        let n = ag.norm();
-        let f = lim.mass_kg * n;
-        if f < lim.thrust_min_n || f > lim.thrust_max_n {
+        let t = t_end * k as f64 / (WITNESS_SAMPLES - 1) as f64;
+        let mut ag = Vector3::new(0.0, 0.0, lim.gravity_mps2);
+        let mut jerk = Vector3::zeros();
+        for (i, axis) in traj.axes().iter().enumerate() {
+            let (a, j) = axis.acceleration_jerk(t);
+            ag[i] += a;
+            jerk[i] = j;
+        }
+        let n2 = ag.norm_squared();
+        if n2 < f_min || n2 > f_max {
             return true;
         }
-        let tilt = (ag[2] / n).clamp(-1.0, 1.0).acos();
-        let b3 = ag / n;
-        let rate = (s.jerk_mps3 - b3 * s.jerk_mps3.dot(&b3)).norm() / n;
-        tilt > lim.tilt_max_rad || rate > lim.body_rate_max_radps
+        let tilted = ag[2] < n2.sqrt() * cos_tilt_max;
+        // |j - b3 (j . b3)|^2 / |a_g|^2 with b3 = a_g / |a_g|.
+        let jd = jerk.dot(&ag);
+        let rate2 = (jerk.norm_squared() - jd * jd / n2) / n2;
+        tilted || rate2 > w_max
     })
 }
 
@@ -493,7 +530,7 @@ pub(crate) fn proven_feasible(
     if sampled_violation(traj, lim) {
         return Ok(false);
     }
-    match decided_by_subdivision(&Polys::new(traj, lim.gravity_mps2), lim, &bb) {
+    match decided_by_subdivision(traj, lim, &bb) {
         Some(false) => return Ok(false),
         Some(true) => return Ok(clear()),
         None => {}
@@ -505,8 +542,17 @@ pub(crate) fn proven_feasible(
 /// decided by Bernstein subdivision (see [`Poly::nonpositive_on`]). The
 /// paper's torque bound `||J|| (w^2 + alpha) <= tau_max` is a rate limit too:
 /// `w^2 <= tau_max / ||J|| - alpha`.
-fn decided_by_subdivision(p: &Polys, lim: &VehicleLimits, bb: &BoxBounds) -> Option<bool> {
+fn decided_by_subdivision(traj: &Trajectory, lim: &VehicleLimits, bb: &BoxBounds) -> Option<bool> {
     let m = lim.mass_kg;
+    // Only what the open conditions need is built: the degree-14 rate
+    // numerator costs more than all the rest and is rarely needed.
+    let t_end = traj.duration_s();
+    let accel = accelerations(traj);
+    let az = accel[2].add(&Poly::constant(lim.gravity_mps2));
+    let thrust2 = accel[0]
+        .mul(&accel[0])
+        .add(&accel[1].mul(&accel[1]))
+        .add(&az.mul(&az));
     let mut w2 = lim.body_rate_max_radps.powi(2);
     if let (Some(tm), Some(alpha)) = (lim.torque_model, bb.alpha) {
         let torque_w2 = lim.torque_max_nm.min() / tm.inertia_norm_kgm2 - alpha;
@@ -517,7 +563,7 @@ fn decided_by_subdivision(p: &Polys, lim: &VehicleLimits, bb: &BoxBounds) -> Opt
         w2 = w2.min(torque_w2);
     }
     let mut decided = Some(true);
-    let mut test = |q: Poly| match q.nonpositive_on(p.t_end) {
+    let mut test = |q: Poly| match q.nonpositive_on(t_end) {
         Some(false) => false,
         None => {
             decided = None;
@@ -528,29 +574,29 @@ fn decided_by_subdivision(p: &Polys, lim: &VehicleLimits, bb: &BoxBounds) -> Opt
     // Only the conditions the boxes left open are tested.
     // ||a_g||^2 <= (f_max / m)^2 and >= (f_min / m)^2.
     if m * bb.n_hi > lim.thrust_max_n
-        && !test(
-            p.thrust2
-                .add(&Poly::constant(-(lim.thrust_max_n / m).powi(2))),
-        )
+        && !test(thrust2.add(&Poly::constant(-(lim.thrust_max_n / m).powi(2))))
     {
         return Some(false);
     }
     if m * bb.n_lo < lim.thrust_min_n
-        && !test(Poly::constant((lim.thrust_min_n / m).powi(2)).add(&p.thrust2.scale(-1.0)))
+        && !test(Poly::constant((lim.thrust_min_n / m).powi(2)).add(&thrust2.scale(-1.0)))
     {
         return Some(false);
     }
     // Thrust axis up, and a_gz^2 >= cos^2(tilt_max) ||a_g||^2.
     if bb.tilt > lim.tilt_max_rad {
         let cos2 = lim.tilt_max_rad.cos().powi(2);
-        if !test(p.az.scale(-1.0)) || !test(p.thrust2.scale(cos2).add(&p.az.mul(&p.az).scale(-1.0)))
-        {
+        if !test(az.scale(-1.0)) || !test(thrust2.scale(cos2).add(&az.mul(&az).scale(-1.0))) {
             return Some(false);
         }
     }
     // Roll/pitch rate^2 ||a_g||^4 = K <= w^2 ||a_g||^4.
-    if bb.rate * bb.rate > w2 && !test(p.rate2_num.add(&p.thrust2.mul(&p.thrust2).scale(-w2))) {
-        return Some(false);
+    if bb.rate * bb.rate > w2 {
+        let jerk = derivatives(&accel);
+        let rate2_num = rate_numerator(&jerk, &thrust2);
+        if !test(rate2_num.add(&thrust2.mul(&thrust2).scale(-w2))) {
+            return Some(false);
+        }
     }
     decided
 }
@@ -734,7 +780,7 @@ mod tests {
                 .verdict
                 .is_feasible();
             let bb = BoxBounds::new(&Boxes::new(&traj), &no_torque);
-            if let Some(d) = decided_by_subdivision(&Polys::new(&traj, 9.8), &no_torque, &bb) {
+            if let Some(d) = decided_by_subdivision(&traj, &no_torque, &bb) {
                 assert_eq!(d, full, "i {i}");
             }
         }

@@ -187,10 +187,11 @@ impl FixedTimePlanner {
 /// platform's predicted state at `now + T` can be used.
 ///
 /// Bisection between an infeasible and a feasible duration: it returns a
-/// feasible trajectory always, and the shortest one when feasibility is
-/// monotone in T over the range (the usual case; with several feasible
-/// islands it may return a later one). `Indeterminate` counts as not
-/// feasible.
+/// proven-feasible trajectory always, and the shortest one when feasibility
+/// is monotone in T over the range (the usual case; with several feasible
+/// islands it may return a later one, or one inside the range where `max_s`
+/// itself is infeasible). `Indeterminate` counts as not feasible. An error
+/// means no candidate it tried, `max_s` included, proved feasible.
 pub fn shortest_feasible_duration(
     start: &BoundaryState,
     target: impl Fn(f64) -> BoundaryState,
@@ -210,22 +211,30 @@ pub fn shortest_feasible_duration(
         let traj = Trajectory::new(start, &target(t), t)?;
         Ok(proven_feasible(&traj, limits, deck)?.then_some(traj))
     };
-    let Some(mut best) = feasible(max_s)? else {
-        return Err(MjtError::NoFeasibleDuration { min_s, max_s });
-    };
     if let Some(traj) = feasible(min_s)? {
         return Ok((min_s, traj));
     }
+    // `max_s` is taken as the feasible end of the bracket on trust and
+    // checked only if no shorter duration proves feasible: the bisection
+    // usually finds one, and then the (long, cheap but not free) check of
+    // `max_s` is never needed.
     let (mut lo, mut hi) = (min_s, max_s);
+    let mut best = None;
     while hi - lo > tol_s {
         let mid = 0.5 * (lo + hi);
         match feasible(mid)? {
             Some(traj) => {
                 hi = mid;
-                best = traj;
+                best = Some(traj);
             }
             None => lo = mid,
         }
     }
-    Ok((hi, best))
+    match best {
+        Some(traj) => Ok((hi, traj)),
+        None => match feasible(max_s)? {
+            Some(traj) => Ok((max_s, traj)),
+            None => Err(MjtError::NoFeasibleDuration { min_s, max_s }),
+        },
+    }
 }

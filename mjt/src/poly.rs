@@ -53,48 +53,52 @@ impl Poly {
             .fold(0.0, |acc, &c| acc * t + c)
     }
 
+    // The operations below build their result in the returned value itself
+    // (no local coefficient array moved into it at the end): each copy of a
+    // 144-byte polynomial was a `memcpy` call, and the feasibility search
+    // makes thousands of these.
+
     /// The derivative.
     pub fn derivative(&self) -> Self {
-        let mut c = [0.0; CAP];
+        let mut out = Self::zero(self.deg.saturating_sub(1));
         for i in 1..=self.deg {
-            c[i - 1] = self.c[i] * i as f64;
+            out.c[i - 1] = self.c[i] * i as f64;
         }
-        Self {
-            c,
-            deg: self.deg.saturating_sub(1),
-        }
+        out
     }
 
     /// Sum.
     pub fn add(&self, o: &Self) -> Self {
-        let mut c = self.c;
+        let mut out = *self;
+        out.deg = self.deg.max(o.deg);
         for i in 0..=o.deg {
-            c[i] += o.c[i];
+            out.c[i] += o.c[i];
         }
-        Self {
-            c,
-            deg: self.deg.max(o.deg),
-        }
+        out
     }
 
     /// `self * k`.
     pub fn scale(&self, k: f64) -> Self {
-        let mut c = self.c;
-        c.iter_mut().for_each(|x| *x *= k);
-        Self { c, deg: self.deg }
+        let mut out = *self;
+        out.c[..=self.deg].iter_mut().for_each(|x| *x *= k);
+        out
     }
 
     /// Product; the degrees must add up to at most [`MAX_DEGREE`]
     /// (higher terms are dropped, which no caller in this crate reaches).
     pub fn mul(&self, o: &Self) -> Self {
-        let mut c = [0.0; CAP];
-        let deg = (self.deg + o.deg).min(MAX_DEGREE);
+        let mut out = Self::zero((self.deg + o.deg).min(MAX_DEGREE));
         for i in 0..=self.deg {
             for j in 0..=o.deg.min(MAX_DEGREE - i) {
-                c[i + j] += self.c[i] * o.c[j];
+                out.c[i + j] += self.c[i] * o.c[j];
             }
         }
-        Self { c, deg }
+        out
+    }
+
+    /// All coefficients zero, degree bound `deg`.
+    fn zero(deg: usize) -> Self {
+        Self { c: [0.0; CAP], deg }
     }
 
     /// Real roots in `[lo, hi]`, ascending, written into `out`; returns how many.
@@ -258,63 +262,98 @@ impl Poly {
     /// one de Casteljau split, and most pieces are settled at once.
     pub fn nonpositive_on(&self, t_end: f64) -> Option<bool> {
         let n = self.deg;
-        let mut root = [0.0; CAP];
-        self.bernstein_coefficients(t_end, &mut root);
-        let mut stack = [([0.0; CAP], 0usize); MAX_SPLIT_DEPTH + 2];
-        stack[0] = (root, 0);
+        // A depth-first stack of pieces, split in place: a piece's right half
+        // overwrites it and its left half goes above it, so no piece's
+        // coefficients are ever copied whole.
+        let mut pieces = [[0.0; CAP]; MAX_SPLIT_DEPTH + 2];
+        let mut depths = [0usize; MAX_SPLIT_DEPTH + 2];
+        self.bernstein_coefficients(t_end, &mut pieces[0]);
         let mut top = 1;
         let mut undecided = false;
         while top > 0 {
-            top -= 1;
-            let (b, depth) = stack[top];
-            if b[..=n].iter().all(|&x| x <= 0.0) {
+            let i = top - 1;
+            let (below, above) = pieces.split_at_mut(i + 1);
+            let b = &mut below[i][..=n];
+            if b.iter().all(|&x| x <= 0.0) {
+                top = i;
                 continue;
             }
             // End coefficients are values of p: a positive one is a witness.
             if b[0] > 0.0 || b[n] > 0.0 {
                 return Some(false);
             }
-            if depth == MAX_SPLIT_DEPTH {
+            if depths[i] == MAX_SPLIT_DEPTH {
                 undecided = true;
+                top = i;
                 continue;
             }
-            let (mut left, mut right) = ([0.0; CAP], b);
+            // De Casteljau at u = 1/2 leaves left[k] = b^k_0 and, in place,
+            // b[k] = b^(n-k)_k: the two halves' Bernstein coefficients.
+            let left = &mut above[0];
             for k in 0..=n {
-                left[k] = right[0];
-                for i in 0..n - k {
-                    right[i] = 0.5 * (right[i] + right[i + 1]);
+                left[k] = b[0];
+                for j in 0..n - k {
+                    b[j] = 0.5 * (b[j] + b[j + 1]);
                 }
             }
-            // De Casteljau at u = 1/2 leaves left[k] = b^k_0 and
-            // right[k] = b^(n-k)_k: the two halves' Bernstein coefficients.
-            stack[top] = (right, depth + 1);
-            stack[top + 1] = (left, depth + 1);
-            top += 2;
+            depths[i] += 1;
+            depths[i + 1] = depths[i];
+            top = i + 2;
         }
         if undecided { None } else { Some(true) }
     }
 
     /// Bernstein coefficients on `[0, t_end]` (see [`Poly::bernstein_bounds`]).
     fn bernstein_coefficients(&self, t_end: f64, out: &mut [f64; CAP]) {
+        // b_i = sum_{j <= i} C(i, j) / C(n, j) a_j, a_j = c_j t_end^j: the
+        // binomials come from tables, so the O(n^2) loop has no division.
         let n = self.deg;
         let mut a = [0.0; CAP];
         let mut tp = 1.0;
         for j in 0..=n {
-            a[j] = self.c[j] * tp;
+            a[j] = self.c[j] * tp * INV_BINOMIAL[n][j];
             tp *= t_end;
         }
         for i in 0..=n {
-            let mut b = 0.0;
-            let mut ratio = 1.0;
-            for j in 0..=i {
-                b += ratio * a[j];
-                if j < n {
-                    ratio *= (i - j) as f64 / (n - j) as f64;
-                }
-            }
-            out[i] = b;
+            out[i] = (0..=i).map(|j| BINOMIAL[i][j] * a[j]).sum();
         }
     }
+}
+
+/// `C(n, k)` for `n, k <= MAX_DEGREE`, exact in f64 (at most C(16, 8) = 12870).
+const BINOMIAL: [[f64; CAP]; CAP] = binomials();
+
+/// `1 / C(n, k)`, correctly rounded.
+const INV_BINOMIAL: [[f64; CAP]; CAP] = inverse_binomials();
+
+const fn binomials() -> [[f64; CAP]; CAP] {
+    let mut t = [[0.0; CAP]; CAP];
+    let mut n = 0;
+    while n < CAP {
+        t[n][0] = 1.0;
+        let mut k = 1;
+        while k <= n {
+            t[n][k] = t[n - 1][k - 1] + if k < n { t[n - 1][k] } else { 0.0 };
+            k += 1;
+        }
+        n += 1;
+    }
+    t
+}
+
+const fn inverse_binomials() -> [[f64; CAP]; CAP] {
+    let b = binomials();
+    let mut t = [[0.0; CAP]; CAP];
+    let mut n = 0;
+    while n < CAP {
+        let mut k = 0;
+        while k <= n {
+            t[n][k] = 1.0 / b[n][k];
+            k += 1;
+        }
+        n += 1;
+    }
+    t
 }
 
 fn push_unique(out: &mut [f64; MAX_DEGREE], n: &mut usize, r: f64) {

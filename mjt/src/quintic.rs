@@ -27,12 +27,14 @@ impl BoundaryState {
     }
 
     fn check(&self, what: &'static str) -> Result<(), MjtError> {
-        let all = self
-            .position_m
-            .iter()
-            .chain(self.velocity_mps.iter())
-            .chain(self.acceleration_mps2.iter());
-        if all.into_iter().all(|x| x.is_finite()) {
+        // x * 0 is 0 for finite x and NaN for NaN or an infinity, so the sum
+        // of these is 0 exactly when all nine values are finite (never
+        // overflowing): branch-free, where an iterator chain here was not
+        // inlined and cost a third of planning.
+        let zero = (self.position_m * 0.0).sum()
+            + (self.velocity_mps * 0.0).sum()
+            + (self.acceleration_mps2 * 0.0).sum();
+        if zero == 0.0 {
             Ok(())
         } else {
             Err(MjtError::NonFinite(what))
@@ -101,6 +103,16 @@ impl Quintic {
         let j = 6.0 * c[3] + t * (24.0 * c[4] + t * 60.0 * c[5]);
         let s = 24.0 * c[4] + t * 120.0 * c[5];
         [p, v, a, j, s]
+    }
+
+    /// Acceleration and jerk at `t` (clamped to `[0, T]`): what the
+    /// feasibility tests sample, without the other three derivatives.
+    pub(crate) fn acceleration_jerk(&self, t: f64) -> (f64, f64) {
+        let t = t.clamp(0.0, self.duration_s);
+        let c = &self.c;
+        let a = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
+        let j = 6.0 * c[3] + t * (24.0 * c[4] + t * 60.0 * c[5]);
+        (a, j)
     }
 
     /// Exact `(min, max)` of the acceleration over `[0, T]`: at the ends or
