@@ -1,6 +1,9 @@
 //! The filter: unscented (UKF / adaptive UKF) or extended (EKF), on one
 //! model trait, with per-sensor updates.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 use nalgebra::{SMatrix, SVector};
 
 use crate::sigma::{SigmaWeights, sqrt_covariance};
@@ -10,6 +13,7 @@ use crate::{
 
 /// Unscented or extended propagation.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Method {
     /// The unscented transform with these sigma-point parameters.
     Unscented(SigmaParams),
@@ -19,6 +23,7 @@ pub enum Method {
 
 /// Filter settings. Plain data; [`Filter::new`] validates it.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FilterConfig<const D: usize> {
     /// Unscented (the default of [`FilterConfig::new`], with
     /// [`SigmaParams::default`]) or extended.

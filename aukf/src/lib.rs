@@ -84,6 +84,7 @@
 //!   an update, so that the update sees the process noise.
 //! - The default noise estimator is the fading-memory one (erratum 8); the
 //!   paper's is kept as [`Adaptation::PaperMap`].
+#![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 
 mod error;

@@ -1,5 +1,8 @@
 //! What a filter needs to know about a system: the traits a user implements.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 use nalgebra::{SMatrix, SVector};
 
 /// A discrete-time process `x_{k+1} = f(x_k, u_k, dt)` on a state that may

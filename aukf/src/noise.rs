@@ -1,9 +1,13 @@
 //! Noise-statistic adaptation and innovation gating settings.
 
 use crate::FilterError;
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 
 /// How the filter estimates its noise statistics online.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Adaptation {
     /// Fixed Q and R: the standard filter.
     None,
@@ -36,6 +40,7 @@ impl Default for Adaptation {
 /// stay at or above the floor; a ceiling on the largest diagonal entry
 /// scales an estimate back if it runs away.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FadingMemory {
     /// Forgetting factor b in [0.9, 1). Default 0.98 (a memory of ~50 updates).
     pub forgetting: f64,
@@ -94,6 +99,7 @@ impl FadingMemory {
 
 /// A chi-square gate on the normalised innovation squared `v' S^-1 v`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Gate {
     /// Accept every measurement.
     Off,
@@ -115,7 +121,7 @@ pub fn chi_square_quantile(probability: f64, dof: usize) -> f64 {
         // Density of chi-square(k) at x.
         let pdf = ((0.5 * k - 1.0) * x.ln()
             - 0.5 * x
-            - 0.5 * k * std::f64::consts::LN_2
+            - 0.5 * k * core::f64::consts::LN_2
             - ln_gamma(0.5 * k))
         .exp();
         let step = f / pdf;
@@ -187,7 +193,7 @@ fn ln_gamma(x: f64) -> f64 {
         1.5056327351493116e-7,
     ];
     if x < 0.5 {
-        let pi = std::f64::consts::PI;
+        let pi = core::f64::consts::PI;
         return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
     }
     let x = x - 1.0;
@@ -196,7 +202,7 @@ fn ln_gamma(x: f64) -> f64 {
         .iter()
         .enumerate()
         .fold(C[0], |acc, (i, c)| acc + c / (x + i as f64 + 1.0));
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + series.ln()
+    0.5 * (2.0 * core::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + series.ln()
 }
 
 /// Standard normal quantile (Acklam's rational approximation, relative

@@ -1,5 +1,8 @@
 //! One sensor: its measurement model, noise, gate and noise estimates.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 use nalgebra::{SMatrix, SVector};
 
 use crate::{FilterError, Gate};

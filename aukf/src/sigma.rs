@@ -2,6 +2,9 @@
 //! recovers from lost positive definiteness.
 
 use nalgebra::SMatrix;
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 
 use crate::FilterError;
 
@@ -13,6 +16,7 @@ use crate::FilterError;
 /// The paper prints `w_i = 1 / (2 (n + kappa))`, which does not sum to one
 /// (paper-notes, erratum 2); these do.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SigmaParams {
     /// Spread of the points, in (0, 1]. Default 1.
     pub alpha: f64,

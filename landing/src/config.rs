@@ -24,6 +24,9 @@ pub fn landing_state_weight() -> SMatrix<f64, 12, 12> {
 
 /// Everything a [`crate::Lander`] needs.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+// Fields a file leaves out take their defaults.
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct LanderConfig {
     /// The vehicle. Default [`QuadParams::paper`].
     pub vehicle: QuadParams,
@@ -121,6 +124,9 @@ impl LanderConfig {
 
 /// Approach (fly to the tracking point) and track (hold it while the platform moves).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+// Fields a file leaves out take their defaults.
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct ApproachConfig {
     /// Height of the tracking point above the pad surface, m. Default 1.0
     /// (the paper gives none).
@@ -162,6 +168,9 @@ impl Default for ApproachConfig {
 
 /// The fixed-time minimum-jerk descent.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+// Fields a file leaves out take their defaults.
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct DescentConfig {
     /// Descent duration T_f from its start to the prescribed touchdown, s.
     /// Default 1.5 (the paper's).
@@ -214,6 +223,9 @@ impl Default for DescentConfig {
 
 /// When the vehicle counts as down and its motors stop.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+// Fields a file leaves out take their defaults.
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct TouchdownConfig {
     /// Estimated skid clearance above the pad at or under which the motors stop, m. Default 0 (on estimated contact; the prescribed time stops them too).
     pub clearance_m: f64,
@@ -251,6 +263,9 @@ impl Default for TouchdownConfig {
 
 /// Abort and go-around conditions.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+// Fields a file leaves out take their defaults.
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct AbortConfig {
     /// No platform measurement for this long counts as platform lost, s. Default 0.5.
     pub platform_timeout_s: f64,

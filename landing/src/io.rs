@@ -9,6 +9,7 @@ use crate::{NoiseEstimates, PlatformEstimate};
 /// One tick's input: a timestamp and whatever measurements arrived since
 /// the last tick (each optional, each at its own rate).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LanderInput {
     /// Time of this tick, s, strictly increasing.
     pub time_s: f64,
@@ -23,6 +24,7 @@ pub struct LanderInput {
 
 /// Where the landing is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Phase {
     /// The estimator converges from its first measurements for
     /// [`crate::LanderConfig::settle_s`]: the command is hover thrust, zero
@@ -49,6 +51,7 @@ pub enum Phase {
 
 /// Why a descent was abandoned or the lander holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum AbortReason {
     /// No platform measurement for longer than the timeout.
     PlatformLost,
@@ -70,6 +73,7 @@ pub enum AbortReason {
 
 /// The command for the vehicle, in every form a middleware might want.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Command {
     /// Collective thrust along body z, N.
     pub thrust_n: f64,
@@ -89,6 +93,7 @@ pub struct Command {
 
 /// What the lander knows and did this tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Telemetry {
     /// Vehicle state estimate.
     pub vehicle: State,
@@ -126,6 +131,7 @@ pub struct Telemetry {
 
 /// One tick's result.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LanderOutput {
     /// The command (never NaN).
     pub command: Command,

@@ -9,6 +9,7 @@ use crate::LanderError;
 /// [`ThrustMap::from_hover_throttle`] builds the linear map through a
 /// measured hover point.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ThrustMap {
     /// Collective thrust at full throttle, N.
     pub max_thrust_n: f64,

@@ -2,6 +2,9 @@
 
 use crate::poly::Poly;
 use crate::{MjtError, Trajectory};
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 
 /// Relative tolerance for "the trajectory ends on the deck": a touchdown
 /// residual this small next to the start clearance is rounding, not a miss.

@@ -12,6 +12,9 @@
 //! roots only where those are inconclusive.
 
 use nalgebra::Vector3;
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 
 use crate::poly::{MAX_DEGREE, Poly};
 use crate::{DeckProfile, MjtError, Trajectory};
@@ -19,6 +22,7 @@ use crate::{DeckProfile, MjtError, Trajectory};
 /// The paper's controller constants for its torque bound
 /// `||tau|| <= ||J|| (w_bar^2 + k0 + k1 alpha_a + k2 alpha_j)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TorqueModel {
     /// Spectral norm of the inertia, kg m^2.
     pub inertia_norm_kgm2: f64,
@@ -33,6 +37,7 @@ pub struct TorqueModel {
 /// Vehicle limits a trajectory is checked against. Plain data; validated by
 /// [`VehicleLimits::validate`] (every check calls it).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct VehicleLimits {
     /// Mass, kg.
     pub mass_kg: f64,

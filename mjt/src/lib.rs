@@ -65,6 +65,7 @@
 //!   the verdict says [`Verdict::Indeterminate`] rather than guessing.
 //! - The paper's torque bound is kept as an option ([`TorqueModel`]): its
 //!   constants depend on the attitude controller and the paper gives none.
+#![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 
 mod deck;

@@ -1,6 +1,9 @@
 //! The fixed-time landing planner and the shortest-feasible-duration search.
 
 use nalgebra::Vector3;
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 
 use crate::feasibility::proven_feasible;
 use crate::{BoundaryState, DeckProfile, MjtError, Sample, Trajectory, VehicleLimits};
@@ -20,6 +23,7 @@ impl<F: Fn(f64) -> BoundaryState> PlatformPredictor for F {
 
 /// Planner settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PlannerConfig {
     /// Vehicle reference point relative to the platform point at touchdown,
     /// m (ENU): e.g. the skid height above the pad. Default `(0, 0, 0)`.

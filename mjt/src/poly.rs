@@ -5,6 +5,10 @@
 //! 15 in time (products of the quintic's derivatives), so a polynomial is a
 //! fixed array and nothing here allocates.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::ComplexField;
+
 /// Largest degree held: the exact roll/pitch-rate test needs degree 15.
 pub const MAX_DEGREE: usize = 16;
 const CAP: usize = MAX_DEGREE + 1;

@@ -1,12 +1,16 @@
 //! The quintic minimum-jerk solution, per axis and in three dimensions.
 
 use nalgebra::Vector3;
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 
 use crate::MjtError;
 use crate::poly::Poly;
 
 /// Position, velocity and acceleration at one end of a trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BoundaryState {
     /// Position, m.
     pub position_m: Vector3<f64>,

@@ -13,6 +13,7 @@ use crate::NmpcError;
 /// system's size against the fill of its dense blocks: `Partial(4)` is the
 /// default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Condensing {
     /// Sparse multiple shooting: every state and input is a variable.
     None,
@@ -31,6 +32,7 @@ impl Default for Condensing {
 
 /// Which QP solver a tick uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Backend {
     /// Interior point with Riccati recursion, warm-started (default): it
     /// works on the stage structure directly, so condensing does not apply.
@@ -42,6 +44,7 @@ pub enum Backend {
 
 /// How many SQP iterations a tick runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum SqpMode {
     /// One QP per tick, warm from the shifted previous solution (real-time iteration).
     RealTime,
@@ -57,6 +60,7 @@ pub enum SqpMode {
 
 /// QP solver settings (Clarabel).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SolverSettings {
     /// Interior-point iteration cap. Default 50.
     pub max_iterations: u32,

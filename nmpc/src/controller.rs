@@ -42,6 +42,7 @@ pub struct Reference<'a, const NX: usize, const NU: usize> {
 
 /// Why a tick fell back instead of using a fresh solution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Fallback {
     /// The QP solver reported infeasibility, a numerical error or no progress.
     SolverFailed,
@@ -56,6 +57,7 @@ pub enum Fallback {
 
 /// The state of a tick's result.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum TickStatus {
     /// Every QP of the tick solved to tolerance.
     Solved,

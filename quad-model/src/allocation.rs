@@ -6,6 +6,9 @@
 //! `tau = sum_i r_i x (0, 0, T_i) + s_i (k_q / k_t) T_i e_z`,
 //! which for PX4's quad X reproduces the corrected rows of the notes.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 use nalgebra::{Matrix4, Vector3, Vector4};
 
 use crate::{ModelError, QuadParams};
@@ -47,6 +50,7 @@ pub struct Saturation {
 /// analysis treats it as "thrust interval x torque box"; this is the honest
 /// version of that box, for a thrust interval the caller chooses.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct WrenchBox {
     /// Lower end of the collective-thrust interval, N.
     pub thrust_min_n: f64,

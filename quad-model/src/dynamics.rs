@@ -1,5 +1,8 @@
 //! Continuous dynamics, the RK4 step, and their analytic Jacobians.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector4};
 
 use crate::{Allocation, ModelError, QuadParams, quat};
@@ -41,6 +44,7 @@ const MIN_QUAT_NORM: f64 = 1e-6;
 
 /// Forces acting on the airframe besides rotors, gravity and still-air drag.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Disturbance {
     /// External force in ENU, N (a gust, a tether, a push).
     pub force_n: Vector3<f64>,

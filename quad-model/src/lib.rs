@@ -47,6 +47,7 @@
 //! - The dynamics may include linear drag, zero in the paper preset.
 //! - The discrete step renormalises the quaternion, and its Jacobians include
 //!   that renormalisation.
+#![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(docsrs, feature(doc_cfg))]
 

@@ -1,5 +1,8 @@
 //! Vehicle parameters as plain data, with presets and validation.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 use nalgebra::{Matrix3, Vector3};
 
 use crate::ModelError;
@@ -9,6 +12,7 @@ use crate::ModelError;
 /// The reaction (drag) torque on the airframe is opposite to the spin: a
 /// counter-clockwise rotor pushes the body clockwise, i.e. about body -z.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Spin {
     /// Clockwise seen from above; reaction torque about body +z.
     Clockwise,
@@ -28,6 +32,7 @@ impl Spin {
 
 /// One rotor: where it sits and which way it turns. Thrust acts along body +z.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Rotor {
     /// Rotor hub position in the body frame (FLU), m.
     pub position_m: Vector3<f64>,
@@ -40,6 +45,7 @@ pub struct Rotor {
 /// Plain data: build it by hand or start from a preset and change fields.
 /// [`crate::Quadrotor::new`] validates it.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct QuadParams {
     /// Mass, kg.
     pub mass_kg: f64,

@@ -1,11 +1,15 @@
 //! A simulation plant: the vehicle as closed-loop tests and examples fly it.
 
 use nalgebra::Vector4;
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 
 use crate::{Disturbance, ModelError, Quadrotor, State, Wrench};
 
 /// Plant settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PlantConfig {
     /// Longest integration substep, s. Default 1 ms: ten per 100 Hz control
     /// tick and well below the 20-30 ms motor time constants of the presets.

@@ -5,6 +5,9 @@
 //! (whose storage order is `[x, y, z, w]`). Attitude errors are rotation
 //! vectors in the body frame: `q = q_ref ⊗ exp(delta)`.
 
+#[cfg(not(feature = "std"))]
+#[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
+use nalgebra::{ComplexField, RealField};
 use nalgebra::{Matrix3, Matrix3x4, Matrix4, Matrix4x3, Vector3, Vector4};
 
 /// Squared rotation angle below which [`exp`] uses its series, rad^2

@@ -16,6 +16,7 @@ use model::{disturbance, platform, platform_step, vehicle};
 
 /// How the platform is assumed to move between measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum PlatformModel {
     /// Constant velocity, driven by white acceleration (the paper's; 18-dim
     /// joint covariance). The default.
@@ -30,6 +31,9 @@ pub enum PlatformModel {
 /// process noise is built from them for the nominal time step (piecewise
 /// constant white acceleration / jerk, Bar-Shalom's discrete model).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+// Fields a file leaves out take their defaults.
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct EstimatorConfig {
     /// Unscented (default: [`SigmaParams::default`]) or extended. The paper
     /// uses [`SigmaParams::paper`], whose central weight is strongly
@@ -111,6 +115,7 @@ const INITIAL_RATE_SIGMA_RADPS: f64 = 0.1;
 
 /// The platform as the estimator sees it now.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PlatformEstimate {
     /// Position of the pad centre, ENU, m.
     pub position_m: Vector3<f64>,
@@ -138,6 +143,7 @@ impl PlatformEstimate {
 
 /// Measurement-noise estimates (standard deviations per axis) for telemetry.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct NoiseEstimates {
     /// Vehicle position, m.
     pub vehicle_position_sigma_m: Vector3<f64>,
