@@ -8,6 +8,8 @@
 
 use nalgebra::{Vector3, Vector4};
 
+use crate::Command;
+
 /// A body-frame vector (rate, torque) from FLU to FRD; also FRD to FLU.
 pub fn flu_to_frd(v: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(v[0], -v[1], -v[2])
@@ -33,4 +35,39 @@ pub fn attitude_enu_flu_to_ned_frd(q: &Vector4<f64>) -> Vector4<f64> {
 pub fn attitude_ned_frd_to_enu_flu(q: &Vector4<f64>) -> Vector4<f64> {
     // Both fixed rotations are by pi, hence their own inverses (up to sign).
     attitude_enu_flu_to_ned_frd(q)
+}
+
+/// What PX4's offboard attitude/rate setpoint (MAVLink `SET_ATTITUDE_TARGET`)
+/// carries, in its frames and units: the bridge from a [`Command`] to it is
+/// [`attitude_target`], and nothing else converts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeTarget {
+    /// Attitude body-FRD to NED, Hamilton `[w, x, y, z]` (PX4 flies the rates
+    /// when told to ignore it; sent for logging and attitude mode).
+    pub attitude_ned_frd: Vector4<f64>,
+    /// Body rates roll, pitch, yaw about FRD axes, rad/s.
+    pub body_rate_frd_radps: Vector3<f64>,
+    /// Collective thrust normalised to `[0, 1]` through the lander's
+    /// [`ThrustMap`](crate::ThrustMap) (PX4's `THR_MDL_FAC` curve).
+    pub thrust: f64,
+}
+
+/// The PX4 setpoint of one tick: `command` (body rates already in FRD,
+/// throttle from the thrust map) with `attitude_enu_flu`, the current or
+/// desired attitude, converted to NED / FRD. A command with motors off
+/// becomes zero thrust and zero rates.
+pub fn attitude_target(command: &Command, attitude_enu_flu: &Vector4<f64>) -> AttitudeTarget {
+    let (rate, thrust) = if command.motors_off {
+        (Vector3::zeros(), 0.0)
+    } else {
+        (
+            command.body_rate_frd_radps,
+            command.throttle.clamp(0.0, 1.0),
+        )
+    };
+    AttitudeTarget {
+        attitude_ned_frd: attitude_enu_flu_to_ned_frd(attitude_enu_flu),
+        body_rate_frd_radps: rate,
+        thrust,
+    }
 }

@@ -3,7 +3,8 @@
 
 use approx::assert_relative_eq;
 use landing::frames::{
-    attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, enu_to_ned, flu_to_frd,
+    attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, attitude_target, enu_to_ned,
+    flu_to_frd,
 };
 use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, ThrustMap};
 use nalgebra::{Vector3, Vector4};
@@ -216,6 +217,29 @@ fn frame_conversions() {
     assert_relative_eq!(in_ned, enu_to_ned(&in_enu), epsilon = 1e-12);
     let back = attitude_ned_frd_to_enu_flu(&attitude_enu_flu_to_ned_frd(&q));
     assert_relative_eq!(quat::boxminus(&back, &q).norm(), 0.0, epsilon = 1e-12);
+}
+
+#[test]
+fn the_px4_setpoint_is_the_command_in_ned_frd() {
+    let mut lander = Lander::new(config()).unwrap();
+    let out = lander.tick(&input(0.0)).unwrap();
+    let q = quat::from_euler(0.1, -0.05, 0.7);
+    let target = attitude_target(&out.command, &q);
+    assert_eq!(target.body_rate_frd_radps, out.command.body_rate_frd_radps);
+    assert_eq!(
+        target.body_rate_frd_radps,
+        flu_to_frd(&out.command.body_rate_flu_radps)
+    );
+    assert_eq!(target.thrust, out.command.throttle);
+    assert!(target.thrust > 0.0 && target.thrust < 1.0);
+    assert_eq!(target.attitude_ned_frd, attitude_enu_flu_to_ned_frd(&q));
+    // Motors off: nothing that could spin a rotor.
+    let mut off = out.command;
+    off.motors_off = true;
+    off.body_rate_frd_radps = Vector3::new(0.3, 0.0, 0.0);
+    let target = attitude_target(&off, &q);
+    assert_eq!(target.thrust, 0.0);
+    assert_eq!(target.body_rate_frd_radps, Vector3::zeros());
 }
 
 #[test]

@@ -250,7 +250,14 @@ impl Simulation {
     }
 
     /// Flies until landed (plus [`Scenario::after_landed_s`]), a crash, or the time limit.
-    pub fn run(mut self) -> Result<SimResult, LanderError> {
+    pub fn run(self) -> Result<SimResult, LanderError> {
+        self.run_with(|_| {})
+    }
+
+    /// [`Self::run`], handing each control tick to `on_tick` as it happens
+    /// (before the plant flies its command): where a bridge streams the
+    /// command out, or paces the flight to the wall clock.
+    pub fn run_with(mut self, mut on_tick: impl FnMut(&LogRow)) -> Result<SimResult, LanderError> {
         let period = self.lander.config().control_period_s;
         let steps_per_tick = (period / PHYSICS_STEP_S).round().max(1.0) as usize;
         let h = period / steps_per_tick as f64;
@@ -290,13 +297,15 @@ impl Simulation {
             if output.telemetry.touchdown_time_s.is_some() {
                 prescribed = output.telemetry.touchdown_time_s;
             }
-            log.push(LogRow {
+            let row = LogRow {
                 time_s: t,
                 vehicle: truth,
                 platform: pad,
                 input,
                 output,
-            });
+            };
+            on_tick(&row);
+            log.push(row);
             if output.phase == Phase::Landed {
                 let since = *landed_at.get_or_insert(t);
                 if t - since >= self.scenario.after_landed_s {
