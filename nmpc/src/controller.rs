@@ -162,7 +162,9 @@ where
                 config.block_length(),
                 &config.solver,
             )?)),
-            Backend::Riccati => QpSolver::Riccati(Box::new(RiccatiQp::new(n, &config.solver))),
+            Backend::Riccati => {
+                QpSolver::Riccati(Box::new(RiccatiQp::new(n, &config.solver, &pattern.a[0])))
+            }
         };
         let fallback_input = nominal_input;
         Ok(Self {

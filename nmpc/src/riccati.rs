@@ -19,7 +19,12 @@ use crate::{OcpQp, SolverSettings};
 /// Bounds at or beyond this are absent: the row takes no part.
 const UNBOUNDED: f64 = 1e15;
 /// Fraction of the step to the boundary taken (keeps iterates interior).
-const STEP_FRACTION: f64 = 0.995;
+/// Close to one on purpose: warm-started, the active rows sit near the
+/// boundary and block the Newton step at almost exactly its full length, so
+/// every iteration leaves `1 - STEP_FRACTION` of the residual behind. At the
+/// textbook 0.995 the tracking scenario needs 3 iterations a tick, at 0.9999
+/// 2 (as acados does); the corrector keeps the iterates centred.
+const STEP_FRACTION: f64 = 0.9999;
 /// Floor on warm-started slacks and multipliers: an iterate on the
 /// boundary cannot move, one this far inside can.
 const WARM_FLOOR: f64 = 1e-4;
@@ -285,6 +290,104 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
     }
 }
 
+/// The nonzero rows of each column of a square matrix pattern, so that
+/// products with the matrix skip its structural zeros (a quadrotor's `A`
+/// has six zero 3 x 3 blocks of sixteen).
+#[derive(Debug, Clone)]
+struct SparseCols<const N: usize> {
+    rows: [[usize; N]; N],
+    len: [usize; N],
+}
+
+impl<const N: usize> SparseCols<N> {
+    fn new(pattern: &SMatrix<f64, N, N>) -> Self {
+        let mut rows = [[0; N]; N];
+        let mut len = [0; N];
+        for j in 0..N {
+            for i in 0..N {
+                if pattern[(i, j)] != 0.0 {
+                    rows[j][len[j]] = i;
+                    len[j] += 1;
+                }
+            }
+        }
+        Self { rows, len }
+    }
+
+    fn nz(&self, j: usize) -> &[usize] {
+        &self.rows[j][..self.len[j]]
+    }
+
+    /// `X A`: column `j` is the sum of `A[k, j] X[:, k]` over its nonzero `k`.
+    fn x_a<const R: usize>(
+        &self,
+        x: &SMatrix<f64, R, N>,
+        a: &SMatrix<f64, N, N>,
+    ) -> SMatrix<f64, R, N> {
+        let mut out = SMatrix::<f64, R, N>::zeros();
+        for j in 0..N {
+            let mut col = out.column_mut(j);
+            for &k in self.nz(j) {
+                col.axpy(a[(k, j)], &x.column(k), 1.0);
+            }
+        }
+        out
+    }
+
+    /// `X' A`: entry `(l, j)` is the dot of `X[:, l]` and `A[:, j]` over
+    /// the nonzero rows of `A[:, j]`.
+    fn xt_a<const C: usize>(
+        &self,
+        x: &SMatrix<f64, N, C>,
+        a: &SMatrix<f64, N, N>,
+    ) -> SMatrix<f64, C, N> {
+        let (xs, as_) = (x.as_slice(), a.as_slice());
+        SMatrix::from_fn(|l, j| {
+            let (xl, aj) = (&xs[l * N..(l + 1) * N], &as_[j * N..(j + 1) * N]);
+            self.nz(j).iter().map(|&k| xl[k] * aj[k]).sum()
+        })
+    }
+
+    /// `M += A' X` on the lower triangle (for a symmetric result).
+    fn add_at_x_lower(
+        &self,
+        m: &mut SMatrix<f64, N, N>,
+        a: &SMatrix<f64, N, N>,
+        x: &SMatrix<f64, N, N>,
+    ) {
+        let (xs, as_) = (x.as_slice(), a.as_slice());
+        for j in 0..N {
+            let xj = &xs[j * N..(j + 1) * N];
+            for i in j..N {
+                let ai = &as_[i * N..(i + 1) * N];
+                m[(i, j)] += self.nz(i).iter().map(|&k| ai[k] * xj[k]).sum::<f64>();
+            }
+        }
+    }
+}
+
+/// `M += X' Y` on the lower triangle.
+fn add_xt_y_lower<const R: usize, const N: usize>(
+    m: &mut SMatrix<f64, N, N>,
+    x: &SMatrix<f64, R, N>,
+    y: &SMatrix<f64, R, N>,
+) {
+    for j in 0..N {
+        for i in j..N {
+            m[(i, j)] += x.column(i).dot(&y.column(j));
+        }
+    }
+}
+
+/// Copies the lower triangle onto the upper.
+fn mirror_lower<const N: usize>(m: &mut SMatrix<f64, N, N>) {
+    for j in 0..N {
+        for i in j + 1..N {
+            m[(j, i)] = m[(i, j)];
+        }
+    }
+}
+
 /// Outcome of a Riccati solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct RiccatiOutcome {
@@ -319,11 +422,20 @@ pub(crate) struct RiccatiQp<const NE: usize, const NU: usize, const NC: usize, c
     u_best: Vec<SVector<f64, NU>>,
     merit_best: f64,
     warm: bool,
+    /// Where `A_k` can be nonzero (the model's declared pattern).
+    a_cols: SparseCols<NE>,
 }
 
 impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> RiccatiQp<NE, NU, NC, NS> {
-    pub(crate) fn new(n: usize, settings: &SolverSettings) -> Self {
+    /// A solver for horizon `n`; `a_pattern` is nonzero where `A_k` may be
+    /// (the controller refuses linearisations outside it).
+    pub(crate) fn new(
+        n: usize,
+        settings: &SolverSettings,
+        a_pattern: &SMatrix<f64, NE, NE>,
+    ) -> Self {
         Self {
+            a_cols: SparseCols::new(a_pattern),
             n,
             max_iterations: settings.max_iterations,
             tolerance: settings.tolerance,
@@ -646,13 +758,17 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 }
             }
             let Some(chol) = chol else { return false };
-            st.gux = pb.tr_mul(a);
+            // P_k = Q_k + A' P A + (B' P A)' K, using the zero blocks of A
+            // and the symmetry of P_k (the lower triangle, then mirrored).
+            st.gux = self.a_cols.xt_a(&pb, a);
             st.k = -chol.solve(&st.gux);
             st.re = chol.l();
-            let qx = if k == 0 { SMatrix::zeros() } else { st.qx };
-            let pa = p * a;
-            let pn = qx + a.tr_mul(&pa) + st.gux.tr_mul(&st.k);
-            p = (pn + pn.transpose()) * 0.5;
+            let pa = self.a_cols.x_a(&p, a);
+            let mut pn = if k == 0 { SMatrix::zeros() } else { st.qx };
+            self.a_cols.add_at_x_lower(&mut pn, a, &pa);
+            add_xt_y_lower(&mut pn, &st.gux, &st.k);
+            mirror_lower(&mut pn);
+            p = pn;
             st.p = p;
         }
         p.iter().all(|v| v.is_finite())
