@@ -16,6 +16,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use examples::cli;
 use examples::stats::{max, mean, quantile};
 use examples::svg::{Chart, Series};
 use landing::sim::{LogRow, Scenario, SimResult, Simulation};
@@ -25,14 +26,14 @@ use quad_model::Quadrotor;
 const OUT: &str = "out/dynamic_landing";
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let seed = arg("--seed")?.unwrap_or(1);
-    let paper = std::env::args().any(|a| a == "--paper");
+    let seed = cli::parsed("--seed")?.unwrap_or(1);
+    let paper = cli::flag("--paper");
     let config = if paper {
         LanderConfig::default()
     } else {
         LanderConfig::robust()
     };
-    if let Some(n) = arg("--seeds")? {
+    if let Some(n) = cli::parsed("--seeds")? {
         return many(n, &config);
     }
     let quad = Quadrotor::new(config.vehicle.clone())?;
@@ -67,18 +68,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         return Err("the vehicle did not land on the pad".into());
     }
     Ok(())
-}
-
-fn arg(name: &str) -> Result<Option<u64>, Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    match args.iter().position(|a| a == name) {
-        Some(i) => Ok(Some(
-            args.get(i + 1)
-                .ok_or_else(|| format!("{name} needs a value"))?
-                .parse()?,
-        )),
-        None => Ok(None),
-    }
 }
 
 /// Flies seeds 1..=n and prints the touchdown figures of each and their summary.
@@ -243,6 +232,7 @@ fn phase_color(p: Phase) -> &'static str {
         Phase::Touchdown | Phase::Landed => "black",
         Phase::GoAround => "darkorange",
         Phase::Hold => "purple",
+        Phase::TakeOff => "seagreen",
     }
 }
 

@@ -24,6 +24,7 @@
 use std::fmt::Write as _;
 
 use aukf::{Adaptation, Method, SigmaParams};
+use examples::cli;
 use examples::svg::{Chart, Series};
 use landing::sim::{LogRow, NoiseSigma, Scenario, Simulation};
 use landing::{Estimator, EstimatorConfig, LanderConfig};
@@ -134,17 +135,8 @@ fn replay(
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let a: Vec<String> = std::env::args().collect();
-    let value = |name: &str| {
-        a.iter()
-            .position(|x| x == name)
-            .and_then(|i| a.get(i + 1).cloned())
-    };
-    let seeds: u64 = value("--seeds")
-        .map(|v| v.parse())
-        .transpose()?
-        .unwrap_or(10);
-    let json_path = value("--json");
+    let seeds: u64 = cli::parsed("--seeds")?.unwrap_or(10);
+    let json_path = cli::value("--json")?;
     let quad = Quadrotor::new(LanderConfig::default().vehicle)?;
     let mut json = String::from("{\n  \"scenarios\": {\n");
     for (si, name) in ["paper", "changing_noise"].iter().enumerate() {

@@ -20,6 +20,7 @@ use std::fmt::Write as _;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use examples::cli;
 use examples::stats::{max, mean, quantile};
 use examples::svg::{Chart, Series};
 use landing::sim::{ScenarioRanges, SimResult, Simulation};
@@ -43,25 +44,16 @@ struct Args {
 }
 
 fn args() -> Result<Args, Box<dyn std::error::Error>> {
-    let a: Vec<String> = std::env::args().collect();
-    let value = |name: &str| {
-        a.iter()
-            .position(|x| x == name)
-            .and_then(|i| a.get(i + 1).cloned())
-    };
-    let scenario = value("--scenario").unwrap_or_else(|| "full".into());
+    let scenario = cli::value("--scenario")?.unwrap_or_else(|| "full".into());
     if scenario != "full" && scenario != "paper" {
         return Err(format!("--scenario must be full or paper, got {scenario}").into());
     }
     Ok(Args {
-        trials: value("--trials")
-            .map(|v| v.parse())
-            .transpose()?
-            .unwrap_or(200),
-        seed: value("--seed").map(|v| v.parse()).transpose()?.unwrap_or(1),
+        trials: cli::parsed("--trials")?.unwrap_or(200),
+        seed: cli::parsed("--seed")?.unwrap_or(1),
         paper: scenario == "paper",
-        faults: a.iter().any(|x| x == "--faults"),
-        json: value("--json"),
+        faults: cli::flag("--faults"),
+        json: cli::value("--json")?,
     })
 }
 

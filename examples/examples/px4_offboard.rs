@@ -24,6 +24,7 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
+use examples::cli;
 use landing::frames::attitude_target;
 use landing::sim::{LogRow, Scenario, Simulation};
 use landing::{LanderConfig, Phase};
@@ -45,15 +46,9 @@ const TARGET_COMPONENT: u8 = 1;
 const HEARTBEAT_PERIOD_S: f64 = 1.0;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let value = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let target = value("--target").unwrap_or_else(|| "127.0.0.1:14580".into());
-    let seed: u64 = value("--seed").map(|s| s.parse()).transpose()?.unwrap_or(1);
-    let fast = args.iter().any(|a| a == "--fast");
+    let target = cli::value("--target")?.unwrap_or_else(|| "127.0.0.1:14580".into());
+    let seed: u64 = cli::parsed("--seed")?.unwrap_or(1);
+    let fast = cli::flag("--fast");
 
     let mut link = mavlink::connect::<MavMessage>(&format!("udpout:{target}"))?;
     link.set_protocol_version(MavlinkVersion::V2);

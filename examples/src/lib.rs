@@ -1,8 +1,10 @@
-//! Shared helpers for the examples: a small SVG line-chart writer.
+//! Shared helpers for the examples: a small SVG line-chart writer, summary
+//! statistics and command-line flags.
 //!
 //! The examples draw what is better seen than read (trajectories, errors,
 //! touchdown points) into `./out/*.svg`. A few hundred lines of SVG need no
 //! plotting crate, so none is pulled in.
 
+pub mod cli;
 pub mod stats;
 pub mod svg;

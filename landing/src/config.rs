@@ -149,6 +149,11 @@ pub struct ApproachConfig {
     pub dwell_s: f64,
     /// Time constant of the low-pass the dwell test applies to both errors, s. Default 0.3.
     pub dwell_smoothing_s: f64,
+    /// Duration of the climb from the pad to the tracking point after
+    /// [`crate::Lander::take_off`], s. Default 1.5: a rest-to-rest quintic
+    /// over about 0.9 m peaks at 2.3 m/s^2, a clear lift-off (a vehicle on
+    /// a pad does not leave it at hover thrust).
+    pub take_off_duration_s: f64,
 }
 
 impl Default for ApproachConfig {
@@ -162,6 +167,7 @@ impl Default for ApproachConfig {
             dwell_velocity_tolerance_mps: 0.2,
             dwell_s: 1.5,
             dwell_smoothing_s: 0.5,
+            take_off_duration_s: 1.5,
         }
     }
 }
@@ -319,6 +325,7 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
             a.approach_acceleration_mps2,
         ),
         ("approach.capture_radius_m", a.capture_radius_m),
+        ("approach.take_off_duration_s", a.take_off_duration_s),
         (
             "approach.dwell_position_tolerance_m",
             a.dwell_position_tolerance_m,

@@ -41,4 +41,8 @@ pub enum LanderError {
         "not initialised: the first tick needs vehicle position, vehicle attitude and platform position"
     )]
     NotInitialised,
+    /// [`crate::Lander::take_off`] was asked for in a phase other than
+    /// [`crate::Phase::Landed`].
+    #[error("take-off requested in phase {0:?}: only a landed vehicle takes off")]
+    NotLanded(crate::Phase),
 }

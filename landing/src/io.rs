@@ -47,6 +47,10 @@ pub enum Phase {
     /// Leaves for approach when the platform is seen again, unless the
     /// go-arounds are used up.
     Hold,
+    /// Climbing off the pad to the tracking point on a minimum-jerk profile
+    /// that rides on the platform's motion, after [`crate::Lander::take_off`];
+    /// then track, and land again.
+    TakeOff,
 }
 
 /// Why a descent was abandoned or the lander holds.

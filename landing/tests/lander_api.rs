@@ -220,6 +220,23 @@ fn frame_conversions() {
 }
 
 #[test]
+fn take_off_is_refused_unless_landed_and_changes_nothing() {
+    let mut lander = Lander::new(config()).unwrap();
+    let mut twin = Lander::new(config()).unwrap();
+    for k in 0..5 {
+        let t = 0.01 * k as f64;
+        let a = lander.tick(&input(t)).unwrap();
+        assert!(matches!(
+            lander.take_off(),
+            Err(LanderError::NotLanded(Phase::Settle))
+        ));
+        let b = twin.tick(&input(t)).unwrap();
+        assert_eq!(a.command, b.command);
+        assert_eq!(a.phase, b.phase);
+    }
+}
+
+#[test]
 fn the_px4_setpoint_is_the_command_in_ned_frd() {
     let mut lander = Lander::new(config()).unwrap();
     let out = lander.tick(&input(0.0)).unwrap();

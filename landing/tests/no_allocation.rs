@@ -1,6 +1,7 @@
 //! The control loop allocates nothing after construction: a counting global
 //! allocator watches ticks of the NMPC (default backend) on the quadrotor,
-//! and whole lander ticks through every phase of a simulated landing.
+//! and whole lander ticks through every phase of a simulated landing, a
+//! take-off and a second landing.
 // A counting global allocator is the one way to watch allocations.
 #![allow(unsafe_code)]
 
@@ -47,33 +48,49 @@ fn the_counter_counts() {
 fn lander_ticks_allocate_nothing() {
     use landing::sim::{Scenario, Simulation};
     use landing::{Lander, LanderConfig, LanderInput, Phase};
-    // Fly once to record the measurement stream, then replay it into a
-    // fresh lander under the counter (the simulator itself may allocate).
+    // Fly a landing, a take-off and a second landing once to record the
+    // measurement stream, then replay it into a fresh lander under the
+    // counter (the simulator itself may allocate), taking off where the
+    // flight did.
     let config = LanderConfig {
         horizon: 20,
         ..LanderConfig::default()
     };
     let flight = Simulation::new(
         config.clone(),
-        Scenario::with_motion(3, landing::sim::PlatformMotion::Stationary),
+        Scenario {
+            max_time_s: 30.0,
+            take_off_after_landed_s: Some(1.0),
+            ..Scenario::with_motion(3, landing::sim::PlatformMotion::Stationary)
+        },
     )
     .unwrap()
     .run()
     .unwrap();
     let inputs: Vec<LanderInput> = flight.log.iter().map(|row| row.input).collect();
+    let take_off_after: Vec<bool> = flight
+        .log
+        .windows(2)
+        .map(|w| w[0].output.phase == Phase::Landed && w[1].output.phase == Phase::TakeOff)
+        .chain([false])
+        .collect();
     let mut lander = Lander::new(config).unwrap();
-    let mut phases = Vec::with_capacity(16);
+    let mut phases = Vec::with_capacity(32);
     let before = allocations();
-    for input in &inputs {
+    for (input, &take_off) in inputs.iter().zip(&take_off_after) {
         let out = lander.tick(input).unwrap();
         if phases.last() != Some(&out.phase) && phases.len() < phases.capacity() {
             phases.push(out.phase);
         }
+        if take_off {
+            lander.take_off().unwrap();
+        }
     }
     let during = allocations() - before;
+    let landings = phases.iter().filter(|p| **p == Phase::Landed).count();
     assert!(
-        phases.contains(&Phase::Descend),
-        "the replay descends: {phases:?}"
+        phases.contains(&Phase::Descend) && phases.contains(&Phase::TakeOff) && landings >= 2,
+        "the replay lands, takes off and lands again: {phases:?}"
     );
     assert_eq!(
         during,

@@ -136,6 +136,21 @@ impl Lander {
                     remaining = (remaining - speed * dt).max(0.0);
                 }
             }
+            Phase::TakeOff => {
+                // Straight up off the pad, carried along by it.
+                let (t0, profile) = self.state.take_off;
+                for k in 0..self.ref_states.len() {
+                    let (mut target, mut target_v) = self.tracking_point(k);
+                    let mut accel = self.prediction[k].acceleration_mps2;
+                    if let Some(q) = profile {
+                        let [h, hd, hdd, _, _] = q.eval(now + k as f64 * dt - t0);
+                        target[2] += h - self.config.approach.tracking_height_m;
+                        target_v[2] += hd;
+                        accel[2] += hdd;
+                    }
+                    self.set_stage(k, &target, &target_v, &accel);
+                }
+            }
             Phase::Track => {
                 for k in 0..self.ref_states.len() {
                     let (target, target_v) = self.tracking_point(k);

@@ -64,6 +64,9 @@ struct MachineState {
     last_abort: Option<AbortReason>,
     nmpc_failures: u32,
     estimator_faults: u32,
+    /// The climb after a take-off: when it started, s, and its height above
+    /// the pad over time.
+    take_off: (f64, Option<mjt::Quintic>),
 }
 
 impl std::fmt::Debug for Lander {
@@ -152,6 +155,7 @@ impl Lander {
                 last_abort: None,
                 nmpc_failures: 0,
                 estimator_faults: 0,
+                take_off: (0.0, None),
             },
             config,
         })
@@ -194,6 +198,34 @@ impl Lander {
             Phase::Descend | Phase::Touchdown | Phase::Landed => self.planner.plan(),
             _ => None,
         }
+    }
+
+    /// Lifts off again after a landing: from the next tick the vehicle
+    /// climbs to the tracking point above the platform (the approach
+    /// phase), tracks it and lands again, with a fresh go-around budget --
+    /// the landing cycle of a vehicle that works from a moving base. Only
+    /// from [`Phase::Landed`]; in any other phase it is an error and
+    /// changes nothing.
+    pub fn take_off(&mut self) -> Result<(), LanderError> {
+        if self.state.phase != Phase::Landed {
+            return Err(LanderError::NotLanded(self.state.phase));
+        }
+        let height_m = self.estimator.vehicle()[POS + 2] - self.estimator.platform().position_m[2];
+        let a = self.config.approach;
+        let s = &mut self.state;
+        s.touchdown_time_s = None;
+        s.stalled_since_s = None;
+        s.go_arounds = 0;
+        s.last_abort = None;
+        s.nmpc_failures = 0;
+        s.take_off = (
+            s.last_time_s,
+            climb(height_m, a.tracking_height_m, a.take_off_duration_s),
+        );
+        // The controller's last plan is from before the landing.
+        self.nmpc.reset();
+        self.enter(Phase::TakeOff);
+        Ok(())
     }
 
     /// One control tick. Bad input is an error and changes nothing.
@@ -328,6 +360,13 @@ impl Lander {
             p.velocity_mps,
         )
     }
+}
+
+/// A rest-to-rest climb from `from_m` to `to_m` above the pad in
+/// `duration_s`; `None` only for values no validated configuration and
+/// accepted estimate produce (the climb then aims at the tracking point).
+fn climb(from_m: f64, to_m: f64, duration_s: f64) -> Option<mjt::Quintic> {
+    mjt::Quintic::new([from_m, 0.0, 0.0], [to_m, 0.0, 0.0], duration_s).ok()
 }
 
 /// What the descent may ask of the vehicle.

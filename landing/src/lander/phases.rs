@@ -49,6 +49,19 @@ impl Lander {
                     self.state.phase = Phase::Landed;
                 }
             }
+            Phase::TakeOff => {
+                if platform_lost || vehicle_lost {
+                    let reason = if vehicle_lost {
+                        AbortReason::VehicleLost
+                    } else {
+                        AbortReason::PlatformLost
+                    };
+                    self.hold(p, reason);
+                } else if now - self.state.take_off.0 >= a.take_off_duration_s {
+                    // At the tracking point: from here it is a landing again.
+                    self.enter(Phase::Track);
+                }
+            }
             Phase::Landed => {}
             Phase::Hold => {
                 let used_up = self.state.last_abort == Some(AbortReason::TooManyGoArounds);
@@ -74,7 +87,7 @@ impl Lander {
         }
     }
 
-    fn enter(&mut self, phase: Phase) {
+    pub(super) fn enter(&mut self, phase: Phase) {
         self.state.phase = phase;
         self.state.dwell_since_s = None;
         self.state.dwell_errors = None;

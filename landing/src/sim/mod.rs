@@ -75,6 +75,11 @@ pub struct Scenario {
     pub rotor_fault: Option<RotorFault>,
     /// The platform braking or accelerating during the descent.
     pub platform_event: Option<PlatformEvent>,
+    /// Landing cycles: with `Some(d)` the lander is told to take off `d` s
+    /// after each landing ([`crate::Lander::take_off`]) and the flight runs
+    /// to [`Self::max_time_s`]; with `None` it ends
+    /// [`Self::after_landed_s`] after the first landing.
+    pub take_off_after_landed_s: Option<f64>,
 }
 
 impl Scenario {
@@ -99,6 +104,7 @@ impl Scenario {
             gust_event: None,
             rotor_fault: None,
             platform_event: None,
+            take_off_after_landed_s: None,
         }
     }
 
@@ -155,6 +161,8 @@ pub struct SimResult {
     /// The last contact with the pad or the ground (a vehicle that lifts
     /// off again, going around, and lands later reports the later one).
     pub contact: Option<Contact>,
+    /// Every contact, in order (one per landing in a landing cycle).
+    pub contacts: Vec<Contact>,
     /// The phase when the flight ended.
     pub final_phase: Phase,
     /// The prescribed touchdown time of the descent that ended the flight, s.
@@ -183,7 +191,7 @@ const PHYSICS_STEP_S: f64 = 1e-3;
 /// Longest flight a scenario may ask for, s: a day (the log is kept in memory).
 pub const MAX_FLIGHT_S: f64 = 86_400.0;
 
-/// Commanded rotor thrust over weight above which a vehicle on the pad lifts off.
+/// Produced rotor thrust over weight above which a vehicle on the pad lifts off.
 const LIFTOFF_THRUST_RATIO: f64 = 1.1;
 
 /// A lander flying a scenario.
@@ -196,6 +204,7 @@ pub struct Simulation {
     gust: Vector3<f64>,
     /// After contact: where on the pad (its frame) the vehicle sits.
     riding: Option<Vector2<f64>>,
+    contacts: Vec<Contact>,
     vehicle_position: Sensor<3>,
     vehicle_attitude: Sensor<4>,
     platform_position: Sensor<3>,
@@ -237,6 +246,7 @@ impl Simulation {
             rng: Rng::new(scenario.seed),
             gust: Vector3::zeros(),
             riding: None,
+            contacts: Vec::new(),
             vehicle_position: Sensor::new(scenario.vehicle_position, false),
             vehicle_attitude: Sensor::new(scenario.vehicle_attitude, true),
             platform_position: Sensor::new(scenario.platform_position, false),
@@ -308,8 +318,14 @@ impl Simulation {
             log.push(row);
             if output.phase == Phase::Landed {
                 let since = *landed_at.get_or_insert(t);
-                if t - since >= self.scenario.after_landed_s {
-                    break;
+                match self.scenario.take_off_after_landed_s {
+                    Some(wait) if t - since >= wait => {
+                        self.lander.take_off()?;
+                        landed_at = None;
+                    }
+                    Some(_) => {}
+                    None if t - since >= self.scenario.after_landed_s => break,
+                    None => {}
                 }
             }
             if contact.is_some_and(|c| !c.on_pad) {
@@ -327,6 +343,7 @@ impl Simulation {
             log,
             phases,
             contact,
+            contacts: self.contacts,
             prescribed_touchdown_s: prescribed,
         })
     }
@@ -376,15 +393,18 @@ impl Simulation {
             }
             let pad = self.track.state(t);
             if self.riding.is_some() {
-                // Down until the rotors lift more than the weight (a
-                // go-around from the pad): then it flies again.
-                let lift: f64 = thrusts.iter().sum();
+                // The pad carries the vehicle while its rotors spin up or
+                // down (the plant steps their lag, then the vehicle is put
+                // back on the pad), until what they produce lifts more than
+                // the weight: a take-off, or a go-around from the pad.
+                let _ = self.plant.step(thrusts, h);
+                let lift: f64 = self.plant.rotor_thrusts_n().sum();
                 let weight = self.scenario.vehicle.mass_kg * self.scenario.vehicle.gravity_mps2;
-                if lift <= LIFTOFF_THRUST_RATIO * weight {
-                    self.ride(&pad);
-                    continue;
+                self.ride(&pad);
+                if lift > LIFTOFF_THRUST_RATIO * weight {
+                    self.riding = None;
                 }
-                self.riding = None;
+                continue;
             }
             // Infallible: finite wind, finite thrusts.
             let _ = self.plant.set_disturbance(Disturbance {
@@ -399,6 +419,7 @@ impl Simulation {
             let _ = self.plant.step(thrusts, h);
             if let Some(c) = self.touch(t, &pad, thrusts.iter().all(|x| *x == 0.0)) {
                 *contact = Some(c);
+                self.contacts.push(c);
                 if c.on_pad {
                     self.riding = Some(c.offset_on_pad_m);
                     self.ride(&pad);
