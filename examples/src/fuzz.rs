@@ -1,0 +1,143 @@
+//! The tick harness shared by the coverage-guided fuzz target
+//! (`fuzz/fuzz_targets/lander_tick.rs`, cargo-fuzz on a nightly toolchain)
+//! and its stable stand-in (`examples/tests/fuzz_seeded.rs`, seeded random
+//! bytes, run by `cargo test`): arbitrary bytes become a sequence of
+//! `Lander::tick` inputs -- measurements present or missing, plausible or
+//! any f64 at all, timestamps stepping, stalling or going backwards.
+
+use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
+use nalgebra::{Vector3, Vector4};
+
+/// Ticks one byte string can drive, at most.
+pub const MAX_TICKS: usize = 400;
+
+/// Runs the ticks `data` encodes through `lander` and panics on anything
+/// the lander promises never to do: a panic inside it, an error other than
+/// the input errors, or a non-finite command. Returns the phases it went
+/// through, in order.
+///
+/// Per tick: a time byte (five in eight step 10 ms, then a random step, a
+/// step back, or any f64), a presence byte (each measurement present three
+/// times in four; one bit asks for a take-off), and the values (one in
+/// eight any f64, the rest plausible).
+pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
+    let mut r = Reader { data, pos: 0 };
+    let mut time_s = 0.0;
+    let mut phases = Vec::new();
+    let mut ticks = 0;
+    while !r.done() && ticks < MAX_TICKS {
+        ticks += 1;
+        time_s = match r.byte() % 8 {
+            0..=4 => time_s + 0.01,
+            5 => time_s + 0.001 + 0.1 * r.unit(),
+            6 => time_s - r.unit(),
+            _ => r.raw(),
+        };
+        let present = r.byte();
+        let has = |i: u32| (present >> (2 * i)) & 3 != 0;
+        let vehicle = Vector3::new(2.0, 2.0, 2.0);
+        let pad = Vector3::new(4.0, 6.0, 0.1);
+        let input = LanderInput {
+            time_s,
+            vehicle_position_m: has(0).then(|| r.vector(&vehicle, 0.5)),
+            vehicle_attitude: has(1).then(|| Vector4::new(1.0, 0.0, 0.0, 0.0) + r.vector4(0.1)),
+            platform_position_m: has(2).then(|| r.vector(&pad, 0.5)),
+        };
+        match lander.tick(&input) {
+            Ok(out) => {
+                assert!(finite(&out), "non-finite command from {input:?}: {out:?}");
+                if phases.last() != Some(&out.phase) {
+                    phases.push(out.phase);
+                }
+            }
+            Err(
+                LanderError::TimeNotIncreasing { .. }
+                | LanderError::BadMeasurement(_)
+                | LanderError::NotInitialised,
+            ) => {}
+            Err(e) => panic!("unexpected error {e} from {input:?}"),
+        }
+        if present >> 6 == 3 {
+            // Legal only when landed; any other time an error that changes nothing.
+            let _ = lander.take_off();
+        }
+    }
+    phases
+}
+
+/// The lander the harness drives: short horizon, real-time QP budget.
+pub fn harness_lander() -> Lander {
+    Lander::new(LanderConfig {
+        horizon: 10,
+        ..LanderConfig::default()
+    })
+    .expect("the default configuration is valid")
+}
+
+fn finite(out: &LanderOutput) -> bool {
+    let c = &out.command;
+    [c.thrust_n, c.throttle]
+        .into_iter()
+        .chain(c.torque_nm.iter().copied())
+        .chain(c.rotor_thrusts_n.iter().copied())
+        .chain(c.body_rate_flu_radps.iter().copied())
+        .chain(c.body_rate_frd_radps.iter().copied())
+        .all(f64::is_finite)
+}
+
+/// Bytes as numbers; zeros once they run out.
+struct Reader<'a> {
+    data: &'a [u8],
+    pos: usize,
+}
+
+impl Reader<'_> {
+    fn done(&self) -> bool {
+        self.pos >= self.data.len()
+    }
+
+    fn byte(&mut self) -> u8 {
+        let b = self.data.get(self.pos).copied().unwrap_or(0);
+        self.pos += 1;
+        b
+    }
+
+    /// In [0, 1).
+    fn unit(&mut self) -> f64 {
+        self.byte() as f64 / 256.0
+    }
+
+    /// Any f64 at all (NaN, infinities, subnormals included).
+    fn raw(&mut self) -> f64 {
+        let mut b = [0u8; 8];
+        for x in &mut b {
+            *x = self.byte();
+        }
+        f64::from_le_bytes(b)
+    }
+
+    /// Mostly `base` perturbed by up to `scale`; one value in eight raw.
+    fn value(&mut self, base: f64, scale: f64) -> f64 {
+        match self.byte() % 8 {
+            0 => self.raw(),
+            _ => base + scale * (2.0 * self.unit() - 1.0),
+        }
+    }
+
+    fn vector(&mut self, base: &Vector3<f64>, scale: f64) -> Vector3<f64> {
+        Vector3::new(
+            self.value(base[0], scale),
+            self.value(base[1], scale),
+            self.value(base[2], scale),
+        )
+    }
+
+    fn vector4(&mut self, scale: f64) -> Vector4<f64> {
+        Vector4::new(
+            self.value(0.0, scale),
+            self.value(0.0, scale),
+            self.value(0.0, scale),
+            self.value(0.0, scale),
+        )
+    }
+}
