@@ -201,8 +201,8 @@ impl Lander {
     }
 
     /// Lifts off again after a landing: from the next tick the vehicle
-    /// climbs to the tracking point above the platform (the approach
-    /// phase), tracks it and lands again, with a fresh go-around budget --
+    /// climbs to the tracking point above the platform ([`Phase::TakeOff`]),
+    /// tracks it and lands again, with a fresh go-around budget --
     /// the landing cycle of a vehicle that works from a moving base. Only
     /// from [`Phase::Landed`]; in any other phase it is an error and
     /// changes nothing.

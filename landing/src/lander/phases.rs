@@ -7,6 +7,18 @@ use quad_model::{POS, QUAT, State, VEL, quat};
 use super::Lander;
 use crate::io::{AbortReason, Phase};
 
+/// Why the lander must hold when measurements stopped arriving, if they did
+/// (the vehicle's own first: without it nothing can be flown).
+fn lost(vehicle_lost: bool, platform_lost: bool) -> Option<AbortReason> {
+    if vehicle_lost {
+        Some(AbortReason::VehicleLost)
+    } else if platform_lost {
+        Some(AbortReason::PlatformLost)
+    } else {
+        None
+    }
+}
+
 impl Lander {
     pub(super) fn advance_phase(&mut self, now: f64) {
         let x = self.estimator.vehicle();
@@ -25,12 +37,7 @@ impl Lander {
                 }
             }
             Phase::Approach | Phase::Track | Phase::GoAround => {
-                if platform_lost || vehicle_lost {
-                    let reason = if vehicle_lost {
-                        AbortReason::VehicleLost
-                    } else {
-                        AbortReason::PlatformLost
-                    };
+                if let Some(reason) = lost(vehicle_lost, platform_lost) {
                     self.hold(p, reason);
                 } else if self.state.phase != Phase::Track {
                     if to_target < a.capture_radius_m {
@@ -50,12 +57,7 @@ impl Lander {
                 }
             }
             Phase::TakeOff => {
-                if platform_lost || vehicle_lost {
-                    let reason = if vehicle_lost {
-                        AbortReason::VehicleLost
-                    } else {
-                        AbortReason::PlatformLost
-                    };
+                if let Some(reason) = lost(vehicle_lost, platform_lost) {
                     self.hold(p, reason);
                 } else if now - self.state.take_off.0 >= a.take_off_duration_s {
                     // At the tracking point: from here it is a landing again.
@@ -201,10 +203,8 @@ impl Lander {
         let ab = self.config.abort;
         let tilt = quat::tilt(&x.fixed_rows::<4>(QUAT).into_owned());
         let t_f = self.state.touchdown_time_s.unwrap_or(now);
-        let reason = if platform_lost {
-            Some(AbortReason::PlatformLost)
-        } else if vehicle_lost {
-            Some(AbortReason::VehicleLost)
+        let reason = if let Some(lost) = lost(vehicle_lost, platform_lost) {
+            Some(lost)
         } else if tilt > ab.tilt_max_rad {
             Some(AbortReason::Tilt)
         } else if self.state.nmpc_failures >= ab.max_nmpc_failures {
