@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 #[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
 use nalgebra::{ComplexField, RealField};
 
-use crate::poly::{MAX_DEGREE, Poly};
+use crate::poly::{MAX_DEGREE, Poly, SplitStack};
 use crate::{DeckProfile, MjtError, Trajectory};
 
 /// The paper's controller constants for its torque bound
@@ -568,7 +568,8 @@ fn decided_by_subdivision(traj: &Trajectory, lim: &VehicleLimits, bb: &BoxBounds
         w2 = w2.min(torque_w2);
     }
     let mut decided = Some(true);
-    let mut test = |q: Poly| match q.nonpositive_on(t_end) {
+    let mut stack = SplitStack::new();
+    let mut test = |q: Poly| match q.nonpositive_on_in(t_end, &mut stack) {
         Some(false) => false,
         None => {
             decided = None;

@@ -256,6 +256,21 @@ impl Poly {
 /// Deepest subdivision of [`Poly::nonpositive_on`]: intervals of T / 2^12.
 const MAX_SPLIT_DEPTH: usize = 12;
 
+/// The pieces of a Bernstein subdivision, depth first.
+pub(crate) struct SplitStack {
+    pieces: [[f64; CAP]; MAX_SPLIT_DEPTH + 2],
+    depths: [usize; MAX_SPLIT_DEPTH + 2],
+}
+
+impl SplitStack {
+    pub(crate) fn new() -> Self {
+        Self {
+            pieces: [[0.0; CAP]; MAX_SPLIT_DEPTH + 2],
+            depths: [0; MAX_SPLIT_DEPTH + 2],
+        }
+    }
+}
+
 impl Poly {
     /// Decides `p(t) <= 0` for all `t` in `[0, t_end]` by Bernstein
     /// subdivision: `Some(true)` proven, `Some(false)` a point with `p > 0`
@@ -265,12 +280,20 @@ impl Poly {
     /// Much cheaper than root isolation for high degrees: each piece costs
     /// one de Casteljau split, and most pieces are settled at once.
     pub fn nonpositive_on(&self, t_end: f64) -> Option<bool> {
+        self.nonpositive_on_in(t_end, &mut SplitStack::new())
+    }
+
+    /// [`Poly::nonpositive_on`] with a caller's stack: tests in a row share
+    /// one (zeroing its 2 KB for every test was a tenth of the duration
+    /// search). Entries are written before they are read, so what an
+    /// earlier test left in it does not matter.
+    pub(crate) fn nonpositive_on_in(&self, t_end: f64, stack: &mut SplitStack) -> Option<bool> {
         let n = self.deg;
         // A depth-first stack of pieces, split in place: a piece's right half
         // overwrites it and its left half goes above it, so no piece's
         // coefficients are ever copied whole.
-        let mut pieces = [[0.0; CAP]; MAX_SPLIT_DEPTH + 2];
-        let mut depths = [0usize; MAX_SPLIT_DEPTH + 2];
+        let SplitStack { pieces, depths } = stack;
+        depths[0] = 0;
         self.bernstein_coefficients(t_end, &mut pieces[0]);
         let mut top = 1;
         let mut undecided = false;
