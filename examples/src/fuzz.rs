@@ -5,7 +5,7 @@
 //! `Lander::tick` inputs -- measurements present or missing, plausible or
 //! any f64 at all, timestamps stepping, stalling or going backwards.
 
-use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
+use landing::{Lander, LanderConfig, LanderError, LanderInput, Phase};
 use nalgebra::{Vector3, Vector4};
 
 /// Ticks one byte string can drive, at most.
@@ -45,7 +45,10 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
         };
         match lander.tick(&input) {
             Ok(out) => {
-                assert!(finite(&out), "non-finite command from {input:?}: {out:?}");
+                assert!(
+                    out.command.is_finite(),
+                    "non-finite command from {input:?}: {out:?}"
+                );
                 if phases.last() != Some(&out.phase) {
                     phases.push(out.phase);
                 }
@@ -72,17 +75,6 @@ pub fn harness_lander() -> Lander {
         ..LanderConfig::default()
     })
     .expect("the default configuration is valid")
-}
-
-fn finite(out: &LanderOutput) -> bool {
-    let c = &out.command;
-    [c.thrust_n, c.throttle]
-        .into_iter()
-        .chain(c.torque_nm.iter().copied())
-        .chain(c.rotor_thrusts_n.iter().copied())
-        .chain(c.body_rate_flu_radps.iter().copied())
-        .chain(c.body_rate_frd_radps.iter().copied())
-        .all(f64::is_finite)
 }
 
 /// Bytes as numbers; zeros once they run out.

@@ -95,6 +95,21 @@ pub struct Command {
     pub motors_off: bool,
 }
 
+impl Command {
+    /// Whether every number in the command is finite. The lander never
+    /// outputs anything else (its tests and fuzz target hold it to that); a
+    /// middleware may check again before anything reaches the motors.
+    pub fn is_finite(&self) -> bool {
+        [self.thrust_n, self.throttle]
+            .into_iter()
+            .chain(self.torque_nm.iter().copied())
+            .chain(self.rotor_thrusts_n.iter().copied())
+            .chain(self.body_rate_flu_radps.iter().copied())
+            .chain(self.body_rate_frd_radps.iter().copied())
+            .all(f64::is_finite)
+    }
+}
+
 /// What the lander knows and did this tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

@@ -31,16 +31,31 @@ fn input(t: f64) -> LanderInput {
 
 fn assert_finite(out: &LanderOutput) {
     let c = &out.command;
-    let all = [c.thrust_n, c.throttle]
-        .into_iter()
-        .chain(c.torque_nm.iter().copied())
-        .chain(c.rotor_thrusts_n.iter().copied())
-        .chain(c.body_rate_flu_radps.iter().copied())
-        .chain(c.body_rate_frd_radps.iter().copied());
-    for v in all {
-        assert!(v.is_finite(), "non-finite command {c:?}");
-    }
+    assert!(c.is_finite(), "non-finite command {c:?}");
     assert!((0.0..=1.0).contains(&c.throttle));
+}
+
+/// The check the other tests rely on: one non-finite number anywhere in a
+/// command makes it fail.
+#[test]
+fn is_finite_sees_every_field() {
+    let mut lander = Lander::new(config()).unwrap();
+    let good = lander.tick(&input(0.0)).unwrap().command;
+    assert!(good.is_finite());
+    let breakers: [fn(&mut landing::Command); 7] = [
+        |c| c.thrust_n = f64::NAN,
+        |c| c.throttle = f64::INFINITY,
+        |c| c.torque_nm[2] = f64::NAN,
+        |c| c.rotor_thrusts_n[3] = f64::NEG_INFINITY,
+        |c| c.body_rate_flu_radps[0] = f64::NAN,
+        |c| c.body_rate_frd_radps[1] = f64::NAN,
+        |c| c.body_rate_frd_radps[2] = f64::INFINITY,
+    ];
+    for (i, breaker) in breakers.iter().enumerate() {
+        let mut c = good;
+        breaker(&mut c);
+        assert!(!c.is_finite(), "field {i} not checked");
+    }
 }
 
 #[test]

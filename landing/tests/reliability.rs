@@ -10,14 +10,7 @@ use proptest::prelude::*;
 use quad_model::{QuadParams, Quadrotor};
 
 fn finite_command(out: &LanderOutput) -> bool {
-    let c = &out.command;
-    [c.thrust_n, c.throttle]
-        .into_iter()
-        .chain(c.torque_nm.iter().copied())
-        .chain(c.rotor_thrusts_n.iter().copied())
-        .chain(c.body_rate_flu_radps.iter().copied())
-        .chain(c.body_rate_frd_radps.iter().copied())
-        .all(f64::is_finite)
+    out.command.is_finite()
 }
 
 /// Any f64 at all, with the awkward ones well represented.
