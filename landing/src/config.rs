@@ -195,6 +195,17 @@ pub struct DescentConfig {
     /// vehicle height are uncertain under 0.1 m measurement noise, so that
     /// contact happens.
     pub max_press_m: f64,
+    /// The flare: the minimum-jerk descent ends this high above the pad, m,
+    /// and the last part is a constant sink at [`Self::sink_rate_mps`] that
+    /// meets the pad at the prescribed time. A pad whose height is
+    /// estimated a few centimetres high is then met at the sink rate, not
+    /// at the quintic's speed. At most half the descent's duration.
+    /// Default 0 (the paper's descent). Measured with 0.05 m on 200 fault
+    /// trials: contacts over 0.5 m/s vertically 19 instead of 32, but
+    /// contact times further from the prescribed one (mean 0.14 s instead
+    /// of 0.10 on the paper's scenario) and, on a soft contact the estimate
+    /// does not see at once, an occasional missed-touchdown go-around.
+    pub flare_height_m: f64,
     /// Largest tilt the descent may ask for, rad (feasibility check). Default 30 deg.
     pub tilt_max_rad: f64,
     /// Largest roll/pitch rate the descent may ask for, rad/s. Default 3.
@@ -211,6 +222,19 @@ pub struct DescentConfig {
     pub max_endpoint_drift_m: f64,
 }
 
+impl DescentConfig {
+    /// How long the flare takes, s: its height over the sink rate (zero
+    /// without a flare; infinite with a flare but no sink, which validation
+    /// refuses).
+    pub fn flare_time_s(&self) -> f64 {
+        if self.flare_height_m == 0.0 {
+            0.0
+        } else {
+            self.flare_height_m / self.sink_rate_mps
+        }
+    }
+}
+
 impl Default for DescentConfig {
     fn default() -> Self {
         Self {
@@ -218,6 +242,7 @@ impl Default for DescentConfig {
             gear_height_m: 0.1,
             sink_rate_mps: 0.2,
             max_press_m: 0.06,
+            flare_height_m: 0.0,
             tilt_max_rad: 30f64.to_radians(),
             body_rate_max_radps: 3.0,
             thrust_margin: 0.8,
@@ -368,6 +393,7 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
         ("descent.gear_height_m", c.descent.gear_height_m),
         ("descent.sink_rate_mps", c.descent.sink_rate_mps),
         ("descent.max_press_m", c.descent.max_press_m),
+        ("descent.flare_height_m", c.descent.flare_height_m),
         ("descent.freeze_time_s", c.descent.freeze_time_s),
         ("touchdown.clearance_m", c.touchdown.clearance_m),
         ("touchdown.settle_s", c.touchdown.settle_s),
@@ -378,6 +404,12 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
         if !nonneg(v) {
             return bad(name, "must be finite and not negative");
         }
+    }
+    if c.descent.flare_height_m > 0.0 && c.descent.flare_time_s() > 0.5 * c.descent.duration_s {
+        return bad(
+            "descent.flare_height_m",
+            "the flare (its height over the sink rate) may take at most half the descent",
+        );
     }
     if a.tracking_height_m <= c.descent.gear_height_m {
         return bad(

@@ -136,19 +136,23 @@ impl Lander {
     /// pad until contact is detected.
     pub(super) fn touchdown_target(&self, now: f64) -> impl Fn(f64) -> BoundaryState + use<> {
         let pl = self.estimator.platform();
-        let sink = self.config.descent.sink_rate_mps;
-        let t_f = self.state.touchdown_time_s.unwrap_or(f64::INFINITY);
-        let press = self.config.descent.max_press_m;
+        let d = self.config.descent;
+        let (sink, press, flare) = (d.sink_rate_mps, d.max_press_m, d.flare_height_m);
+        let t_c = self.state.touchdown_time_s;
         move |t_s: f64| {
             let s = pl.predict(t_s - now);
-            let late = (t_s - t_f).max(0.0);
-            // Sinking, but never aiming deeper than the press depth: the
-            // horizon sees past touchdown, and a reference deep in the pad
-            // would pull the vehicle down early.
-            let depth = (sink * late).min(press);
-            let sinking = if sink * late < press { sink } else { 0.0 };
+            // Height above the touchdown point: the flare's until it
+            // starts, then sinking to meet the pad at the prescribed time,
+            // and past it pressing on, but never aiming deeper than the
+            // press depth: the horizon sees past touchdown, and a reference
+            // deep in the pad would pull the vehicle down early.
+            let above = match t_c {
+                Some(t_c) if sink > 0.0 => (sink * (t_c - t_s)).clamp(-press, flare),
+                _ => flare,
+            };
+            let sinking = if above > -press { sink } else { 0.0 };
             BoundaryState {
-                position_m: s.position_m - Vector3::new(0.0, 0.0, depth),
+                position_m: s.position_m + Vector3::new(0.0, 0.0, above),
                 velocity_mps: s.velocity_mps - Vector3::new(0.0, 0.0, sinking),
                 acceleration_mps2: s.acceleration_mps2,
             }
@@ -168,7 +172,10 @@ impl Lander {
     }
 
     fn try_descend(&mut self, now: f64, x: &State) {
-        let t_f = now + self.config.descent.duration_s;
+        // Contact at the prescribed time; the minimum-jerk part ends the
+        // flare's time before it.
+        let t_c = now + self.config.descent.duration_s;
+        let t_f = t_c - self.config.descent.flare_time_s();
         if self.planner.reset(t_f).is_err() {
             return;
         }
@@ -188,7 +195,7 @@ impl Lander {
         if feasible {
             self.state.stalled_since_s = None;
             self.state.descent_platform = (self.estimator.platform(), now);
-            self.state.touchdown_time_s = Some(t_f);
+            self.state.touchdown_time_s = Some(t_c);
             self.state.nmpc_failures = 0;
             self.enter(Phase::Descend);
         } else {
@@ -202,7 +209,9 @@ impl Lander {
         let v = x.fixed_rows::<3>(VEL).into_owned();
         let ab = self.config.abort;
         let tilt = quat::tilt(&x.fixed_rows::<4>(QUAT).into_owned());
-        let t_f = self.state.touchdown_time_s.unwrap_or(now);
+        // The prescribed contact, and the end of the minimum-jerk part.
+        let t_c = self.state.touchdown_time_s.unwrap_or(now);
+        let t_f = t_c - self.config.descent.flare_time_s();
         let reason = if let Some(lost) = lost(vehicle_lost, platform_lost) {
             Some(lost)
         } else if tilt > ab.tilt_max_rad {
@@ -236,10 +245,18 @@ impl Lander {
             acceleration_mps2: here.acceleration_mps2 - old.acceleration_mps2
                 + new.acceleration_mps2,
         };
-        if (p - start.position_m).norm() > ab.descent_tracking_error_m {
+        let target = self.touchdown_target(now);
+        // Where the vehicle should be: on the plan, or in the flare (past
+        // the plan's end, before the prescribed contact) on the sinking
+        // target; without a flare that window is empty.
+        let expected = if (t_f..t_c).contains(&now) {
+            target(now).position_m + Vector3::new(0.0, 0.0, self.config.descent.gear_height_m)
+        } else {
+            start.position_m
+        };
+        if (p - expected).norm() > ab.descent_tracking_error_m {
             return self.abort(AbortReason::TrackingError, p);
         }
-        let target = self.touchdown_target(now);
         let deck = self.deck();
         let limits = self.limits;
         // A replan that fails the check is not taken: the last feasible plan
@@ -263,7 +280,9 @@ impl Lander {
             }
             Err(_) => f64::INFINITY,
         };
-        if drift > self.config.descent.max_endpoint_drift_m {
+        // In the flare the reference is the sinking target itself, not the
+        // plan: its end no longer matters.
+        if !(t_f..t_c).contains(&now) && drift > self.config.descent.max_endpoint_drift_m {
             return self.abort(AbortReason::InfeasibleDescent, p);
         }
         let pl = self.estimator.platform();
@@ -275,7 +294,7 @@ impl Lander {
         // Past the prescribed time the reference presses into the pad: a
         // vehicle that no longer sinks, low over the pad, is down (the
         // estimated clearance alone is uncertain by centimetres).
-        let stalled = now >= t_f
+        let stalled = now >= t_c
             && clearance <= td.stall_clearance_m
             && (v[2] - pl.velocity_mps[2]).abs() < td.stall_speed_mps;
         let stalled_long = if stalled {
@@ -290,7 +309,7 @@ impl Lander {
         {
             self.state.touched_down_s = now;
             self.enter(Phase::Touchdown);
-        } else if now > t_f + ab.touchdown_grace_s {
+        } else if now > t_c + ab.touchdown_grace_s {
             self.abort(AbortReason::MissedTouchdown, p);
         }
     }
