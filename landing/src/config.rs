@@ -201,7 +201,7 @@ pub struct DescentConfig {
     /// estimated a few centimetres high is then met at the sink rate, not
     /// at the quintic's speed. At most half the descent's duration.
     /// Default 0 (the paper's descent). Measured with 0.05 m on 200 fault
-    /// trials: contacts over 0.5 m/s vertically 19 instead of 32, but
+    /// trials: contacts over 0.5 m/s vertically 17 instead of 32, but
     /// contact times further from the prescribed one (mean 0.14 s instead
     /// of 0.10 on the paper's scenario) and, on a soft contact the estimate
     /// does not see at once, an occasional missed-touchdown go-around.
