@@ -275,11 +275,14 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         if !nis.is_finite() {
             return Err(FilterError::ModelDiverged("measurement"));
         }
-        if nis > sensor.threshold() {
+        let forced = nis > sensor.threshold();
+        if forced && sensor.rejects() {
+            sensor.rejection_streak += 1;
             return Ok(UpdateReport {
                 innovation,
                 nis,
                 rejected: true,
+                forced: false,
             });
         }
         let k = lin.pxz * s_inv;
@@ -291,26 +294,35 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         if x_new.iter().any(|v| !v.is_finite()) {
             return Err(FilterError::ModelDiverged("update"));
         }
-        // Noise adaptation from this update (all validated above; infallible).
+        // Noise adaptation from this update: every new estimate is computed
+        // and checked first, so that an overflow (a huge correction squared)
+        // is an error that changes nothing rather than a NaN noise kept.
+        let mut new_q = None;
+        let mut new_r = None;
+        let mut map_sums = None;
+        let mut sensor_sums = None;
         match self.config.adaptation {
             Adaptation::None => {}
             Adaptation::PaperMap => {
                 // Corrections x_k ⊟ x_k|k-1 and innovations z_k ⊟ h-mean, as printed.
                 let corr = self.model.boxminus(&x_new, &self.x);
-                self.map_count += 1;
-                self.map_sum += corr;
-                self.map_sum_outer.ger(1.0, &corr, &corr, 1.0);
-                let n = self.map_count as f64;
-                let mean = self.map_sum / n;
-                self.q = self.map_sum_outer / n - mean * mean.transpose();
+                let count = self.map_count + 1;
+                let sum = self.map_sum + corr;
+                let mut sum_outer = self.map_sum_outer;
+                sum_outer.ger(1.0, &corr, &corr, 1.0);
+                let n = count as f64;
+                let mean = sum / n;
+                new_q = Some(sum_outer / n - mean * mean.transpose());
+                map_sums = Some((count, sum, sum_outer));
                 if sensor.adapts() {
                     let e = sensor.model.residual(z, &lin.z_mean);
-                    sensor.count += 1;
-                    sensor.sum += e;
-                    sensor.sum_outer += e * e.transpose();
-                    let n = sensor.count as f64;
-                    let r = sensor.sum / n;
-                    sensor.set_noise(sensor.sum_outer / n - r * r.transpose());
+                    let count = sensor.count + 1;
+                    let sum = sensor.sum + e;
+                    let sum_outer = sensor.sum_outer + e * e.transpose();
+                    let n = count as f64;
+                    let r = sum / n;
+                    new_r = Some(sum_outer / n - r * r.transpose());
+                    sensor_sums = Some((count, sum, sum_outer));
                 }
             }
             Adaptation::FadingMemory(fm) => {
@@ -324,24 +336,51 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
                         let mut r =
                             sensor.noise() * (1.0 - d) + (post * post.transpose() + hph) * d;
                         guard(&mut r, fm.floor * d, fm.ceiling);
-                        sensor.set_noise(r);
+                        new_r = Some(r);
                     }
                     if fm.adapt_q {
                         let mut q = self.q * (1.0 - d) + correction * correction.transpose() * d;
                         guard(&mut q, fm.floor * d, fm.ceiling);
-                        self.q = q;
+                        new_q = Some(q);
                     }
                 }
             }
+        }
+        let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
+        if new_q.is_some_and(|q| !finite(q.as_slice()))
+            || new_r.is_some_and(|r| !finite(r.as_slice()))
+            || map_sums.is_some_and(|(_, s, o)| !(finite(s.as_slice()) && finite(o.as_slice())))
+            || sensor_sums.is_some_and(|(_, s, o)| !(finite(s.as_slice()) && finite(o.as_slice())))
+        {
+            return Err(FilterError::ModelDiverged("noise estimate"));
+        }
+        if let Some(q) = new_q {
+            self.q = q;
+        }
+        if let Some((count, sum, sum_outer)) = map_sums {
+            (self.map_count, self.map_sum, self.map_sum_outer) = (count, sum, sum_outer);
+        }
+        if let Some(r) = new_r {
+            sensor.set_noise(r);
+        }
+        if let Some((count, sum, sum_outer)) = sensor_sums {
+            (sensor.count, sensor.sum, sensor.sum_outer) = (count, sum, sum_outer);
         }
         self.x = x_new;
         self.p = p_new;
         self.p_sqrt = p_sqrt;
         self.updates += 1;
+        // The gate stays open until a measurement passes it.
+        sensor.rejection_streak = if forced {
+            sensor.rejection_streak.saturating_add(1)
+        } else {
+            0
+        };
         Ok(UpdateReport {
             innovation,
             nis,
             rejected: false,
+            forced,
         })
     }
 }
@@ -358,7 +397,11 @@ fn guard<const N: usize>(m: &mut SMatrix<f64, N, N>, floor: f64, ceiling: f64) {
     }
 }
 
-fn check_step<const U: usize>(u: &SVector<f64, U>, dt_s: f64) -> Result<(), FilterError> {
+/// The check every prediction makes of its input and time step: a finite
+/// input and a finite, positive step. Public for callers that hold inputs
+/// before predicting with them (a delayed-fusion buffer), so that they
+/// refuse a bad one when it arrives.
+pub fn check_step<const U: usize>(u: &SVector<f64, U>, dt_s: f64) -> Result<(), FilterError> {
     if !(dt_s.is_finite() && dt_s > 0.0) {
         return Err(FilterError::InvalidTimeStep(dt_s));
     }

@@ -95,7 +95,7 @@ mod sensor;
 mod sigma;
 
 pub use error::FilterError;
-pub use filter::{Filter, FilterConfig, Method};
+pub use filter::{Filter, FilterConfig, Method, check_step};
 pub use model::{MeasurementModel, ProcessModel};
 pub use noise::{Adaptation, FadingMemory, Gate, chi_square_quantile, normal_quantile};
 pub use sensor::{Sensor, UpdateReport};

@@ -19,6 +19,13 @@ pub struct Sensor<M, const Z: usize, const R: usize> {
     gate: Gate,
     gate_threshold: f64,
     adapt: bool,
+    /// Largest ratio of an adapted variance to the configured one.
+    max_inflation: f64,
+    /// Consecutive rejections after which the gate opens (0: never).
+    reopen_after: u32,
+    /// Rejections (or updates the open gate forced) since the last
+    /// measurement the gate passed.
+    pub(crate) rejection_streak: u32,
     // The paper's MAP estimator: running sums of innovations.
     pub(crate) count: u64,
     pub(crate) sum: SVector<f64, R>,
@@ -34,6 +41,9 @@ pub struct UpdateReport<const R: usize> {
     pub nis: f64,
     /// Whether the gate rejected the measurement (the estimate is then unchanged).
     pub rejected: bool,
+    /// Whether the measurement was fused although it failed the gate,
+    /// because the gate had reopened ([`Sensor::with_gate_reopening`]).
+    pub forced: bool,
 }
 
 impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
@@ -64,6 +74,9 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
             gate,
             gate_threshold,
             adapt: true,
+            max_inflation: f64::INFINITY,
+            reopen_after: 0,
+            rejection_streak: 0,
             count: 0,
             sum: SVector::zeros(),
             sum_outer: SMatrix::zeros(),
@@ -74,6 +87,54 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
     pub fn with_adaptation(mut self, adapt: bool) -> Self {
         self.adapt = adapt;
         self
+    }
+
+    /// Bounds the adapted noise: no variance may grow past `ratio` times
+    /// the configured one (the whole estimate is scaled back when one
+    /// would). Without a bound, a model that stops matching the vehicle
+    /// (a rotor losing thrust) makes the residuals grow, the adapted
+    /// noise follows them, the filter trusts the sensor less, the
+    /// residuals grow further: the estimate leaves the measurements behind
+    /// for good. A sensor whose noise cannot really grow much (an attitude
+    /// from an IMU) should say so. `ratio` must be at least 1; the default
+    /// is unbounded.
+    pub fn with_noise_ceiling(mut self, ratio: f64) -> Result<Self, FilterError> {
+        if ratio.is_nan() || ratio < 1.0 {
+            return Err(FilterError::InvalidConfig(
+                "noise ceiling ratio must be at least 1 (infinity: unbounded)",
+            ));
+        }
+        self.max_inflation = ratio;
+        Ok(self)
+    }
+
+    /// Opens the gate after `rejections` consecutive rejections, until a
+    /// measurement passes it again. A gate that rejects everything from
+    /// some moment on is not seeing outliers: the estimate has left the
+    /// measurements (a model that stopped matching, a jump after a
+    /// dropout), and a gate that stays shut keeps it lost for good. The
+    /// reopened gate fuses with the filter's own gain (reported as
+    /// [`UpdateReport::forced`]): an over-confident filter rejoins the
+    /// measurements slowly rather than jumping (scaling the prior up for
+    /// those updates, as a strong-tracking filter does, made the landing
+    /// controller's estimate jump and was measured worse). With
+    /// independent outliers in one sample in a hundred, five in a row come
+    /// once in 10^10 samples. `0` keeps the gate shut (the default).
+    pub fn with_gate_reopening(mut self, rejections: u32) -> Self {
+        self.reopen_after = rejections;
+        self
+    }
+
+    /// Whether a measurement the gate fails is rejected now (and counts
+    /// towards reopening), rather than fused by the reopened gate.
+    pub(crate) fn rejects(&self) -> bool {
+        self.reopen_after == 0 || self.rejection_streak < self.reopen_after
+    }
+
+    /// The largest ratio of an adapted variance to the configured one
+    /// ([`Sensor::with_noise_ceiling`]).
+    pub fn noise_ceiling(&self) -> f64 {
+        self.max_inflation
     }
 
     /// The current measurement-noise covariance (the estimate, when adapting).
@@ -96,15 +157,24 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
         (self.count > 0).then(|| self.sum / self.count as f64)
     }
 
-    /// Forgets the noise estimates and returns to the configured noise.
+    /// Forgets the noise estimates and returns to the configured noise
+    /// (and a shut gate).
     pub fn reset_noise(&mut self) {
         self.noise = self.noise0;
+        self.rejection_streak = 0;
         self.count = 0;
         self.sum = SVector::zeros();
         self.sum_outer = SMatrix::zeros();
     }
 
-    pub(crate) fn set_noise(&mut self, noise: SMatrix<f64, R, R>) {
+    /// Takes a new noise estimate, scaled back under the ceiling.
+    pub(crate) fn set_noise(&mut self, mut noise: SMatrix<f64, R, R>) {
+        let worst = (0..R)
+            .map(|i| noise[(i, i)] / self.noise0[(i, i)])
+            .fold(0.0, f64::max);
+        if worst > self.max_inflation {
+            noise *= self.max_inflation / worst;
+        }
         self.noise = noise;
     }
 

@@ -172,3 +172,94 @@ fn fading_memory_follows_a_step_in_measurement_noise() {
         ),
     }
 }
+
+/// A filter on the constant-velocity model with sigma 0.02 m sensors, at rest.
+fn at_rest(adaptation: Adaptation) -> Filter<Cv, 6, 6, 0> {
+    let config = FilterConfig {
+        method: Method::Unscented(SigmaParams::default()),
+        adaptation,
+        process_noise: process_noise(),
+    };
+    Filter::new(Cv, config, V6::zeros(), SMatrix::identity() * 1e-4).unwrap()
+}
+
+/// Noise ten times the configured sigma: the ceiling holds the adapted
+/// variance at four times the configured one, where without it the
+/// estimate follows the noise up to about a hundred times.
+#[test]
+fn noise_ceiling_bounds_the_adapted_noise() {
+    let r0 = 0.02f64.powi(2);
+    let sensor = || Sensor::new(Position, SMatrix::identity() * r0, Gate::Off).unwrap();
+    assert!(sensor().with_noise_ceiling(0.5).is_err());
+    assert!(sensor().with_noise_ceiling(f64::NAN).is_err());
+    let fm = Adaptation::FadingMemory(FadingMemory {
+        warmup_updates: 0,
+        ..FadingMemory::default()
+    });
+    let mut largest = [0.0f64; 2];
+    for (slot, ceiling) in [(0, 4.0), (1, f64::INFINITY)] {
+        let mut filter = at_rest(fm);
+        let mut s = sensor().with_noise_ceiling(ceiling).unwrap();
+        assert_eq!(s.noise_ceiling(), ceiling);
+        let mut rng = Normal(7);
+        for _ in 0..1000 {
+            let z = Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.2;
+            filter.predict(&SVector::zeros(), DT).unwrap();
+            filter.update(&mut s, &z).unwrap();
+            let top = (0..3).map(|i| s.noise()[(i, i)]).fold(0.0, f64::max);
+            largest[slot] = largest[slot].max(top / r0);
+        }
+    }
+    // Scaling back makes the bound exact (to rounding).
+    assert!(largest[0] <= 4.0 * (1.0 + 1e-12), "{largest:?}");
+    assert!(largest[0] > 3.9, "{largest:?}");
+    // sigma 0.2 against 0.02: a ratio of 100 in variance, +-50 % for a
+    // memory of ~50 samples at its largest.
+    assert!(largest[1] > 50.0, "{largest:?}");
+}
+
+/// The measured point jumps by 1 m (50 sigma) and stays there, as after a
+/// dropout or when the model stops matching. A shut gate keeps the filter
+/// at the old point for good; a gate that reopens after five rejections
+/// fuses the new point, and the estimate heads for it (an over-confident
+/// constant-velocity filter overshoots and rings on the way).
+#[test]
+fn reopened_gate_follows_a_jump() {
+    let r0 = SMatrix::identity() * 0.02f64.powi(2);
+    let gate = Gate::ChiSquare(0.9999);
+    for reopen in [0, 5] {
+        let mut filter = at_rest(Adaptation::None);
+        let mut s = Sensor::new(Position, r0, gate)
+            .unwrap()
+            .with_gate_reopening(reopen);
+        let mut rng = Normal(11);
+        let mut reports = Vec::new();
+        for k in 0..300 {
+            let jump = if k >= 100 { 1.0 } else { 0.0 };
+            let z = Vector3::new(jump, 0.0, 0.0)
+                + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.02;
+            filter.predict(&SVector::zeros(), DT).unwrap();
+            reports.push(filter.update(&mut s, &z).unwrap());
+        }
+        let x = filter.state()[0];
+        if reopen == 0 {
+            assert!(reports[100..].iter().all(|r| r.rejected && !r.forced));
+            assert!(x.abs() < 0.05, "shut gate: x = {x}");
+        } else {
+            assert!(reports[100..105].iter().all(|r| r.rejected));
+            assert!(reports[105].forced && !reports[105].rejected);
+            // Two seconds on it is within a fifth of the jump (measured
+            // 1.15 here, ringing); the shut gate is a whole jump away.
+            assert!((x - 1.0).abs() < 0.2, "reopening gate: x = {x}");
+            // Never shut for longer than the five rejections it allows.
+            let longest = reports[105..]
+                .iter()
+                .fold((0, 0), |(run, top), r| {
+                    let run = if r.rejected { run + 1 } else { 0 };
+                    (run, top.max(run))
+                })
+                .1;
+            assert!(longest <= 5, "{longest} rejections in a row");
+        }
+    }
+}

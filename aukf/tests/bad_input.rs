@@ -89,10 +89,40 @@ proptest! {
                 Ok(rep) if rep.rejected => prop_assert_eq!(before.0, *f.state()),
                 Ok(_) => {}
             }
-            // Whatever happened, the estimate stays finite.
-            prop_assert!(f.state().iter().chain(f.covariance().iter()).all(|v| v.is_finite()));
+            // Whatever happened, the estimate and the noise estimates stay finite.
+            prop_assert!(f
+                .state()
+                .iter()
+                .chain(f.covariance().iter())
+                .chain(f.process_noise().iter())
+                .chain(s.noise().iter())
+                .all(|v| v.is_finite()));
         }
     }
+}
+
+/// A step so long that the squared correction overflows: found by the
+/// property above on CI. The MAP estimate would be NaN; it is refused and
+/// the filter keeps what it had.
+#[test]
+fn an_overflowing_noise_estimate_is_refused() {
+    let mut f = filter(
+        Method::Unscented(SigmaParams::paper()),
+        Adaptation::PaperMap,
+    );
+    let mut s = sensor();
+    f.predict(&SVector::from([1.6219708860764885]), 1.4025337722625507e154)
+        .unwrap();
+    let before = (*f.state(), *f.covariance(), *f.process_noise(), *s.noise());
+    assert_eq!(
+        f.update(&mut s, &SVector::from([0.0])),
+        Err(FilterError::ModelDiverged("noise estimate"))
+    );
+    assert_eq!(
+        before,
+        (*f.state(), *f.covariance(), *f.process_noise(), *s.noise())
+    );
+    assert!(f.process_noise().iter().all(|v| v.is_finite()));
 }
 
 #[test]

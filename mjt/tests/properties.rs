@@ -84,6 +84,29 @@ fn demand(traj: &Trajectory, t: f64) -> Demand {
     }
 }
 
+/// Rounding slack of `||a + g e3||` at `t` when it is computed, as the
+/// exact extrema are, from the squared-norm polynomial: its terms are of
+/// size `A^2`, with `A` the sum of the magnitudes of the acceleration
+/// terms, so the square carries an absolute error of a few `eps A^2` and
+/// the norm `v` half that over `v`. Steep short trajectories (coefficients
+/// of 10^4 over 0.3 s) cancel terms of 10^9 down to tens.
+fn thrust_slack(traj: &Trajectory, t: f64, v: f64) -> f64 {
+    let a: f64 = traj
+        .axes()
+        .iter()
+        .map(|q| {
+            let acc = q.poly().derivative().derivative();
+            acc.coeffs()
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (c * t.powi(i as i32)).abs())
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        + G;
+    1e-9 * (1.0 + v.abs()) + 16.0 * f64::EPSILON * a * a / (2.0 * v.abs().max(1e-3))
+}
+
 fn times(traj: &Trajectory) -> impl Iterator<Item = f64> + '_ {
     (0..=SAMPLES).map(move |k| traj.duration_s() * k as f64 / SAMPLES as f64)
 }
@@ -147,8 +170,10 @@ proptest! {
                 prop_assert!(s.jerk_mps3[i] >= lo - slack(lo) && s.jerk_mps3[i] <= hi + slack(hi));
             }
             let d = demand(&traj, t);
-            prop_assert!(d.thrust_accel >= ex.thrust_accel_min.0 - slack(ex.thrust_accel_min.0));
-            prop_assert!(d.thrust_accel <= ex.thrust_accel_max.0 + slack(ex.thrust_accel_max.0));
+            let (lo, t_lo) = ex.thrust_accel_min;
+            let (hi, t_hi) = ex.thrust_accel_max;
+            prop_assert!(d.thrust_accel >= lo - thrust_slack(&traj, t_lo, lo));
+            prop_assert!(d.thrust_accel <= hi + thrust_slack(&traj, t_hi, hi));
             prop_assert!(d.tilt <= ex.tilt_max_rad.0 + 1e-9);
             if d.thrust_accel > 1e-3 && ex.body_rate_max_radps.0 < WELL_POSED_RATE {
                 prop_assert!(d.rate_bound <= ex.body_rate_bound_radps.0 * (1.0 + 1e-9));
