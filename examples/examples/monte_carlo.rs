@@ -1,6 +1,7 @@
 //! Monte Carlo landings: N seeded trials drawn from `ScenarioRanges`
 //! (platform motion and speed, start, noise, wind, latency), flown with
-//! `LanderConfig::robust()` on both cores.
+//! `LanderConfig::robust()` on both cores, told each trial's sensor latency
+//! (`EstimatorConfig::measurement_delay_s`).
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
 //! [--scenario full|paper] [--faults] [--json PATH]`
@@ -8,8 +9,8 @@
 //! `--faults` adds to every trial a random mix of faults
 //! (`landing::sim::with_random_faults`) and judges it as landed, aborted
 //! safely (no contact at the end, or a safe contact it lifted off from) or
-//! unsafe (contact off the pad, vertical speed at contact above
-//! `UNSAFE_VERTICAL_MPS`, tilt above `UNSAFE_TILT_DEG`).
+//! unsafe (any contact, a bounce's too, off the pad, with a vertical speed
+//! above `UNSAFE_VERTICAL_MPS` or a tilt above `UNSAFE_TILT_DEG`).
 //!
 //! A trial succeeds when the vehicle comes down on the pad with a relative
 //! speed under `MAX_SPEED_MPS` and a tilt under `MAX_TILT_DEG`, and the
@@ -23,7 +24,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use examples::cli;
 use examples::stats::{max, mean, quantile};
 use examples::svg::{Chart, Series};
-use landing::sim::{ScenarioRanges, SimResult, Simulation};
+use landing::sim::{Contact, ScenarioRanges, SimResult, Simulation};
 use landing::{LanderConfig, Phase};
 
 /// Largest relative speed at contact of a success, m/s: a firm landing on skids.
@@ -76,15 +77,18 @@ struct Trial {
 fn judge(seed: u64, scenario: String, r: &SimResult, faults: Vec<&'static str>) -> Trial {
     let go_arounds = r.log.last().map_or(0, |x| x.output.telemetry.go_arounds);
     let solve_ms = r.solve_times_s().iter().map(|s| s * 1e3).collect();
-    let c = r.contact;
+    let unsafe_contact = |c: &Contact| {
+        !c.on_pad
+            || c.relative_velocity_mps.z.abs() > UNSAFE_VERTICAL_MPS
+            || c.tilt_rad.to_degrees() > UNSAFE_TILT_DEG
+    };
+    // Every contact counts, not only the last: a hard first contact that
+    // bounces and settles is still a hard contact. The figures are the
+    // unsafe one's, or the final landing's.
+    let first_unsafe = r.contacts.iter().copied().find(|c| unsafe_contact(c));
+    let c = first_unsafe.or(r.contact);
     let fault_outcome = match c {
-        Some(c)
-            if !c.on_pad
-                || c.relative_velocity_mps.z.abs() > UNSAFE_VERTICAL_MPS
-                || c.tilt_rad.to_degrees() > UNSAFE_TILT_DEG =>
-        {
-            "unsafe"
-        }
+        Some(_) if first_unsafe.is_some() => "unsafe",
         Some(_) if r.final_phase == Phase::Landed => "landed",
         _ => "aborted safely",
     };
@@ -148,24 +152,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         (scenario, faults) = landing::sim::with_random_faults(scenario, seed);
                     }
                     let name = describe(&scenario);
-                    let trial =
-                        match Simulation::new(config.clone(), scenario).and_then(|sim| sim.run()) {
-                            Ok(r) => judge(seed, name, &r, faults),
-                            Err(e) => Trial {
-                                seed,
-                                scenario: format!("{name} (error: {e})"),
-                                outcome: "error",
-                                distance_m: None,
-                                offset_m: None,
-                                rel_speed_mps: None,
-                                vertical_speed_mps: None,
-                                tilt_deg: None,
-                                time_error_s: None,
-                                go_arounds: 0,
-                                solve_ms: Vec::new(),
-                                faults,
-                            },
-                        };
+                    // The delay is a calibrated property of the sensor link
+                    // (as PX4's EKF2_EV_DELAY): the lander is told it.
+                    let mut config = config.clone();
+                    config.estimator.measurement_delay_s = scenario.vehicle_position.latency_s;
+                    let trial = match Simulation::new(config, scenario).and_then(|sim| sim.run()) {
+                        Ok(r) => judge(seed, name, &r, faults),
+                        Err(e) => Trial {
+                            seed,
+                            scenario: format!("{name} (error: {e})"),
+                            outcome: "error",
+                            distance_m: None,
+                            offset_m: None,
+                            rel_speed_mps: None,
+                            vertical_speed_mps: None,
+                            tilt_deg: None,
+                            time_error_s: None,
+                            go_arounds: 0,
+                            solve_ms: Vec::new(),
+                            faults,
+                        },
+                    };
                     results.lock().expect("no worker panics").push(trial);
                     let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                     progress(n, a.trials);

@@ -7,9 +7,9 @@ use nmpc::{
 use quad_model::{Disturbance, Input, Quadrotor, State, Tangent};
 
 /// The vehicle as an NMPC model: one RK4 step of `dt_s`, exact error-state
-/// Jacobians, the attitude error a body-frame rotation vector, and an
-/// optional known disturbance acceleration (the estimator's; offset-free
-/// tracking in steady wind).
+/// Jacobians, the attitude error a body-frame rotation vector, and
+/// optional known disturbance accelerations, linear and angular (the
+/// estimator's; offset-free tracking in steady wind or with a weak rotor).
 #[derive(Debug, Clone)]
 pub struct QuadNmpcModel {
     /// The vehicle.
@@ -18,6 +18,9 @@ pub struct QuadNmpcModel {
     pub dt_s: f64,
     /// Acceleration acting on the vehicle besides rotors and gravity, ENU, m/s^2.
     pub disturbance_mps2: Vector3<f64>,
+    /// Angular acceleration acting on the vehicle besides the commanded
+    /// torque, body FLU, rad/s^2.
+    pub angular_disturbance_radps2: Vector3<f64>,
 }
 
 impl QuadNmpcModel {
@@ -27,7 +30,13 @@ impl QuadNmpcModel {
             quad,
             dt_s,
             disturbance_mps2: Vector3::zeros(),
+            angular_disturbance_radps2: Vector3::zeros(),
         }
+    }
+
+    /// `u` as the rigid body feels it: plus the disturbance torque.
+    fn felt(&self, u: &Input) -> Input {
+        crate::estimator::with_angular_disturbance(&self.quad, u, &self.angular_disturbance_radps2)
     }
 
     fn push(&self) -> Disturbance {
@@ -43,7 +52,7 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
         // A step that cannot be taken (non-finite data) yields NaN, which the
         // controller detects and answers with its fallback.
         self.quad
-            .step_disturbed(x, u, &self.push(), self.dt_s)
+            .step_disturbed(x, &self.felt(u), &self.push(), self.dt_s)
             .unwrap_or(State::repeat(f64::NAN))
     }
 
@@ -54,7 +63,12 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
     ) -> (State, SMatrix<f64, 12, 12>, SMatrix<f64, 12, 4>) {
         // A constant force enters the rigid body additively: the Jacobians
         // are the undisturbed ones, the next state is the disturbed step.
-        match self.quad.step_tangent_jacobians(x, u, self.dt_s) {
+        // A torque is part of the input; with respect to the commanded
+        // input, B is unchanged.
+        match self
+            .quad
+            .step_tangent_jacobians(x, &self.felt(u), self.dt_s)
+        {
             Ok(j) if self.disturbance_mps2 == Vector3::zeros() => (j.next, j.a, j.b),
             Ok(j) => (self.step(x, u), j.a, j.b),
             Err(_) => (

@@ -97,7 +97,8 @@ impl LanderConfig {
     /// The configuration this crate recommends beyond the paper's: the
     /// constant-acceleration platform model (jerk sigma 2 m/s^3), which
     /// follows turning platforms, and estimation of an unmodelled vehicle
-    /// acceleration, which the NMPC then cancels (steady wind, drag).
+    /// acceleration, linear and angular, which the NMPC then cancels
+    /// (steady wind, drag, a rotor that lost thrust).
     ///
     /// With the default (the paper's constant-velocity filter) the vehicle
     /// trails a 0.8 m/s, 2 m circle by about 0.25 m and never settles to
@@ -191,20 +192,21 @@ pub struct DescentConfig {
     pub sink_rate_mps: f64,
     /// Past the prescribed touchdown the reference keeps sinking into the
     /// pad until contact is detected, but no deeper than this, m. Default
-    /// 0.06: deeper than the few centimetres by which the pad height and the
-    /// vehicle height are uncertain under 0.1 m measurement noise, so that
-    /// contact happens.
+    /// 0.15: deeper than the few centimetres by which the pad height and the
+    /// vehicle height are uncertain under 0.1 m measurement noise, plus the
+    /// few by which a vehicle with drag its model lacks trails the sinking
+    /// reference, so that contact happens. (0.06 left 19 of 200 full-range
+    /// Monte Carlo trials going around from the pad, measured.)
     pub max_press_m: f64,
     /// The flare: the minimum-jerk descent ends this high above the pad, m,
     /// and the last part is a constant sink at [`Self::sink_rate_mps`] that
     /// meets the pad at the prescribed time. A pad whose height is
     /// estimated a few centimetres high is then met at the sink rate, not
     /// at the quintic's speed. At most half the descent's duration.
-    /// Default 0 (the paper's descent). Measured with 0.05 m on 200 fault
-    /// trials: contacts over 0.5 m/s vertically 17 instead of 32, but
-    /// contact times further from the prescribed one (mean 0.14 s instead
-    /// of 0.10 on the paper's scenario) and, on a soft contact the estimate
-    /// does not see at once, an occasional missed-touchdown go-around.
+    /// Default 0.05 (the paper's descent has none: 0): without it a vehicle
+    /// meets a pad estimated 2-3 cm high while still braking, with the
+    /// thrust over its weight, and bounces off (measured in
+    /// `tests/landing_sim.rs`, the circle and the fast line).
     pub flare_height_m: f64,
     /// Largest tilt the descent may ask for, rad (feasibility check). Default 30 deg.
     pub tilt_max_rad: f64,
@@ -241,8 +243,8 @@ impl Default for DescentConfig {
             duration_s: 1.5,
             gear_height_m: 0.1,
             sink_rate_mps: 0.2,
-            max_press_m: 0.06,
-            flare_height_m: 0.0,
+            max_press_m: 0.15,
+            flare_height_m: 0.05,
             tilt_max_rad: 30f64.to_radians(),
             body_rate_max_radps: 3.0,
             thrust_margin: 0.8,
@@ -258,8 +260,26 @@ impl Default for DescentConfig {
 // Fields a file leaves out take their defaults.
 #[cfg_attr(feature = "serde", serde(default))]
 pub struct TouchdownConfig {
-    /// Estimated skid clearance above the pad at or under which the motors stop, m. Default 0 (on estimated contact; the prescribed time stops them too).
+    /// Estimated skid clearance above the pad at or under which contact is
+    /// presumed, m. Default 0. The motors stop only once it has been
+    /// presumed for [`Self::confirm_s`].
     pub clearance_m: f64,
+    /// How long contact must stay presumed before the motors stop, s.
+    /// Default 0.4. The estimated clearance is uncertain by centimetres,
+    /// and a vehicle whose motors stop 2 cm up meets the pad at over
+    /// 0.6 m/s: a vehicle still sinking at the sink rate covers 8 cm in
+    /// this time and is on the pad, which carries it, before its motors
+    /// stop.
+    pub confirm_s: f64,
+    /// How far the estimated clearance may rise back over
+    /// [`Self::clearance_m`] without ending the presumed contact, m.
+    /// Default 0.03 (the estimate's jitter on the pad).
+    pub confirm_hysteresis_m: f64,
+    /// Cap on the thrust while contact is presumed, as a fraction of the
+    /// hover thrust against the estimated disturbance. Default 1.0: a
+    /// vehicle that is down is not lifted off the pad again by a braking
+    /// command (the pad stops it, the estimate lags).
+    pub confirm_thrust_ratio: f64,
     /// Largest horizontal distance from the pad centre for touchdown, m.
     /// Default 0.2 (inside the 0.5 m x 0.5 m pad with margin).
     pub horizontal_tolerance_m: f64,
@@ -267,27 +287,18 @@ pub struct TouchdownConfig {
     pub relative_speed_tolerance_mps: f64,
     /// Time with the motors off before the phase becomes landed, s. Default 0.5.
     pub settle_s: f64,
-    /// Past the prescribed touchdown time, a vehicle whose estimated
-    /// vertical speed relative to the pad stays under this, m/s, ...
-    /// Default 0.1.
-    pub stall_speed_mps: f64,
-    /// ... for this long, s, ... Default 0.2.
-    pub stall_time_s: f64,
-    /// ... with an estimated clearance under this, m, is down (it is
-    /// pressing on the pad). Default 0.1.
-    pub stall_clearance_m: f64,
 }
 
 impl Default for TouchdownConfig {
     fn default() -> Self {
         Self {
             clearance_m: 0.0,
+            confirm_s: 0.4,
+            confirm_hysteresis_m: 0.03,
+            confirm_thrust_ratio: 1.0,
             horizontal_tolerance_m: 0.2,
             relative_speed_tolerance_mps: 0.5,
             settle_s: 0.5,
-            stall_speed_mps: 0.1,
-            stall_time_s: 0.2,
-            stall_clearance_m: 0.1,
         }
     }
 }
@@ -308,8 +319,46 @@ pub struct AbortConfig {
     pub max_nmpc_failures: u32,
     /// Tilt beyond which a descent is abandoned, rad. Default 40 deg.
     pub tilt_max_rad: f64,
-    /// Time past the prescribed touchdown without touchdown that abandons the descent, s. Default 0.5.
+    /// Time past the prescribed touchdown without touchdown that abandons
+    /// the descent, s (a presumed contact adds
+    /// [`TouchdownConfig::confirm_s`]). Default 1.0: a vehicle that trails
+    /// the final sink by a few centimetres is still sinking onto the pad.
     pub touchdown_grace_s: f64,
+    /// Change of the estimated unmodelled angular acceleration since the
+    /// descent began beyond which it is abandoned, rad/s^2. Default 2.0:
+    /// a rotor losing a fifth of its thrust is 7-10 rad/s^2 on the paper's
+    /// vehicle, and the estimate's own jitter stays under 0.5. A descent
+    /// that met such a fault fell 10-15 cm below its plan and met the pad
+    /// at 0.6-0.9 m/s (measured in the fault Monte Carlo); a go-around
+    /// learns the fault and descends again. Only with
+    /// [`crate::EstimatorConfig::estimate_disturbance`].
+    pub max_angular_disturbance_change_radps2: f64,
+    /// ... plus this fraction of the angular disturbance the descent began
+    /// with. Default 0.5: a rotor's lost thrust is a torque that grows
+    /// and shrinks with the thrust the descent asks for (0.8 to 1.25 times
+    /// the weight), so a fault already taken up moves by a quarter or more.
+    pub angular_disturbance_change_ratio: f64,
+    /// ... checked only while the estimated skid clearance is above this,
+    /// m. Default 0.1: the pad's push on the skids is a torque too (the
+    /// change reached 4-11 rad/s^2 at contact in fault-free descents, and
+    /// never 1 above 5 cm: measured, 117 descents).
+    pub disturbance_check_clearance_m: f64,
+    /// Estimated skid clearance under which a descending vehicle further
+    /// than [`Self::lateral_gate_m`] from the pad's centre goes around, m.
+    /// Default 0.3: a platform braking hard under the descent left vehicles
+    /// going around at the last moment and meeting the pad's edge on the
+    /// way (measured in the fault Monte Carlo).
+    pub lateral_gate_clearance_m: f64,
+    /// ... the distance, m. Default 0.3: past the edge of the 0.5 m pad
+    /// (though inside its corners), well beyond the 0.2 m the touchdown
+    /// accepts (the estimate put landings on the pad up to 0.25 m off its
+    /// centre in the ten-minute landing cycle: measured).
+    pub lateral_gate_m: f64,
+    /// Under the same clearance, a vehicle more than this below its descent
+    /// plan has the plan restarted from its own height and vertical speed,
+    /// m. Default 0.06: 8-10 cm ahead of the plan there, vehicles met the
+    /// pad at 0.5-0.6 m/s (measured in the fault Monte Carlo).
+    pub max_sink_ahead_m: f64,
     /// Go-arounds allowed before the lander gives up and holds, default 3.
     pub max_go_arounds: u32,
 }
@@ -322,7 +371,13 @@ impl Default for AbortConfig {
             descent_tracking_error_m: 0.3,
             max_nmpc_failures: 5,
             tilt_max_rad: 40f64.to_radians(),
-            touchdown_grace_s: 0.5,
+            touchdown_grace_s: 1.0,
+            max_angular_disturbance_change_radps2: 2.0,
+            disturbance_check_clearance_m: 0.1,
+            angular_disturbance_change_ratio: 0.5,
+            lateral_gate_clearance_m: 0.3,
+            lateral_gate_m: 0.3,
+            max_sink_ahead_m: 0.06,
             max_go_arounds: 3,
         }
     }
@@ -373,12 +428,19 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
             "touchdown.relative_speed_tolerance_mps",
             c.touchdown.relative_speed_tolerance_mps,
         ),
-        ("touchdown.stall_speed_mps", c.touchdown.stall_speed_mps),
+        (
+            "touchdown.confirm_thrust_ratio",
+            c.touchdown.confirm_thrust_ratio,
+        ),
         ("abort.platform_timeout_s", c.abort.platform_timeout_s),
         ("abort.vehicle_timeout_s", c.abort.vehicle_timeout_s),
         (
             "abort.descent_tracking_error_m",
             c.abort.descent_tracking_error_m,
+        ),
+        (
+            "abort.max_angular_disturbance_change_radps2",
+            c.abort.max_angular_disturbance_change_radps2,
         ),
     ] {
         if !positive(v) {
@@ -395,15 +457,39 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
         ("descent.max_press_m", c.descent.max_press_m),
         ("descent.flare_height_m", c.descent.flare_height_m),
         ("descent.freeze_time_s", c.descent.freeze_time_s),
-        ("touchdown.clearance_m", c.touchdown.clearance_m),
         ("touchdown.settle_s", c.touchdown.settle_s),
-        ("touchdown.stall_time_s", c.touchdown.stall_time_s),
-        ("touchdown.stall_clearance_m", c.touchdown.stall_clearance_m),
+        ("touchdown.confirm_s", c.touchdown.confirm_s),
+        (
+            "touchdown.confirm_hysteresis_m",
+            c.touchdown.confirm_hysteresis_m,
+        ),
         ("abort.touchdown_grace_s", c.abort.touchdown_grace_s),
+        (
+            "abort.lateral_gate_clearance_m",
+            c.abort.lateral_gate_clearance_m,
+        ),
+        (
+            "abort.disturbance_check_clearance_m",
+            c.abort.disturbance_check_clearance_m,
+        ),
+        (
+            "abort.angular_disturbance_change_ratio",
+            c.abort.angular_disturbance_change_ratio,
+        ),
     ] {
         if !nonneg(v) {
             return bad(name, "must be finite and not negative");
         }
+    }
+    let t = &c.touchdown;
+    if !(t.clearance_m.is_finite()
+        && t.clearance_m >= -c.descent.max_press_m
+        && t.clearance_m <= a.tracking_height_m)
+    {
+        return bad(
+            "touchdown.clearance_m",
+            "must lie between minus the press depth (the reference goes no deeper) and the tracking height",
+        );
     }
     if c.descent.flare_height_m > 0.0 && c.descent.flare_time_s() > 0.5 * c.descent.duration_s {
         return bad(

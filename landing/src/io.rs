@@ -71,6 +71,13 @@ pub enum AbortReason {
     Tilt,
     /// The prescribed touchdown time passed without touchdown.
     MissedTouchdown,
+    /// The estimated unmodelled angular acceleration changed by more than
+    /// the bound during the descent: a rotor losing thrust, most likely,
+    /// which the descent was not planned for.
+    DisturbanceChange,
+    /// Low over the platform, the vehicle was further from the pad's
+    /// centre than the touchdown allows.
+    NotOverPad,
     /// Go-arounds used up.
     TooManyGoArounds,
 }
@@ -125,6 +132,9 @@ pub struct Telemetry {
     /// Estimated unmodelled acceleration of the vehicle, ENU, m/s^2 (zero
     /// unless [`crate::EstimatorConfig::estimate_disturbance`]).
     pub disturbance_mps2: Vector3<f64>,
+    /// Estimated unmodelled angular acceleration of the vehicle, body FLU,
+    /// rad/s^2 (zero unless [`crate::EstimatorConfig::estimate_disturbance`]).
+    pub angular_disturbance_radps2: Vector3<f64>,
     /// Reference position for this instant, ENU, m.
     pub reference_position_m: Vector3<f64>,
     /// Reference velocity for this instant, ENU, m/s.

@@ -13,9 +13,11 @@
 //!   default. [`LanderConfig::default`] is the paper's algorithm (its
 //!   constant-velocity, 18-dimensional joint filter);
 //!   [`LanderConfig::robust`] is the one this crate recommends (a
-//!   constant-acceleration platform model, and an estimated unmodelled
-//!   acceleration that the NMPC cancels).
-//! - [`Estimator`]: the joint vehicle-platform filter on `aukf`.
+//!   constant-acceleration platform model, and estimated unmodelled
+//!   linear and angular accelerations that the NMPC cancels).
+//! - [`Estimator`]: the joint vehicle-platform filter on `aukf`, with an
+//!   optional measurement delay it compensates
+//!   ([`EstimatorConfig::measurement_delay_s`]).
 //! - [`frames`]: the one place where ENU / FLU meets PX4's NED / FRD.
 //! - [`sim`]: a seeded closed-loop simulator (plant, platform motions,
 //!   wind, sensors, pad contact) for tests, examples and benches.
@@ -80,8 +82,8 @@ pub use config::{
 };
 pub use error::LanderError;
 pub use estimator::{
-    Estimator, EstimatorConfig, JointModel, Layout, NoiseEstimates, PlatformEstimate,
-    PlatformModel, PlatformPosition, VehicleAttitude, VehiclePosition,
+    Estimator, EstimatorConfig, JointModel, Layout, MAX_MEASUREMENT_DELAY_S, NoiseEstimates,
+    PlatformEstimate, PlatformModel, PlatformPosition, VehicleAttitude, VehiclePosition,
 };
 pub use io::{AbortReason, Command, LanderInput, LanderOutput, Phase, Telemetry};
 pub use lander::Lander;

@@ -1,6 +1,7 @@
 //! The joint estimator: its Jacobians (what the EKF runs on) against
 //! finite differences in every layout, the platform velocity it recovers,
-//! and the unmodelled acceleration it finds.
+//! the unmodelled accelerations it finds, and the measurement delay it
+//! compensates.
 
 use aukf::{Adaptation, Method, ProcessModel};
 use landing::sim::Rng;
@@ -52,16 +53,22 @@ where
 #[test]
 fn jacobians_match_finite_differences_in_every_layout() {
     check_jacobian::<19, 18>(Layout { disturbance: false });
-    check_jacobian::<22, 21>(Layout { disturbance: true });
     check_jacobian::<22, 21>(Layout { disturbance: false });
     check_jacobian::<25, 24>(Layout { disturbance: true });
+    check_jacobian::<28, 27>(Layout { disturbance: true });
 }
 
 /// A vehicle at hover thrust pushed by a constant, unmodelled 0.22 m/s^2,
 /// and a platform driving straight at (0.4, -0.2) m/s; positions measured
 /// at 100 Hz with sigma = 0.1 m, attitude with 0.01 rad. The filter is told
-/// the hover input only.
-fn run(config: &EstimatorConfig, seconds: f64) -> (Estimator, Vector3<f64>) {
+/// the hover input plus a torque the vehicle does not feel, the one of
+/// angular acceleration `alpha_lost` (a rotor's lost thrust seen from the
+/// filter): the angular acceleration it must find is `-alpha_lost`.
+fn run(
+    config: &EstimatorConfig,
+    seconds: f64,
+    alpha_lost: Vector3<f64>,
+) -> (Estimator, Vector3<f64>) {
     let q = quad();
     let mut rng = Rng::new(5);
     let push = Vector3::new(0.2, -0.1, 0.0);
@@ -87,10 +94,12 @@ fn run(config: &EstimatorConfig, seconds: f64) -> (Estimator, Vector3<f64>) {
         force_n: push * q.params().mass_kg,
         wind_mps: Vector3::zeros(),
     };
+    let tau = q.params().inertia_kgm2 * alpha_lost;
+    let told = u + nalgebra::Vector4::new(0.0, tau[0], tau[1], tau[2]);
     let steps = (seconds / dt) as usize;
     for k in 1..=steps {
         truth = q.step_disturbed(&truth, &u, &d, dt).unwrap();
-        e.predict(&u, dt).unwrap();
+        e.predict(&told, dt).unwrap();
         let t = k as f64 * dt;
         e.update_vehicle_position(&noisy(truth.fixed_rows::<3>(0).into_owned(), 0.1, &mut rng))
             .unwrap();
@@ -104,6 +113,11 @@ fn run(config: &EstimatorConfig, seconds: f64) -> (Estimator, Vector3<f64>) {
     }
     (e, push)
 }
+
+/// The angular acceleration the filter is told of and the vehicle does not
+/// feel, rad/s^2 (a fifth of one rotor's hover thrust on the paper's vehicle
+/// is about 6.6 about roll and pitch).
+const ALPHA_LOST: Vector3<f64> = Vector3::new(0.5, -0.3, 0.1);
 
 #[test]
 fn recovers_the_platform_velocity() {
@@ -120,7 +134,7 @@ fn recovers_the_platform_velocity() {
                 platform_model: model,
                 ..EstimatorConfig::default()
             };
-            let (e, _) = run(&config, 8.0);
+            let (e, _) = run(&config, 8.0, Vector3::zeros());
             let v = e.platform().velocity_mps;
             // sigma = 0.1 m at 100 Hz: the filter's own velocity sigma is a
             // few cm/s; 0.1 m/s is over three of them.
@@ -136,19 +150,87 @@ fn recovers_the_platform_velocity() {
 
 #[test]
 fn finds_the_unmodelled_acceleration() {
+    // Slow random walks, so that the steady error is small enough to
+    // tell what the filter finds. (At the defaults, 0.15 and 1.0, which
+    // follow a failing rotor within a fraction of a second, the steady
+    // errors over 30 seeds are 0.08 m/s^2 and 0.2 rad/s^2 in the median,
+    // 0.13 and 0.42 at most: measured.)
     let config = EstimatorConfig {
         estimate_disturbance: true,
         adaptation: Adaptation::None,
+        disturbance_drift_sigma: 0.05,
+        angular_disturbance_drift_sigma: 0.2,
         ..EstimatorConfig::default()
     };
-    let (e, push) = run(&config, 20.0);
-    assert_eq!(e.tangent_dim(), 21);
+    let (e, push) = run(&config, 20.0, ALPHA_LOST);
+    assert_eq!(e.tangent_dim(), 24);
     let d = e.disturbance_mps2();
     // A random walk of 0.05 m/s^2/sqrt(s) against 0.1 m position noise
     // settles to about 0.02 m/s^2 of error; 0.05 leaves room.
     assert!((d - push).norm() < 0.05, "estimated {d:?}, true {push:?}");
-    // Without the state the filter has nothing to put it in.
-    let plain = run(&EstimatorConfig::default(), 1.0).0;
+    // A random walk of 0.2 rad/s^2/sqrt(s) against 0.01 rad attitude noise
+    // at 100 Hz: the steady error is a few hundredths; 0.1 is a fifth of
+    // the largest component.
+    let alpha = e.angular_disturbance_radps2();
+    assert!(
+        (alpha + ALPHA_LOST).norm() < 0.1,
+        "estimated {alpha:?}, true {:?}",
+        -ALPHA_LOST
+    );
+    // Without the states the filter has nothing to put them in.
+    let plain = run(&EstimatorConfig::default(), 1.0, Vector3::zeros()).0;
     assert_eq!(plain.disturbance_mps2(), Vector3::zeros());
+    assert_eq!(plain.angular_disturbance_radps2(), Vector3::zeros());
     assert_eq!(plain.tangent_dim(), 18);
+}
+
+/// A vehicle cruising at 1 m/s whose measurements arrive 50 ms late. Told
+/// the delay, the filter's estimate of the present is unbiased; not told,
+/// it trails the vehicle by the distance flown in the delay, 5 cm.
+#[test]
+fn compensates_the_measurement_delay() {
+    let q = quad();
+    let (dt, delay_steps) = (0.01, 5usize);
+    let velocity = Vector3::new(1.0, 0.0, 0.0);
+    let truth_at = |k: usize| {
+        let mut s = Quadrotor::hover_state(&(velocity * (k as f64 * dt)));
+        s.fixed_rows_mut::<3>(quad_model::VEL).copy_from(&velocity);
+        s
+    };
+    let mut mean_lag = [0.0; 2];
+    for (slot, delay_s) in [(0, 0.05), (1, 0.0)] {
+        let config = EstimatorConfig {
+            measurement_delay_s: delay_s,
+            ..EstimatorConfig::default()
+        };
+        let mut rng = Rng::new(3);
+        let pad = Vector3::new(4.0, 6.0, 0.1);
+        let mut e =
+            Estimator::new(&q, &config, &Vector3::zeros(), &quat::identity(), &pad).unwrap();
+        let u = q.hover_input();
+        let (mut sum, mut n) = (0.0, 0);
+        for k in 1..=600usize {
+            e.predict(&u, dt).unwrap();
+            let seen = truth_at(k.saturating_sub(delay_steps));
+            let noise = Vector3::from_fn(|_, _| 0.1 * rng.normal());
+            e.update_vehicle_position(&(seen.fixed_rows::<3>(0) + noise))
+                .unwrap();
+            e.update_vehicle_attitude(&quat::identity()).unwrap();
+            e.update_platform_position(&pad).unwrap();
+            if k > 400 {
+                sum += e.vehicle()[0] - truth_at(k)[0];
+                n += 1;
+            }
+        }
+        mean_lag[slot] = sum / n as f64;
+        // Bad input is refused and changes nothing, the held inputs included.
+        let before = e.vehicle();
+        assert!(e.predict(&u, f64::NAN).is_err());
+        assert!(e.predict(&(u * f64::NAN), dt).is_err());
+        assert_eq!(e.vehicle(), before);
+    }
+    // The mean over 2 s of a position estimate with ~2 cm of noise whose
+    // errors stay correlated for about a second: about 1 cm of spread.
+    assert!(mean_lag[0].abs() < 0.015, "told the delay: {mean_lag:?}");
+    assert!((mean_lag[1] + 0.05).abs() < 0.015, "not told: {mean_lag:?}");
 }

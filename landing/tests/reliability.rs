@@ -52,6 +52,7 @@ proptest! {
         c.descent.sink_rate_mps = v[7];
         c.descent.tilt_max_rad = v[8];
         c.touchdown.clearance_m = v[9];
+        c.touchdown.confirm_s = v[0];
         c.abort.platform_timeout_s = v[10];
         c.abort.tilt_max_rad = v[11];
         c.thrust_map = ThrustMap { max_thrust_n: v[12], model_factor: v[13] };

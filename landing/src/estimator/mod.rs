@@ -2,17 +2,20 @@
 
 mod model;
 
-pub(crate) use model::unit_quaternion;
 pub use model::{JointModel, Layout, PlatformPosition, VehicleAttitude, VehiclePosition};
+pub(crate) use model::{unit_quaternion, with_angular_disturbance};
 
 use aukf::{
     Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
     Sensor, SigmaParams, UpdateReport,
 };
-use nalgebra::{SMatrix, Vector3, Vector4};
+use std::cell::Cell;
+use std::collections::VecDeque;
+
+use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use quad_model::{Input, Quadrotor, State};
 
-use model::{disturbance, platform, platform_step, vehicle};
+use model::{angular_disturbance, disturbance, platform, platform_step, vehicle};
 
 /// How the platform is assumed to move between measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -43,16 +46,29 @@ pub struct EstimatorConfig {
     pub adaptation: Adaptation,
     /// Platform motion model. Default constant velocity.
     pub platform_model: PlatformModel,
-    /// Estimate an unmodelled acceleration of the vehicle (steady wind on
-    /// the airframe, drag, a payload's pull) as a random walk, and hand it
-    /// to the controller, which then has no steady-state offset. Adds 3
-    /// states. Default false (the paper's filter); on in
-    /// [`crate::LanderConfig::robust`].
+    /// Estimate the unmodelled accelerations of the vehicle, each as a
+    /// random walk, and hand them to the controller, which then has no
+    /// steady-state offset: linear (steady wind on the airframe, drag, a
+    /// payload's pull; ENU) and angular (a rotor that lost thrust, an
+    /// off-centre payload; body frame). Adds 6 states. Default false (the
+    /// paper's filter); on in [`crate::LanderConfig::robust`].
     pub estimate_disturbance: bool,
-    /// Random-walk rate of the unmodelled acceleration, m/s^2 per sqrt(s). Default 0.05: a slowly changing wind, not gusts, which would put position noise into the command.
+    /// Random-walk rate of the unmodelled acceleration, m/s^2 per sqrt(s).
+    /// Default 0.15: a rotor losing a fifth of its thrust takes 0.5 m/s^2
+    /// off the climb, which 0.05 took seconds to follow while the velocity
+    /// estimate trailed the vehicle's sink by 0.2-0.3 m/s (measured in the
+    /// fault Monte Carlo); much faster puts position noise into the command.
     pub disturbance_drift_sigma: f64,
     /// Initial uncertainty of the unmodelled acceleration, m/s^2. Default 0.5.
     pub initial_disturbance_sigma_mps2: f64,
+    /// Random-walk rate of the unmodelled angular acceleration, rad/s^2 per
+    /// sqrt(s). Default 1.0: a rotor losing a fifth of its thrust (about
+    /// 7-10 rad/s^2 on the paper's vehicle) left the attitude estimate
+    /// 0.1 rad behind for more than a second at 0.2, and a descent that
+    /// meets the fault went around with an estimate that missed its sink.
+    pub angular_disturbance_drift_sigma: f64,
+    /// Initial uncertainty of the unmodelled angular acceleration, rad/s^2. Default 0.2.
+    pub initial_angular_disturbance_sigma_radps2: f64,
     /// Time step the process noise is built for, s. Default 0.01 (100 Hz).
     pub nominal_dt_s: f64,
     /// Vehicle position measurement noise, m. Default 0.1 (the paper's
@@ -62,6 +78,18 @@ pub struct EstimatorConfig {
     pub vehicle_attitude_sigma_rad: f64,
     /// Platform position measurement noise, m. Default 0.1.
     pub platform_position_sigma_m: f64,
+    /// Largest factor by which noise adaptation may raise a position
+    /// sensor's variance over the configured one (vehicle and platform).
+    /// Default 100 (sigma x 10): room for noise bursts, not for a filter
+    /// that has stopped believing its sensors
+    /// ([`aukf::Sensor::with_noise_ceiling`]).
+    pub max_position_noise_inflation: f64,
+    /// The same for the attitude sensor. Default 4 (sigma x 2): an
+    /// attitude from an IMU hardly gets noisier, and when the model stops
+    /// matching the vehicle (a rotor losing thrust) an unbounded estimate
+    /// follows the growing residuals until the filter ignores the attitude
+    /// and the vehicle turns over (measured in the fault Monte Carlo).
+    pub max_attitude_noise_inflation: f64,
     /// Unmodelled vehicle acceleration (motor lag, wind, drag), m/s^2. Default 0.3.
     pub vehicle_acceleration_sigma_mps2: f64,
     /// Unmodelled vehicle angular acceleration, rad/s^2. Default 2.
@@ -83,7 +111,25 @@ pub struct EstimatorConfig {
     /// chi-square probability. Default 0.9999 (about 1 in 10^4 good
     /// samples lost; outliers of several sigma rejected).
     pub gate_probability: Option<f64>,
+    /// Consecutive rejections of one sensor after which its gate opens
+    /// until a measurement passes it again ([`aukf::Sensor::with_gate_reopening`]).
+    /// Default 5 (50 ms at 100 Hz): a gate that rejects every attitude
+    /// after a rotor lost thrust keeps the estimate level while the
+    /// vehicle rolls over (measured in the fault Monte Carlo). 0 never
+    /// reopens.
+    pub gate_reopen_after: u32,
+    /// Delay from sampling to delivery of the measurements, s (all three
+    /// sensors; PX4's `EKF2_EV_DELAY` is the same figure). Default 0. The
+    /// filter then runs that far in the past, where the measurements
+    /// belong, and the estimate it hands out is predicted to the present
+    /// through the inputs applied since: a controller acting on an estimate
+    /// 50 ms old rocks the vehicle (measured in the fault Monte Carlo). At
+    /// most [`MAX_MEASUREMENT_DELAY_S`].
+    pub measurement_delay_s: f64,
 }
+
+/// The largest [`EstimatorConfig::measurement_delay_s`], s.
+pub const MAX_MEASUREMENT_DELAY_S: f64 = 0.5;
 
 impl Default for EstimatorConfig {
     fn default() -> Self {
@@ -92,12 +138,16 @@ impl Default for EstimatorConfig {
             adaptation: Adaptation::default(),
             platform_model: PlatformModel::ConstantVelocity,
             estimate_disturbance: false,
-            disturbance_drift_sigma: 0.05,
+            disturbance_drift_sigma: 0.15,
             initial_disturbance_sigma_mps2: 0.5,
+            angular_disturbance_drift_sigma: 1.0,
+            initial_angular_disturbance_sigma_radps2: 0.2,
             nominal_dt_s: 0.01,
             vehicle_position_sigma_m: 0.1,
             vehicle_attitude_sigma_rad: 0.01,
             platform_position_sigma_m: 0.1,
+            max_position_noise_inflation: 100.0,
+            max_attitude_noise_inflation: 4.0,
             vehicle_acceleration_sigma_mps2: 0.3,
             vehicle_angular_acceleration_sigma_radps2: 2.0,
             platform_manoeuvre_sigma: 0.5,
@@ -105,9 +155,15 @@ impl Default for EstimatorConfig {
             initial_velocity_sigma_mps: 1.0,
             initial_acceleration_sigma_mps2: 1.0,
             gate_probability: Some(0.9999),
+            gate_reopen_after: 5,
+            measurement_delay_s: 0.0,
         }
     }
 }
+
+/// How much less than the delay the held inputs may span, s: step sums are
+/// sums of floats.
+const DELAY_SLACK_S: f64 = 1e-9;
 
 /// Initial uncertainty of the (unmeasured) body rate, rad/s: what a
 /// vehicle holding its attitude shows.
@@ -156,6 +212,9 @@ pub struct NoiseEstimates {
 struct Joint<const X: usize, const D: usize> {
     layout: Layout,
     filter: Filter<JointModel, X, D, 4>,
+    /// The filter's state predicted to the present through the delay
+    /// (computed when first asked for after a change).
+    now: Cell<Option<SVector<f64, X>>>,
     vehicle_position: Sensor<VehiclePosition, 3, 3>,
     attitude: Sensor<VehicleAttitude, 4, 3>,
     platform_position: Sensor<PlatformPosition, 3, 3>,
@@ -165,9 +224,9 @@ struct Joint<const X: usize, const D: usize> {
 /// the disturbance.
 enum Inner {
     Cv(Box<Joint<19, 18>>),
-    CvDisturbance(Box<Joint<22, 21>>),
+    CvDisturbance(Box<Joint<25, 24>>),
     Ca(Box<Joint<22, 21>>),
-    CaDisturbance(Box<Joint<25, 24>>),
+    CaDisturbance(Box<Joint<28, 27>>),
 }
 
 /// Runs `$body` with `$j` bound to the joint filter, whatever its size.
@@ -188,6 +247,11 @@ macro_rules! with_joint {
 pub struct Estimator {
     inner: Inner,
     config: EstimatorConfig,
+    /// Time steps and inputs between the filter's time and the present
+    /// ([`EstimatorConfig::measurement_delay_s`]), oldest first.
+    history: VecDeque<(f64, Input)>,
+    /// Their total duration, s.
+    held_s: f64,
 }
 
 impl std::fmt::Debug for Estimator {
@@ -227,9 +291,14 @@ impl Estimator {
                 Inner::CaDisturbance(Box::new(Joint::new(quad, config, &x0, p)?))
             }
         };
+        // Room for the delay at a quarter of the nominal step; a faster
+        // caller gets the oldest inputs applied early, never an allocation.
+        let capacity = (4.0 * config.measurement_delay_s / config.nominal_dt_s).ceil() as usize + 2;
         Ok(Self {
             inner,
             config: *config,
+            history: VecDeque::with_capacity(capacity),
+            held_s: 0.0,
         })
     }
 
@@ -244,7 +313,10 @@ impl Estimator {
     ) -> Result<(), FilterError> {
         let x0 = first_vehicle_state(vehicle_position_m, vehicle_attitude, platform_position_m)?;
         let c = self.config;
-        with_joint!(&mut self.inner, j => j.reset(&c, &x0, platform_position_m))
+        with_joint!(&mut self.inner, j => j.reset(&c, &x0, platform_position_m))?;
+        self.history.clear();
+        self.held_s = 0.0;
+        Ok(())
     }
 
     /// The configuration.
@@ -253,8 +325,44 @@ impl Estimator {
     }
 
     /// Propagates over `dt_s` with the input last applied to the vehicle.
+    /// With a measurement delay, the filter takes the inputs that are now
+    /// that old, and the newer ones wait. A non-finite input or time step
+    /// is refused and changes nothing; a filter step that fails (the model
+    /// diverged) leaves its input held.
     pub fn predict(&mut self, input: &Input, dt_s: f64) -> Result<(), FilterError> {
-        with_joint!(&mut self.inner, j => j.filter.predict(input, dt_s))
+        let delay = self.config.measurement_delay_s;
+        if delay == 0.0 {
+            return with_joint!(&mut self.inner, j => j.predict(input, dt_s));
+        }
+        // Held inputs are checked as they arrive, not when applied later.
+        aukf::check_step(input, dt_s)?;
+        if self.history.len() == self.history.capacity() {
+            self.apply_oldest()?;
+        }
+        self.history.push_back((dt_s, *input));
+        self.held_s += dt_s;
+        with_joint!(&mut self.inner, j => j.now.set(None));
+        // Keep at least the delay in hand, as little more as the steps allow.
+        while let Some(&(dt, _)) = self.history.front() {
+            if self.held_s - dt < delay - DELAY_SLACK_S {
+                break;
+            }
+            self.apply_oldest()?;
+        }
+        Ok(())
+    }
+
+    /// Moves the filter over the oldest held input (put back on error).
+    fn apply_oldest(&mut self) -> Result<(), FilterError> {
+        let Some((dt, u)) = self.history.pop_front() else {
+            return Ok(());
+        };
+        if let Err(e) = with_joint!(&mut self.inner, j => j.predict(&u, dt)) {
+            self.history.push_front((dt, u));
+            return Err(e);
+        }
+        self.held_s -= dt;
+        Ok(())
     }
 
     /// Corrects with a vehicle position (ENU, m).
@@ -262,7 +370,10 @@ impl Estimator {
         &mut self,
         z: &Vector3<f64>,
     ) -> Result<UpdateReport<3>, FilterError> {
-        with_joint!(&mut self.inner, j => j.filter.update(&mut j.vehicle_position, z))
+        with_joint!(&mut self.inner, j => {
+            j.now.set(None);
+            j.filter.update(&mut j.vehicle_position, z)
+        })
     }
 
     /// Corrects with a vehicle attitude (quaternion, normalised here).
@@ -272,7 +383,10 @@ impl Estimator {
     ) -> Result<UpdateReport<3>, FilterError> {
         let q =
             unit_quaternion(z).ok_or(FilterError::NonFinite("attitude (not a unit quaternion)"))?;
-        with_joint!(&mut self.inner, j => j.filter.update(&mut j.attitude, &q))
+        with_joint!(&mut self.inner, j => {
+            j.now.set(None);
+            j.filter.update(&mut j.attitude, &q)
+        })
     }
 
     /// Corrects with a platform position (ENU, m).
@@ -280,17 +394,23 @@ impl Estimator {
         &mut self,
         z: &Vector3<f64>,
     ) -> Result<UpdateReport<3>, FilterError> {
-        with_joint!(&mut self.inner, j => j.filter.update(&mut j.platform_position, z))
+        with_joint!(&mut self.inner, j => {
+            j.now.set(None);
+            j.filter.update(&mut j.platform_position, z)
+        })
     }
 
-    /// The vehicle's estimated state.
+    /// The vehicle's estimated state now (predicted through the
+    /// measurement delay).
     pub fn vehicle(&self) -> State {
-        with_joint!(&self.inner, j => vehicle(j.filter.state()))
+        with_joint!(&self.inner, j => vehicle(&j.present(&self.history)))
     }
 
-    /// The platform's estimated state.
+    /// The platform's estimated state now (predicted through the
+    /// measurement delay).
     pub fn platform(&self) -> PlatformEstimate {
-        let (p, v, a) = with_joint!(&self.inner, j => platform(j.filter.state(), &j.layout));
+        let (p, v, a) =
+            with_joint!(&self.inner, j => platform(&j.present(&self.history), &j.layout));
         PlatformEstimate {
             position_m: p,
             velocity_mps: v,
@@ -323,15 +443,23 @@ impl Estimator {
     /// The unmodelled acceleration of the vehicle, ENU, m/s^2 (zero unless
     /// [`EstimatorConfig::estimate_disturbance`]).
     pub fn disturbance_mps2(&self) -> Vector3<f64> {
-        with_joint!(&self.inner, j => disturbance(j.filter.state(), &j.layout))
+        with_joint!(&self.inner, j => disturbance(&j.present(&self.history), &j.layout))
     }
 
-    /// Dimension of the joint covariance: 18 (the paper's), 21 or 24.
+    /// The unmodelled angular acceleration of the vehicle, body FLU,
+    /// rad/s^2 (zero unless [`EstimatorConfig::estimate_disturbance`]).
+    pub fn angular_disturbance_radps2(&self) -> Vector3<f64> {
+        with_joint!(&self.inner, j => angular_disturbance(&j.present(&self.history), &j.layout))
+    }
+
+    /// Dimension of the joint covariance: 18 (the paper's), 21 (constant
+    /// acceleration), 24 (with the disturbances) or 27 (both).
     pub fn tangent_dim(&self) -> usize {
         match self.inner {
             Inner::Cv(_) => 18,
-            Inner::CvDisturbance(_) | Inner::Ca(_) => 21,
-            Inner::CaDisturbance(_) => 24,
+            Inner::Ca(_) => 21,
+            Inner::CvDisturbance(_) => 24,
+            Inner::CaDisturbance(_) => 27,
         }
     }
 }
@@ -376,6 +504,7 @@ where
             let d = Layout::DISTURBANCE_TANGENT;
             for i in 0..3 {
                 q[(d + i, d + i)] += c.disturbance_drift_sigma.powi(2) * dt;
+                q[(d + 3 + i, d + 3 + i)] += c.angular_disturbance_drift_sigma.powi(2) * dt;
             }
         }
         // A floor keeps Q definite where the kinematic form is rank-deficient.
@@ -400,14 +529,39 @@ where
         Ok(Self {
             layout,
             filter,
-            vehicle_position: Sensor::new(VehiclePosition, r(c.vehicle_position_sigma_m), gate)?,
-            attitude: Sensor::new(VehicleAttitude, r(c.vehicle_attitude_sigma_rad), gate)?,
+            now: Cell::new(None),
+            vehicle_position: Sensor::new(VehiclePosition, r(c.vehicle_position_sigma_m), gate)?
+                .with_noise_ceiling(c.max_position_noise_inflation)?
+                .with_gate_reopening(c.gate_reopen_after),
+            attitude: Sensor::new(VehicleAttitude, r(c.vehicle_attitude_sigma_rad), gate)?
+                .with_noise_ceiling(c.max_attitude_noise_inflation)?
+                .with_gate_reopening(c.gate_reopen_after),
             platform_position: Sensor::new(
                 PlatformPosition { layout },
                 r(c.platform_position_sigma_m),
                 gate,
-            )?,
+            )?
+            .with_noise_ceiling(c.max_position_noise_inflation)?
+            .with_gate_reopening(c.gate_reopen_after),
         })
+    }
+
+    fn predict(&mut self, u: &Input, dt_s: f64) -> Result<(), FilterError> {
+        self.now.set(None);
+        self.filter.predict(u, dt_s)
+    }
+
+    /// The state predicted to the present through the held inputs.
+    fn present(&self, history: &VecDeque<(f64, Input)>) -> SVector<f64, X> {
+        if let Some(x) = self.now.get() {
+            return x;
+        }
+        let mut x = *self.filter.state();
+        for (dt, u) in history {
+            x = self.filter.model().propagate(&x, u, *dt);
+        }
+        self.now.set(Some(x));
+        x
     }
 
     /// Mean and covariance from first measurements.
@@ -422,7 +576,7 @@ where
         x0.fixed_rows_mut::<3>(layout.platform())
             .copy_from(platform_position_m);
         // Standard deviations per 3-block of the tangent, in its order.
-        let mut sigmas = [0.0; 8];
+        let mut sigmas = [0.0; 9];
         let mut n = 0;
         let mut push = |s: f64| {
             sigmas[n] = s;
@@ -434,6 +588,7 @@ where
         push(INITIAL_RATE_SIGMA_RADPS);
         if layout.disturbance {
             push(c.initial_disturbance_sigma_mps2);
+            push(c.initial_angular_disturbance_sigma_radps2);
         }
         push(c.platform_position_sigma_m);
         push(c.initial_velocity_sigma_mps);
@@ -452,6 +607,7 @@ where
     ) -> Result<(), FilterError> {
         let (x0, p0) = Self::initial(c, &self.layout, vehicle0, platform_position_m);
         self.filter.reset(x0, p0)?;
+        self.now.set(None);
         self.vehicle_position.reset_noise();
         self.attitude.reset_noise();
         self.platform_position.reset_noise();
@@ -509,19 +665,23 @@ fn validate(c: &EstimatorConfig) -> Result<(), FilterError> {
         c.initial_velocity_sigma_mps,
         c.initial_acceleration_sigma_mps2,
         c.initial_disturbance_sigma_mps2,
+        c.initial_angular_disturbance_sigma_radps2,
     ];
     let nonnegative = [
         c.disturbance_drift_sigma,
+        c.angular_disturbance_drift_sigma,
         c.vehicle_acceleration_sigma_mps2,
         c.vehicle_angular_acceleration_sigma_radps2,
         c.platform_manoeuvre_sigma,
         c.platform_vertical_manoeuvre_sigma,
+        c.measurement_delay_s,
     ];
     if !positive.iter().all(|v| v.is_finite() && *v > 0.0)
         || !nonnegative.iter().all(|v| v.is_finite() && *v >= 0.0)
+        || c.measurement_delay_s > MAX_MEASUREMENT_DELAY_S
     {
         return Err(FilterError::InvalidConfig(
-            "estimator time step and noise figures must be finite, sigmas of measurements positive",
+            "estimator time step and noise figures must be finite, sigmas of measurements positive, the measurement delay at most 0.5 s",
         ));
     }
     Ok(())

@@ -1,13 +1,15 @@
 //! The joint vehicle-platform model as `aukf` sees it.
 //!
 //! Storage: the vehicle's 13 numbers `[p, q, v, w]` (quad-model's
-//! [`State`]); optionally an unmodelled acceleration `d` acting on the
-//! vehicle (wind, drag, a tether: 3 numbers, a random walk); then the
-//! platform's position and velocity (constant-velocity model) or position,
-//! velocity and acceleration (constant-acceleration model). The tangent is
-//! the vehicle's 12-dimensional error state followed by the rest, which is
-//! a plain vector. Sizes: 19 / 18 (the paper's), 22 / 21 (with `d`, or
-//! constant acceleration), 25 / 24 (both).
+//! [`State`]); optionally the unmodelled accelerations acting on the
+//! vehicle, each a random walk: linear `d` (ENU, m/s^2: wind, drag, a
+//! tether) and angular `alpha` (body FLU, rad/s^2: a rotor losing thrust,
+//! an off-centre payload), 6 numbers; then the platform's position and
+//! velocity (constant-velocity model) or position, velocity and
+//! acceleration (constant-acceleration model). The tangent is the
+//! vehicle's 12-dimensional error state followed by the rest, which is a
+//! plain vector. Sizes: 19 / 18 (the paper's), 22 / 21 (constant
+//! acceleration), 25 / 24 (with the disturbances), 28 / 27 (both).
 
 use aukf::{MeasurementModel, ProcessModel};
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
@@ -16,24 +18,24 @@ use quad_model::{Disturbance, Input, Quadrotor, State, Tangent, quat};
 /// Where the blocks after the vehicle sit, in storage and in the tangent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
-    /// Whether the state carries the unmodelled acceleration `d`.
+    /// Whether the state carries the unmodelled accelerations `d` and `alpha`.
     pub disturbance: bool,
 }
 
 impl Layout {
-    /// Storage offset of `d` (valid when present).
+    /// Storage offset of `d` (valid when present); `alpha` follows it.
     pub(crate) const DISTURBANCE: usize = 13;
-    /// Tangent offset of `d`.
+    /// Tangent offset of `d`; `alpha` follows it.
     pub(crate) const DISTURBANCE_TANGENT: usize = 12;
 
     /// Storage offset of the platform block.
     pub(crate) fn platform(&self) -> usize {
-        13 + 3 * self.disturbance as usize
+        13 + 6 * self.disturbance as usize
     }
 
     /// Tangent offset of the platform block.
     pub(crate) fn platform_tangent(&self) -> usize {
-        12 + 3 * self.disturbance as usize
+        12 + 6 * self.disturbance as usize
     }
 }
 
@@ -72,6 +74,30 @@ pub(crate) fn disturbance<const X: usize>(x: &SVector<f64, X>, layout: &Layout) 
     }
 }
 
+/// The unmodelled angular acceleration, body FLU, rad/s^2 (zero when the
+/// layout has none).
+pub(crate) fn angular_disturbance<const X: usize>(
+    x: &SVector<f64, X>,
+    layout: &Layout,
+) -> Vector3<f64> {
+    if layout.disturbance {
+        x.fixed_rows::<3>(Layout::DISTURBANCE + 3).into_owned()
+    } else {
+        Vector3::zeros()
+    }
+}
+
+/// `u` with the torque that produces the angular acceleration `alpha_radps2`
+/// added: the rotors' wrench as the rigid body feels it.
+pub(crate) fn with_angular_disturbance(
+    quad: &Quadrotor,
+    u: &Input,
+    alpha_radps2: &Vector3<f64>,
+) -> Input {
+    let tau = quad.params().inertia_kgm2 * alpha_radps2;
+    Input::new(u[0], u[1] + tau[0], u[2] + tau[1], u[3] + tau[2])
+}
+
 /// Platform `(position, velocity, acceleration)`; zero acceleration for the
 /// constant-velocity layout.
 pub(crate) fn platform<const X: usize>(
@@ -108,11 +134,12 @@ fn propagate<const X: usize>(
         force_n: disturbance(x, &m.layout) * m.quad.params().mass_kg,
         wind_mps: Vector3::zeros(),
     };
+    let u = with_angular_disturbance(&m.quad, u, &angular_disturbance(x, &m.layout));
     // A step that cannot be taken (non-finite data) propagates NaN, which
     // the filter reports as divergence and refuses.
     let v = m
         .quad
-        .step_disturbed(&vehicle(x), u, &push, dt)
+        .step_disturbed(&vehicle(x), &u, &push, dt)
         .unwrap_or(State::repeat(f64::NAN));
     y.fixed_rows_mut::<13>(0).copy_from(&v);
     let o = m.layout.platform();
@@ -181,17 +208,21 @@ fn jacobian<const X: usize, const D: usize>(
     dt: f64,
 ) -> Option<SMatrix<f64, D, D>> {
     // A constant force enters the rigid body additively, so the vehicle's
-    // Jacobian does not depend on it.
-    let j = m.quad.step_tangent_jacobians(&vehicle(x), u, dt).ok()?;
+    // Jacobian does not depend on it; a constant torque is part of the input.
+    let u = with_angular_disturbance(&m.quad, u, &angular_disturbance(x, &m.layout));
+    let j = m.quad.step_tangent_jacobians(&vehicle(x), &u, dt).ok()?;
     let mut f = SMatrix::<f64, D, D>::identity();
     f.fixed_view_mut::<12, 12>(0, 0).copy_from(&j.a);
     if m.layout.disturbance {
-        // Position and velocity feel d as they feel a constant acceleration.
+        // Position and velocity feel d as they feel a constant acceleration;
+        // alpha is the torque J alpha added to the input.
         let c = Layout::DISTURBANCE_TANGENT;
         for i in 0..3 {
             f[(i, c + i)] = 0.5 * dt * dt;
             f[(6 + i, c + i)] = dt;
         }
+        let torque = j.b.fixed_columns::<3>(1) * m.quad.params().inertia_kgm2;
+        f.fixed_view_mut::<12, 3>(0, c + 3).copy_from(&torque);
     }
     // Kinematic chain p <- v <- a.
     let o = m.layout.platform_tangent();
@@ -240,6 +271,7 @@ macro_rules! joint_process {
 joint_process!(19, 18);
 joint_process!(22, 21);
 joint_process!(25, 24);
+joint_process!(28, 27);
 
 /// The vehicle's position (ENU, m), e.g. from motion capture or RTK GNSS.
 #[derive(Debug, Clone, Copy, Default)]
@@ -302,6 +334,7 @@ macro_rules! joint_sensors {
 joint_sensors!(19, 18);
 joint_sensors!(22, 21);
 joint_sensors!(25, 24);
+joint_sensors!(28, 27);
 
 /// Normalises a measured quaternion, refusing one with no attitude in it.
 pub(crate) fn unit_quaternion(q: &Vector4<f64>) -> Option<Vector4<f64>> {

@@ -30,7 +30,9 @@ impl Lander {
         self.fill_references();
         // Offset-free control: the controller predicts with the
         // acceleration the estimator attributes to wind and drag.
-        self.nmpc.model_mut().disturbance_mps2 = self.estimator.disturbance_mps2();
+        let model = self.nmpc.model_mut();
+        model.disturbance_mps2 = self.estimator.disturbance_mps2();
+        model.angular_disturbance_radps2 = self.estimator.angular_disturbance_radps2();
         let out = self.nmpc.tick(
             &x,
             &Reference {
@@ -52,8 +54,15 @@ impl Lander {
         } else {
             self.state.nmpc_failures = 0;
         }
+        let mut u = out.input;
+        if self.state.phase == Phase::Descend && self.state.contact_since_s.is_some() {
+            // Presumed down: no more than hover, so that a vehicle the pad
+            // carries is not lifted off it again.
+            let hover = self.feedforward(&Vector3::zeros(), &self.trim()).1[0];
+            u[0] = u[0].min(self.config.touchdown.confirm_thrust_ratio * hover);
+        }
         (
-            self.command(&out.input, &x),
+            self.command(&u, &x),
             Some(out.status),
             out.qp_iterations,
             out.tick_time_s,
@@ -61,10 +70,15 @@ impl Lander {
     }
 
     /// The attitude (zero yaw) and input that produce acceleration `a`
-    /// exactly: thrust `m ||a + g e3||` along the body z axis.
-    fn feedforward(&self, a: &Vector3<f64>) -> (Vector4<f64>, Input) {
+    /// exactly against the estimated disturbances: thrust
+    /// `m ||a + g e3 - d||` along the body z axis, and the torque that
+    /// cancels the angular disturbance. Without the disturbances in the
+    /// reference input, the input weight holds the vehicle off its
+    /// reference by whatever the disturbance asks (centimetres at
+    /// touchdown, where they decide between a soft and a hard contact).
+    fn feedforward(&self, a: &Vector3<f64>, trim: &Trim) -> (Vector4<f64>, Input) {
         let params = self.quad.params();
-        let f = a + Vector3::new(0.0, 0.0, params.gravity_mps2);
+        let f = a + Vector3::new(0.0, 0.0, params.gravity_mps2) - trim.acceleration_mps2;
         let norm = f.norm();
         let z = if f[2] > 1e-6 { f / norm } else { Vector3::z() };
         // The shortest rotation taking e3 to z: about e3 x z by acos(z3).
@@ -75,19 +89,34 @@ impl Lander {
         } else {
             quat::identity()
         };
-        (attitude, Input::new(params.mass_kg * norm, 0.0, 0.0, 0.0))
+        let t = trim.torque_nm;
+        (
+            attitude,
+            Input::new(params.mass_kg * norm, t[0], t[1], t[2]),
+        )
+    }
+
+    /// What the references compensate: the estimator's disturbances, as
+    /// the controller's model adds them.
+    fn trim(&self) -> Trim {
+        let alpha = self.estimator.angular_disturbance_radps2();
+        Trim {
+            acceleration_mps2: self.estimator.disturbance_mps2(),
+            torque_nm: -(self.quad.params().inertia_kgm2 * alpha),
+        }
     }
 
     /// Stage `k`'s references: position and velocity, and the attitude and
-    /// thrust that produce `acceleration` (zero rate, zero torque).
+    /// input that produce `acceleration` (zero rate).
     fn set_stage(
         &mut self,
         k: usize,
         position: &Vector3<f64>,
         velocity: &Vector3<f64>,
         acceleration: &Vector3<f64>,
+        trim: &Trim,
     ) {
-        let (attitude, input) = self.feedforward(acceleration);
+        let (attitude, input) = self.feedforward(acceleration, trim);
         let mut r = reference_state(position, velocity);
         r.fixed_rows_mut::<4>(QUAT).copy_from(&attitude);
         self.ref_states[k] = r;
@@ -97,7 +126,7 @@ impl Lander {
     }
 
     fn fill_references(&mut self) {
-        self.ref_inputs.fill(self.hover);
+        let trim = self.trim();
         let dt = self.config.control_period_s;
         let now = self.state.last_time_s;
         let x = self.estimator.vehicle();
@@ -126,36 +155,32 @@ impl Lander {
                         .approach_speed_mps
                         .min((2.0 * a.approach_acceleration_mps2 * remaining).sqrt())
                         .min(closing_now + a.approach_acceleration_mps2 * k as f64 * dt);
-                    let accel = self.prediction[k].acceleration_mps2;
-                    self.set_stage(
-                        k,
-                        &(target - dir * remaining),
-                        &(target_v + dir * speed),
-                        &accel,
-                    );
+                    let mut accel = self.prediction[k].acceleration_mps2;
+                    let mut position = target - dir * remaining;
+                    let mut velocity = target_v + dir * speed;
+                    if self.state.phase == Phase::GoAround {
+                        // Vertically, the go-around's own climb.
+                        let (z, vz, az) = self.climb_reference(k, now);
+                        (position[2], velocity[2], accel[2]) = (z, vz, az);
+                    }
+                    self.set_stage(k, &position, &velocity, &accel, &trim);
                     remaining = (remaining - speed * dt).max(0.0);
                 }
             }
             Phase::TakeOff => {
                 // Straight up off the pad, carried along by it.
-                let (t0, profile) = self.state.take_off;
                 for k in 0..self.ref_states.len() {
                     let (mut target, mut target_v) = self.tracking_point(k);
                     let mut accel = self.prediction[k].acceleration_mps2;
-                    if let Some(q) = profile {
-                        let [h, hd, hdd, _, _] = q.eval(now + k as f64 * dt - t0);
-                        target[2] += h - self.config.approach.tracking_height_m;
-                        target_v[2] += hd;
-                        accel[2] += hdd;
-                    }
-                    self.set_stage(k, &target, &target_v, &accel);
+                    (target[2], target_v[2], accel[2]) = self.climb_reference(k, now);
+                    self.set_stage(k, &target, &target_v, &accel, &trim);
                 }
             }
             Phase::Track => {
                 for k in 0..self.ref_states.len() {
                     let (target, target_v) = self.tracking_point(k);
                     let accel = self.prediction[k].acceleration_mps2;
-                    self.set_stage(k, &target, &target_v, &accel);
+                    self.set_stage(k, &target, &target_v, &accel, &trim);
                 }
             }
             Phase::Descend => {
@@ -163,13 +188,47 @@ impl Lander {
                 for k in 0..self.ref_states.len() {
                     let t = now + k as f64 * dt;
                     let s = self.planner.reference(t, &target).unwrap_or_default();
-                    self.set_stage(k, &s.position_m, &s.velocity_mps, &s.acceleration_mps2);
+                    self.set_stage(
+                        k,
+                        &s.position_m,
+                        &s.velocity_mps,
+                        &s.acceleration_mps2,
+                        &trim,
+                    );
                 }
             }
             Phase::Hold | Phase::Settle | Phase::Touchdown | Phase::Landed => {
-                let hold = reference_state(&self.state.hold_position_m, &Vector3::zeros());
-                self.ref_states.fill(hold);
+                let hold = self.state.hold_position_m;
+                let (t0, climb) = self.state.climb;
+                let top = self.config.approach.tracking_height_m;
+                for k in 0..self.ref_states.len() {
+                    let (mut p, mut v, mut a) = (hold, Vector3::zeros(), Vector3::zeros());
+                    if let Some(q) = climb.filter(|_| self.state.phase == Phase::Hold) {
+                        // Up to the hold point from below (see `hold`).
+                        let [h, hd, hdd, _, _] = q.eval(now + k as f64 * dt - t0);
+                        (p[2], v[2], a[2]) = (hold[2] - top + h, hd, hdd);
+                    }
+                    self.set_stage(k, &p, &v, &a, &trim);
+                }
             }
+        }
+    }
+
+    /// Stage `k`'s height (m), vertical speed (m/s) and vertical
+    /// acceleration (m/s^2) on the climb of a take-off or go-around, riding
+    /// on the platform; at the tracking height once the climb is over.
+    fn climb_reference(&self, k: usize, now: f64) -> (f64, f64, f64) {
+        let (target, target_v) = self.tracking_point(k);
+        let accel = self.prediction[k].acceleration_mps2[2];
+        let (t0, profile) = self.state.climb;
+        let t = now + k as f64 * self.config.control_period_s - t0;
+        match profile {
+            Some(q) => {
+                let [h, hd, hdd, _, _] = q.eval(t);
+                let above = h - self.config.approach.tracking_height_m;
+                (target[2] + above, target_v[2] + hd, accel + hdd)
+            }
+            None => (target[2], target_v[2], accel),
         }
     }
 
@@ -197,6 +256,13 @@ impl Lander {
             motors_off: false,
         }
     }
+}
+
+/// The disturbances the references cancel: linear acceleration (ENU,
+/// m/s^2) and the torque against the angular one (body FLU, N m).
+struct Trim {
+    acceleration_mps2: Vector3<f64>,
+    torque_nm: Vector3<f64>,
 }
 
 fn motors_off() -> Command {

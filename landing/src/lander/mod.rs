@@ -51,22 +51,26 @@ struct MachineState {
     vehicle_seen_s: f64,
     platform_seen_s: f64,
     dwell_since_s: Option<f64>,
+    /// The estimated angular disturbance when the dwell clock started, rad/s^2.
+    dwell_alpha: Vector3<f64>,
     /// Smoothed track errors `(time, position m, velocity m/s)`.
     dwell_errors: Option<(f64, f64, f64)>,
     touchdown_time_s: Option<f64>,
     /// The platform estimate the current descent plan was made with, and when.
     descent_platform: (PlatformEstimate, f64),
+    /// The estimated angular disturbance when the descent began, rad/s^2.
+    descent_alpha: Vector3<f64>,
     touched_down_s: f64,
-    /// Since when the descending vehicle has stopped sinking, s.
-    stalled_since_s: Option<f64>,
+    /// Since when the estimate has put the descending vehicle on the pad, s.
+    contact_since_s: Option<f64>,
     hold_position_m: Vector3<f64>,
     go_arounds: u32,
     last_abort: Option<AbortReason>,
     nmpc_failures: u32,
     estimator_faults: u32,
-    /// The climb after a take-off: when it started, s, and its height above
-    /// the pad over time.
-    take_off: (f64, Option<mjt::Quintic>),
+    /// The climb of a take-off or a go-around: when it started, s, and its
+    /// height above the pad over time.
+    climb: (f64, Option<mjt::Quintic>),
 }
 
 impl std::fmt::Debug for Lander {
@@ -145,17 +149,19 @@ impl Lander {
                 vehicle_seen_s: 0.0,
                 platform_seen_s: 0.0,
                 dwell_since_s: None,
+                dwell_alpha: Vector3::zeros(),
                 dwell_errors: None,
                 touchdown_time_s: None,
                 descent_platform: (PlatformEstimate::default(), 0.0),
+                descent_alpha: Vector3::zeros(),
                 touched_down_s: 0.0,
-                stalled_since_s: None,
+                contact_since_s: None,
                 hold_position_m: Vector3::zeros(),
                 go_arounds: 0,
                 last_abort: None,
                 nmpc_failures: 0,
                 estimator_faults: 0,
-                take_off: (0.0, None),
+                climb: (0.0, None),
             },
             config,
         })
@@ -210,22 +216,28 @@ impl Lander {
         if self.state.phase != Phase::Landed {
             return Err(LanderError::NotLanded(self.state.phase));
         }
-        let height_m = self.estimator.vehicle()[POS + 2] - self.estimator.platform().position_m[2];
-        let a = self.config.approach;
+        self.start_climb(self.estimator.vehicle()[POS + 2]);
         let s = &mut self.state;
         s.touchdown_time_s = None;
-        s.stalled_since_s = None;
+        s.contact_since_s = None;
         s.go_arounds = 0;
         s.last_abort = None;
         s.nmpc_failures = 0;
-        s.take_off = (
-            s.last_time_s,
-            climb(height_m, a.tracking_height_m, a.take_off_duration_s),
-        );
         // The controller's last plan is from before the landing.
         self.nmpc.reset();
         self.enter(Phase::TakeOff);
         Ok(())
+    }
+
+    /// Starts the climb of a take-off, go-around or hold from height `z_m`
+    /// (ENU) to the tracking height over the platform, from now.
+    fn start_climb(&mut self, z_m: f64) {
+        let a = self.config.approach;
+        let from_m = z_m - self.estimator.platform().position_m[2];
+        self.state.climb = (
+            self.state.last_time_s,
+            climb(from_m, a.tracking_height_m, a.take_off_duration_s),
+        );
     }
 
     /// One control tick. Bad input is an error and changes nothing.
@@ -285,6 +297,7 @@ impl Lander {
                 platform_sigma: self.estimator.platform_sigma(),
                 noise: self.estimator.noise(),
                 disturbance_mps2: self.estimator.disturbance_mps2(),
+                angular_disturbance_radps2: self.estimator.angular_disturbance_radps2(),
                 reference_position_m: self.ref_states[0].fixed_rows::<3>(POS).into_owned(),
                 reference_velocity_mps: self.ref_states[0].fixed_rows::<3>(VEL).into_owned(),
                 solver,

@@ -59,7 +59,7 @@ impl Lander {
             Phase::TakeOff => {
                 if let Some(reason) = lost(vehicle_lost, platform_lost) {
                     self.hold(p, reason);
-                } else if now - self.state.take_off.0 >= a.take_off_duration_s {
+                } else if now - self.state.climb.0 >= a.take_off_duration_s {
                     // At the tracking point: from here it is a landing again.
                     self.enter(Phase::Track);
                 }
@@ -79,7 +79,18 @@ impl Lander {
     fn dwell(&mut self, now: f64, position_error_m: f64, velocity_error_mps: f64, x: &State) {
         let a = self.config.approach;
         let (ep, ev) = self.smoothed_dwell_errors(now, position_error_m, velocity_error_mps);
-        if ep < a.dwell_position_tolerance_m && ev < a.dwell_velocity_tolerance_mps {
+        // A descent planned while a fault is still being taken up (the
+        // estimated angular disturbance on its way to a weak rotor's) would
+        // not see the change that should abandon it: the dwell also waits
+        // for that estimate to hold still.
+        let alpha = self.estimator.angular_disturbance_radps2();
+        let steady = self.state.dwell_since_s.is_none()
+            || (alpha - self.state.dwell_alpha).norm()
+                <= self.config.abort.max_angular_disturbance_change_radps2;
+        if ep < a.dwell_position_tolerance_m && ev < a.dwell_velocity_tolerance_mps && steady {
+            if self.state.dwell_since_s.is_none() {
+                self.state.dwell_alpha = alpha;
+            }
             let since = *self.state.dwell_since_s.get_or_insert(now);
             if now - since >= a.dwell_s {
                 self.try_descend(now, x);
@@ -112,8 +123,20 @@ impl Lander {
         smoothed
     }
 
+    /// Holds over `at`, but at least at the tracking height over the last
+    /// platform estimate, climbing there on a quintic: a vehicle that loses
+    /// the platform low in the descent would otherwise hover where the
+    /// platform moves on, a hand's width above the ground.
     fn hold(&mut self, at: Vector3<f64>, reason: AbortReason) {
-        self.state.hold_position_m = at;
+        let safe_z =
+            self.estimator.platform().position_m[2] + self.config.approach.tracking_height_m;
+        let mut hold = at;
+        self.state.climb = (self.state.last_time_s, None);
+        if at[2] < safe_z {
+            hold[2] = safe_z;
+            self.start_climb(at[2]);
+        }
+        self.state.hold_position_m = hold;
         self.state.last_abort = Some(reason);
         self.state.touchdown_time_s = None;
         self.enter(Phase::Hold);
@@ -127,6 +150,11 @@ impl Lander {
             self.hold(at, AbortReason::TooManyGoArounds);
         } else {
             self.state.last_abort = Some(reason);
+            // The climb back to the tracking height is fixed now, not
+            // re-anchored on the estimate each tick: an estimate that
+            // misses a sink (a weak rotor, a noise burst) would take the
+            // reference down with it, into the ground.
+            self.start_climb(at[2]);
             self.enter(Phase::GoAround);
         }
     }
@@ -193,8 +221,9 @@ impl Lander {
             })
             .is_ok_and(|(_, fresh)| fresh);
         if feasible {
-            self.state.stalled_since_s = None;
+            self.state.contact_since_s = None;
             self.state.descent_platform = (self.estimator.platform(), now);
+            self.state.descent_alpha = self.estimator.angular_disturbance_radps2();
             self.state.touchdown_time_s = Some(t_c);
             self.state.nmpc_failures = 0;
             self.enter(Phase::Descend);
@@ -212,12 +241,21 @@ impl Lander {
         // The prescribed contact, and the end of the minimum-jerk part.
         let t_c = self.state.touchdown_time_s.unwrap_or(now);
         let t_f = t_c - self.config.descent.flare_time_s();
+        let pl = self.estimator.platform();
+        let clearance = p[2] - pl.position_m[2] - self.config.descent.gear_height_m;
+        let alpha0 = self.state.descent_alpha;
         let reason = if let Some(lost) = lost(vehicle_lost, platform_lost) {
             Some(lost)
         } else if tilt > ab.tilt_max_rad {
             Some(AbortReason::Tilt)
         } else if self.state.nmpc_failures >= ab.max_nmpc_failures {
             Some(AbortReason::ControllerFailures)
+        } else if clearance > ab.disturbance_check_clearance_m
+            && (self.estimator.angular_disturbance_radps2() - alpha0).norm()
+                > ab.max_angular_disturbance_change_radps2
+                    + ab.angular_disturbance_change_ratio * alpha0.norm()
+        {
+            Some(AbortReason::DisturbanceChange)
         } else {
             None
         };
@@ -239,23 +277,45 @@ impl Lander {
         let (then, then_s) = self.state.descent_platform;
         let old = then.predict(now - then_s);
         let new = self.estimator.platform();
-        let start = BoundaryState {
+        let mut start = BoundaryState {
             position_m: here.position_m - old.position_m + new.position_m,
             velocity_mps: here.velocity_mps - old.velocity_mps + new.velocity_mps,
             acceleration_mps2: here.acceleration_mps2 - old.acceleration_mps2
                 + new.acceleration_mps2,
         };
         let target = self.touchdown_target(now);
-        // Where the vehicle should be: on the plan, or in the flare (past
-        // the plan's end, before the prescribed contact) on the sinking
-        // target; without a flare that window is empty.
-        let expected = if (t_f..t_c).contains(&now) {
+        // Where the vehicle should be: on the plan, or past the plan's end
+        // (in the flare, and pressing on after the prescribed contact) on
+        // the sinking target, which rides on the platform. (The plan's end
+        // stays where the platform was to be at the end: a vehicle that
+        // meets a moving pad late would fall behind it and be aborted.)
+        let expected = if now >= t_f {
             target(now).position_m + Vector3::new(0.0, 0.0, self.config.descent.gear_height_m)
         } else {
             start.position_m
         };
-        if (p - expected).norm() > ab.descent_tracking_error_m {
+        // (Not once presumed down: the reference presses on into the pad.)
+        let presumed_down = self.state.contact_since_s.is_some();
+        if !presumed_down && (p - expected).norm() > ab.descent_tracking_error_m {
             return self.abort(AbortReason::TrackingError, p);
+        }
+        // Low over the platform, the vehicle must be over the pad: one that
+        // is not (the platform braked, a gust) goes around before it meets
+        // the pad's edge.
+        let off_centre = (p - pl.position_m).xy().norm();
+        if clearance < ab.lateral_gate_clearance_m && off_centre > ab.lateral_gate_m {
+            return self.abort(AbortReason::NotOverPad, p);
+        }
+        // Low and far below its plan, a vehicle would meet the pad early at
+        // the plan's speed for a greater height: the plan starts again
+        // from where the vehicle is, vertically, and brakes harder.
+        if !presumed_down
+            && now < t_f
+            && clearance < ab.lateral_gate_clearance_m
+            && expected[2] - p[2] > ab.max_sink_ahead_m
+        {
+            start.position_m[2] = p[2];
+            start.velocity_mps[2] = v[2];
         }
         let deck = self.deck();
         let limits = self.limits;
@@ -285,31 +345,33 @@ impl Lander {
         if !(t_f..t_c).contains(&now) && drift > self.config.descent.max_endpoint_drift_m {
             return self.abort(AbortReason::InfeasibleDescent, p);
         }
-        let pl = self.estimator.platform();
         let td = self.config.touchdown;
-        let rel = p - pl.position_m;
-        let clearance = rel[2] - self.config.descent.gear_height_m;
-        let horizontal = rel.xy().norm();
         let rel_speed = (v - pl.velocity_mps).norm();
-        // Past the prescribed time the reference presses into the pad: a
-        // vehicle that no longer sinks, low over the pad, is down (the
-        // estimated clearance alone is uncertain by centimetres).
-        let stalled = now >= t_c
-            && clearance <= td.stall_clearance_m
-            && (v[2] - pl.velocity_mps[2]).abs() < td.stall_speed_mps;
-        let stalled_long = if stalled {
-            now - *self.state.stalled_since_s.get_or_insert(now) >= td.stall_time_s
+        // Motors on until contact is sure: from 2 cm up, stopped motors
+        // drop a vehicle onto the pad at over 0.6 m/s, and the estimated
+        // clearance is uncertain by centimetres. A vehicle that sinks
+        // while the estimate says down meets the pad during the
+        // confirmation, and the pad carries it from there.
+        let slack = if self.state.contact_since_s.is_some() {
+            td.confirm_hysteresis_m
         } else {
-            self.state.stalled_since_s = None;
+            0.0
+        };
+        let confirmed = if clearance <= td.clearance_m + slack {
+            now - *self.state.contact_since_s.get_or_insert(now) >= td.confirm_s
+        } else {
+            self.state.contact_since_s = None;
             false
         };
-        if (clearance <= td.clearance_m || stalled_long)
-            && horizontal <= td.horizontal_tolerance_m
+        if confirmed
+            && off_centre <= td.horizontal_tolerance_m
             && rel_speed <= td.relative_speed_tolerance_mps
         {
             self.state.touched_down_s = now;
             self.enter(Phase::Touchdown);
-        } else if now > t_c + ab.touchdown_grace_s {
+        } else if now
+            > t_c + ab.touchdown_grace_s + self.state.contact_since_s.map_or(0.0, |_| td.confirm_s)
+        {
             self.abort(AbortReason::MissedTouchdown, p);
         }
     }
