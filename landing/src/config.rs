@@ -104,12 +104,17 @@ impl LanderConfig {
     /// trails a 0.8 m/s, 2 m circle by about 0.25 m and never settles to
     /// descend, and a 2 m/s wind on an airframe with drag leaves an offset
     /// that keeps the dwell from completing; this configuration lands in
-    /// both (`landing/tests/landing_sim.rs`).
+    /// both (`landing/tests/landing_sim.rs`). With the disturbance
+    /// estimated, the thrust while contact is presumed is capped under
+    /// hover ([`TouchdownConfig::confirm_thrust_ratio`] 0.9), so that a
+    /// vehicle the estimate puts a few centimetres too low sinks onto the
+    /// pad before its motors stop.
     pub fn robust() -> Self {
         let mut c = Self::default();
         c.estimator.platform_model = crate::PlatformModel::ConstantAcceleration;
         c.estimator.platform_manoeuvre_sigma = 2.0;
         c.estimator.estimate_disturbance = true;
+        c.touchdown.confirm_thrust_ratio = 0.9;
         c
     }
 
@@ -278,8 +283,26 @@ pub struct TouchdownConfig {
     /// Cap on the thrust while contact is presumed, as a fraction of the
     /// hover thrust against the estimated disturbance. Default 1.0: a
     /// vehicle that is down is not lifted off the pad again by a braking
-    /// command (the pad stops it, the estimate lags).
+    /// command (the pad stops it, the estimate lags). Under 1, a vehicle
+    /// that is not down, because the estimate put it a few centimetres
+    /// low, sinks and is on the pad before its motors stop: at 1.0 one
+    /// hovering 4-5 cm up looks down for as long as one on the pad, and its
+    /// motors stopped there (0.6-0.8 m/s at contact, measured in the fault
+    /// Monte Carlo). That needs an estimator that explains the pad's
+    /// push ([`crate::EstimatorConfig::estimate_disturbance`]); without it
+    /// the estimate takes the capped thrust for a fall and never confirms.
+    /// [`LanderConfig::robust`] uses 0.9 (about 1 m/s^2 of sink).
     pub confirm_thrust_ratio: f64,
+    /// Largest ratio of an adapted position-noise estimate (vehicle or
+    /// platform sensor, any axis) to its configured sigma under which
+    /// contact may be presumed. Default 1.5. A noise burst outruns the
+    /// noise adaptation for a second or so, and meanwhile the filter,
+    /// too sure of itself, follows the noise: an estimate put a vehicle
+    /// hovering 14 cm up on the pad, and its motors stopped (1.56 m/s at
+    /// contact, measured in the fault Monte Carlo). While the noise is
+    /// high the vehicle keeps its motors and presses on; the descent's
+    /// grace ([`AbortConfig::touchdown_grace_s`]) bounds the wait.
+    pub max_noise_ratio: f64,
     /// Largest horizontal distance from the pad centre for touchdown, m.
     /// Default 0.2 (inside the 0.5 m x 0.5 m pad with margin).
     pub horizontal_tolerance_m: f64,
@@ -296,6 +319,7 @@ impl Default for TouchdownConfig {
             confirm_s: 0.4,
             confirm_hysteresis_m: 0.03,
             confirm_thrust_ratio: 1.0,
+            max_noise_ratio: 1.5,
             horizontal_tolerance_m: 0.2,
             relative_speed_tolerance_mps: 0.5,
             settle_s: 0.5,
@@ -349,10 +373,13 @@ pub struct AbortConfig {
     /// going around at the last moment and meeting the pad's edge on the
     /// way (measured in the fault Monte Carlo).
     pub lateral_gate_clearance_m: f64,
-    /// ... the distance, m. Default 0.3: past the edge of the 0.5 m pad
-    /// (though inside its corners), well beyond the 0.2 m the touchdown
-    /// accepts (the estimate put landings on the pad up to 0.25 m off its
-    /// centre in the ten-minute landing cycle: measured).
+    /// ... the distance, m. Default 0.25: the edge of the 0.5 m pad, past
+    /// the 0.2 m the touchdown accepts. At 0.3 (inside the pad's corners
+    /// only) vehicles the estimate put 0.25 m off centre, 5 cm short of
+    /// the truth, met the pad's edge, and one drifting off a braking
+    /// platform went around too late (measured in the fault Monte Carlo);
+    /// at 0.25 two of the 60 descents of the ten-minute landing cycle go
+    /// around.
     pub lateral_gate_m: f64,
     /// Under the same clearance, a vehicle more than this below its descent
     /// plan has the plan restarted from its own height and vertical speed,
@@ -376,7 +403,7 @@ impl Default for AbortConfig {
             disturbance_check_clearance_m: 0.1,
             angular_disturbance_change_ratio: 0.5,
             lateral_gate_clearance_m: 0.3,
-            lateral_gate_m: 0.3,
+            lateral_gate_m: 0.25,
             max_sink_ahead_m: 0.06,
             max_go_arounds: 3,
         }
@@ -432,6 +459,9 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
             "touchdown.confirm_thrust_ratio",
             c.touchdown.confirm_thrust_ratio,
         ),
+        ("touchdown.max_noise_ratio", c.touchdown.max_noise_ratio),
+        ("abort.lateral_gate_m", c.abort.lateral_gate_m),
+        ("abort.max_sink_ahead_m", c.abort.max_sink_ahead_m),
         ("abort.platform_timeout_s", c.abort.platform_timeout_s),
         ("abort.vehicle_timeout_s", c.abort.vehicle_timeout_s),
         (

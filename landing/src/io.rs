@@ -127,6 +127,9 @@ pub struct Telemetry {
     pub platform: PlatformEstimate,
     /// Standard deviations of the platform position (m) and velocity (m/s) estimates.
     pub platform_sigma: (Vector3<f64>, Vector3<f64>),
+    /// Standard deviations of the vehicle's position relative to the
+    /// platform, ENU, m.
+    pub relative_sigma_m: Vector3<f64>,
     /// Measurement-noise estimates.
     pub noise: NoiseEstimates,
     /// Estimated unmodelled acceleration of the vehicle, ENU, m/s^2 (zero

@@ -61,7 +61,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 6] = [
+    let cases: [(&str, Breaker); 9] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -71,6 +71,13 @@ fn bad_configuration_is_refused_by_name() {
         ("descent.thrust_margin", |c| c.descent.thrust_margin = 1.5),
         ("thrust_map.max_thrust_n", |c| {
             c.thrust_map.max_thrust_n = -1.0
+        }),
+        ("touchdown.max_noise_ratio", |c| {
+            c.touchdown.max_noise_ratio = f64::NAN
+        }),
+        ("abort.lateral_gate_m", |c| c.abort.lateral_gate_m = 0.0),
+        ("abort.max_sink_ahead_m", |c| {
+            c.abort.max_sink_ahead_m = f64::INFINITY
         }),
     ];
     for (field, break_it) in cases {

@@ -430,6 +430,19 @@ impl Estimator {
         })
     }
 
+    /// Standard deviations of the vehicle's position relative to the
+    /// platform's, ENU, m: from the joint covariance, correlation
+    /// included (what the touchdown's clearance is uncertain by).
+    pub fn relative_position_sigma_m(&self) -> Vector3<f64> {
+        with_joint!(&self.inner, j => {
+            let p = j.filter.covariance();
+            let o = j.layout.platform_tangent();
+            Vector3::from_fn(|i, _| {
+                (p[(i, i)] + p[(o + i, o + i)] - 2.0 * p[(i, o + i)]).max(0.0).sqrt()
+            })
+        })
+    }
+
     /// The current measurement-noise estimates.
     pub fn noise(&self) -> NoiseEstimates {
         let sigma = |r: &SMatrix<f64, 3, 3>| Vector3::from_fn(|i, _| r[(i, i)].max(0.0).sqrt());

@@ -295,6 +295,7 @@ impl Lander {
                 vehicle: self.estimator.vehicle(),
                 platform: self.estimator.platform(),
                 platform_sigma: self.estimator.platform_sigma(),
+                relative_sigma_m: self.estimator.relative_position_sigma_m(),
                 noise: self.estimator.noise(),
                 disturbance_mps2: self.estimator.disturbance_mps2(),
                 angular_disturbance_radps2: self.estimator.angular_disturbance_radps2(),

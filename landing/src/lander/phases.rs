@@ -187,6 +187,16 @@ impl Lander {
         }
     }
 
+    /// Whether a position sensor's adapted noise is above
+    /// [`crate::TouchdownConfig::max_noise_ratio`] times its configured sigma.
+    fn noise_too_high(&self) -> bool {
+        let n = self.estimator.noise();
+        let e = self.estimator.config();
+        let ratio = self.config.touchdown.max_noise_ratio;
+        n.vehicle_position_sigma_m.max() > ratio * e.vehicle_position_sigma_m
+            || n.platform_position_sigma_m.max() > ratio * e.platform_position_sigma_m
+    }
+
     fn deck(&self) -> Option<mjt::DeckProfile> {
         let pl = self.estimator.platform();
         mjt::DeckProfile::new(
@@ -357,7 +367,7 @@ impl Lander {
         } else {
             0.0
         };
-        let confirmed = if clearance <= td.clearance_m + slack {
+        let confirmed = if clearance <= td.clearance_m + slack && !self.noise_too_high() {
             now - *self.state.contact_since_s.get_or_insert(now) >= td.confirm_s
         } else {
             self.state.contact_since_s = None;
