@@ -137,7 +137,9 @@ impl Lander {
                 // tracking point, riding on the platform's motion: it speeds
                 // up from the vehicle's own closing speed and brakes onto the
                 // point, both at the approach acceleration, never faster
-                // than the approach speed.
+                // than the approach speed. (Vertically it is not let below
+                // the approach's profile, which does not follow a sinking
+                // vehicle.)
                 let a = self.config.approach;
                 let (target0, target_v0) = self.tracking_point(0);
                 let d = target0 - p;
@@ -158,10 +160,11 @@ impl Lander {
                     let mut accel = self.prediction[k].acceleration_mps2;
                     let mut position = target - dir * remaining;
                     let mut velocity = target_v + dir * speed;
-                    if self.state.phase == Phase::GoAround {
-                        // Vertically, the go-around's own climb.
-                        let (z, vz, az) = self.climb_reference(k, now);
-                        (position[2], velocity[2], accel[2]) = (z, vz, az);
+                    // Vertically, the go-around's own climb; the approach's
+                    // profile is a floor under its carrot.
+                    let climb = self.climb_reference(k, now);
+                    if self.state.phase == Phase::GoAround || climb.0 > position[2] {
+                        (position[2], velocity[2], accel[2]) = climb;
                     }
                     self.set_stage(k, &position, &velocity, &accel, &trim);
                     remaining = (remaining - speed * dt).max(0.0);

@@ -236,7 +236,31 @@ impl Lander {
         let from_m = z_m - self.estimator.platform().position_m[2];
         self.state.climb = (
             self.state.last_time_s,
-            climb(from_m, a.tracking_height_m, a.take_off_duration_s),
+            climb([from_m, 0.0], a.tracking_height_m, a.take_off_duration_s),
+        );
+    }
+
+    /// Starts the approach's vertical profile, the floor under its carrot:
+    /// from the vehicle's height and climb rate over the platform (a hold
+    /// may hand over mid-climb) to the tracking height, never faster than
+    /// the approach speed. The carrot alone, re-anchored on the vehicle
+    /// each tick, followed vehicles that sank while they chased the
+    /// platform down to the ground (two in 1500 fault trials, after a hold
+    /// or a go-around). As the reference itself the profile made one
+    /// sensor-fault landing's QP hit its iteration limit; as a floor it
+    /// leaves an approach from above as it was.
+    fn start_approach_profile(&mut self) {
+        let a = self.config.approach;
+        let x = self.estimator.vehicle();
+        let pl = self.estimator.platform();
+        let from_m = x[POS + 2] - pl.position_m[2];
+        let rising_mps = (x[VEL + 2] - pl.velocity_mps[2]).max(0.0);
+        // A rest-to-rest quintic peaks at 1.875 times its mean speed.
+        let duration_s = (1.875 * (a.tracking_height_m - from_m).abs() / a.approach_speed_mps)
+            .max(a.take_off_duration_s);
+        self.state.climb = (
+            self.state.last_time_s,
+            climb([from_m, rising_mps], a.tracking_height_m, duration_s),
         );
     }
 
@@ -379,8 +403,8 @@ impl Lander {
 /// A rest-to-rest climb from `from_m` to `to_m` above the pad in
 /// `duration_s`; `None` only for values no validated configuration and
 /// accepted estimate produce (the climb then aims at the tracking point).
-fn climb(from_m: f64, to_m: f64, duration_s: f64) -> Option<mjt::Quintic> {
-    mjt::Quintic::new([from_m, 0.0, 0.0], [to_m, 0.0, 0.0], duration_s).ok()
+fn climb([from_m, from_mps]: [f64; 2], to_m: f64, duration_s: f64) -> Option<mjt::Quintic> {
+    mjt::Quintic::new([from_m, from_mps, 0.0], [to_m, 0.0, 0.0], duration_s).ok()
 }
 
 /// What the descent may ask of the vehicle.

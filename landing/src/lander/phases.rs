@@ -101,6 +101,9 @@ impl Lander {
     }
 
     pub(super) fn enter(&mut self, phase: Phase) {
+        if phase == Phase::Approach {
+            self.start_approach_profile();
+        }
         self.state.phase = phase;
         self.state.dwell_since_s = None;
         self.state.dwell_errors = None;
