@@ -232,12 +232,14 @@ impl Lander {
     /// Starts the climb of a take-off, go-around or hold from height `z_m`
     /// (ENU) to the tracking height over the platform, from now.
     fn start_climb(&mut self, z_m: f64) {
-        let a = self.config.approach;
         let from_m = z_m - self.estimator.platform().position_m[2];
-        self.state.climb = (
-            self.state.last_time_s,
-            climb([from_m, 0.0], a.tracking_height_m, a.take_off_duration_s),
-        );
+        self.set_climb([from_m, 0.0], self.config.approach.take_off_duration_s);
+    }
+
+    /// The climb (see [`climb`]) from now, over the platform.
+    fn set_climb(&mut self, from: [f64; 2], duration_s: f64) {
+        let to_m = self.config.approach.tracking_height_m;
+        self.state.climb = (self.state.last_time_s, climb(from, to_m, duration_s));
     }
 
     /// Starts the approach's vertical profile, the floor under its carrot:
@@ -258,10 +260,7 @@ impl Lander {
         // A rest-to-rest quintic peaks at 1.875 times its mean speed.
         let duration_s = (1.875 * (a.tracking_height_m - from_m).abs() / a.approach_speed_mps)
             .max(a.take_off_duration_s);
-        self.state.climb = (
-            self.state.last_time_s,
-            climb([from_m, rising_mps], a.tracking_height_m, duration_s),
-        );
+        self.set_climb([from_m, rising_mps], duration_s);
     }
 
     /// One control tick. Bad input is an error and changes nothing.
@@ -400,8 +399,8 @@ impl Lander {
     }
 }
 
-/// A rest-to-rest climb from `from_m` to `to_m` above the pad in
-/// `duration_s`; `None` only for values no validated configuration and
+/// A climb from `from_m` above the pad, rising at `from_mps`, to rest at
+/// `to_m` in `duration_s`; `None` only for values no validated configuration and
 /// accepted estimate produce (the climb then aims at the tracking point).
 fn climb([from_m, from_mps]: [f64; 2], to_m: f64, duration_s: f64) -> Option<mjt::Quintic> {
     mjt::Quintic::new([from_m, from_mps, 0.0], [to_m, 0.0, 0.0], duration_s).ok()
