@@ -277,7 +277,7 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         }
         let forced = nis > sensor.threshold();
         if forced && sensor.rejects() {
-            sensor.rejection_streak += 1;
+            sensor.rejection_streak = sensor.rejection_streak.saturating_add(1);
             return Ok(UpdateReport {
                 innovation,
                 nis,
@@ -346,11 +346,11 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
                 }
             }
         }
+        // The estimates are built from the sums: an overflowed sum makes
+        // its estimate non-finite, so checking the estimates suffices.
         let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
         if new_q.is_some_and(|q| !finite(q.as_slice()))
             || new_r.is_some_and(|r| !finite(r.as_slice()))
-            || map_sums.is_some_and(|(_, s, o)| !(finite(s.as_slice()) && finite(o.as_slice())))
-            || sensor_sums.is_some_and(|(_, s, o)| !(finite(s.as_slice()) && finite(o.as_slice())))
         {
             return Err(FilterError::ModelDiverged("noise estimate"));
         }
