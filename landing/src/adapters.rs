@@ -21,6 +21,10 @@ pub struct QuadNmpcModel {
     /// Angular acceleration acting on the vehicle besides the commanded
     /// torque, body FLU, rad/s^2.
     pub angular_disturbance_radps2: Vector3<f64>,
+    /// Read the angular disturbance as one rotor's lost thrust and take it
+    /// off the collective, as the estimator does
+    /// ([`crate::EstimatorConfig::rotor_loss_thrust`]). Default false.
+    pub rotor_loss: bool,
 }
 
 impl QuadNmpcModel {
@@ -31,12 +35,19 @@ impl QuadNmpcModel {
             dt_s,
             disturbance_mps2: Vector3::zeros(),
             angular_disturbance_radps2: Vector3::zeros(),
+            rotor_loss: false,
         }
     }
 
-    /// `u` as the rigid body feels it: plus the disturbance torque.
+    /// `u` as the rigid body feels it: plus the disturbance torque (less
+    /// the thrust it says a rotor lost).
     fn felt(&self, u: &Input) -> Input {
-        crate::estimator::with_angular_disturbance(&self.quad, u, &self.angular_disturbance_radps2)
+        crate::estimator::with_angular_disturbance(
+            &self.quad,
+            u,
+            &self.angular_disturbance_radps2,
+            self.rotor_loss,
+        )
     }
 
     fn push(&self) -> Disturbance {

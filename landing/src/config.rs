@@ -160,6 +160,15 @@ pub struct ApproachConfig {
     /// over about 0.9 m peaks at 2.3 m/s^2, a clear lift-off (a vehicle on
     /// a pad does not leave it at hover thrust).
     pub take_off_duration_s: f64,
+    /// A climb that starts on a sink towards the pad (a go-around or a
+    /// hold low in the descent) first brakes to rest at this deceleration,
+    /// m/s^2, then climbs. Default 5 (half a g; the paper's vehicle has 10
+    /// m/s^2 above hover): from the descent's 1.2 m/s it stops in 0.15 m. Without the brake the climb
+    /// started at rest at the vehicle's height, and only the feedback,
+    /// held back by the input weight, stopped the sink: a go-around 0.2 m
+    /// over the pad at 0.9 m/s met it at 0.54 m/s (fault Monte Carlo,
+    /// seed 257).
+    pub climb_brake_mps2: f64,
 }
 
 impl Default for ApproachConfig {
@@ -174,6 +183,7 @@ impl Default for ApproachConfig {
             dwell_s: 1.5,
             dwell_smoothing_s: 0.5,
             take_off_duration_s: 1.5,
+            climb_brake_mps2: 5.0,
         }
     }
 }
@@ -294,14 +304,17 @@ pub struct TouchdownConfig {
     /// [`LanderConfig::robust`] uses 0.9 (about 1 m/s^2 of sink).
     pub confirm_thrust_ratio: f64,
     /// Largest ratio of an adapted position-noise estimate (vehicle or
-    /// platform sensor, any axis) to its configured sigma under which
-    /// contact may be presumed. Default 1.5. A noise burst outruns the
-    /// noise adaptation for a second or so, and meanwhile the filter,
-    /// too sure of itself, follows the noise: an estimate put a vehicle
-    /// hovering 14 cm up on the pad, and its motors stopped (1.56 m/s at
-    /// contact, measured in the fault Monte Carlo). While the noise is
-    /// high the vehicle keeps its motors and presses on; the descent's
-    /// grace ([`AbortConfig::touchdown_grace_s`]) bounds the wait.
+    /// platform sensor, any axis) to its configured sigma under which a
+    /// descent may start, goes on
+    /// ([`crate::AbortReason::NoisyMeasurements`] above it) and contact
+    /// may be presumed. Default 1.5. A noise burst outruns the noise
+    /// adaptation for a second or so, and meanwhile the filter, too sure
+    /// of itself, follows the noise: an estimate put a vehicle hovering 14
+    /// cm up on the pad, and its motors stopped (1.56 m/s at contact), and
+    /// one 10 cm high met the pad 0.4 s early at 0.52 m/s (measured in the
+    /// fault Monte Carlo). Configure each sensor's sigma at least at its
+    /// real noise: on a sensor steadily noisier than this ratio times its
+    /// sigma the lander tracks and never descends.
     pub max_noise_ratio: f64,
     /// Largest horizontal distance from the pad centre for touchdown, m.
     /// Default 0.2 (inside the 0.5 m x 0.5 m pad with margin).
@@ -367,6 +380,17 @@ pub struct AbortConfig {
     /// change reached 4-11 rad/s^2 at contact in fault-free descents, and
     /// never 1 above 5 cm: measured, 117 descents).
     pub disturbance_check_clearance_m: f64,
+    /// Estimated skid clearance above which a descent goes around when a
+    /// position sensor's adapted noise is over
+    /// [`TouchdownConfig::max_noise_ratio`] times its sigma
+    /// ([`crate::AbortReason::NoisyMeasurements`]), m. Default 0.1: below,
+    /// the vehicle may be on the pad, where the filter, which knows no
+    /// contact, takes the pad's push for disturbances; a go-around from
+    /// the pad on such an estimate leapt 0.4 m and fell back onto the pad
+    /// at 0.55 m/s (fault Monte Carlo, seed 529). There the touchdown
+    /// waits instead (no contact is presumed under the noise), bounded by
+    /// [`Self::touchdown_grace_s`].
+    pub noise_check_clearance_m: f64,
     /// Estimated skid clearance under which a descending vehicle further
     /// than [`Self::lateral_gate_m`] from the pad's centre goes around, m.
     /// Default 0.3: a platform braking hard under the descent left vehicles
@@ -388,6 +412,13 @@ pub struct AbortConfig {
     pub max_sink_ahead_m: f64,
     /// Go-arounds allowed before the lander gives up and holds, default 3.
     pub max_go_arounds: u32,
+    /// Horizontal deceleration with which a hold brakes from the
+    /// vehicle's velocity to its hold point, m/s^2. Default 1 (about 6
+    /// degrees of tilt): held where it was, a vehicle that had been
+    /// flying with a platform at 2.8 m/s tilted hard to stop and, with a
+    /// weak rotor, lost its height into the ground (fault Monte Carlo,
+    /// seed 1680).
+    pub hold_deceleration_mps2: f64,
 }
 
 impl Default for AbortConfig {
@@ -402,10 +433,12 @@ impl Default for AbortConfig {
             max_angular_disturbance_change_radps2: 2.0,
             disturbance_check_clearance_m: 0.1,
             angular_disturbance_change_ratio: 0.5,
+            noise_check_clearance_m: 0.1,
             lateral_gate_clearance_m: 0.3,
             lateral_gate_m: 0.25,
             max_sink_ahead_m: 0.06,
             max_go_arounds: 3,
+            hold_deceleration_mps2: 1.0,
         }
     }
 }
@@ -433,6 +466,11 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
         ),
         ("approach.capture_radius_m", a.capture_radius_m),
         ("approach.take_off_duration_s", a.take_off_duration_s),
+        ("approach.climb_brake_mps2", a.climb_brake_mps2),
+        (
+            "abort.hold_deceleration_mps2",
+            c.abort.hold_deceleration_mps2,
+        ),
         (
             "approach.dwell_position_tolerance_m",
             a.dwell_position_tolerance_m,
@@ -501,6 +539,10 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
         (
             "abort.disturbance_check_clearance_m",
             c.abort.disturbance_check_clearance_m,
+        ),
+        (
+            "abort.noise_check_clearance_m",
+            c.abort.noise_check_clearance_m,
         ),
         (
             "abort.angular_disturbance_change_ratio",

@@ -55,6 +55,7 @@ pub enum Phase {
 
 /// Why a descent was abandoned or the lander holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum AbortReason {
     /// No platform measurement for longer than the timeout.
@@ -78,6 +79,11 @@ pub enum AbortReason {
     /// Low over the platform, the vehicle was further from the pad's
     /// centre than the touchdown allows.
     NotOverPad,
+    /// A position sensor's adapted noise rose over
+    /// [`crate::TouchdownConfig::max_noise_ratio`] times its configured
+    /// sigma during the descent: the relative estimate the descent flies
+    /// on is no longer trusted.
+    NoisyMeasurements,
     /// Go-arounds used up.
     TooManyGoArounds,
 }

@@ -3,6 +3,7 @@
 //! the unmodelled accelerations it finds, and the measurement delay it
 //! compensates.
 
+use approx::assert_relative_eq;
 use aukf::{Adaptation, Method, ProcessModel};
 use landing::sim::Rng;
 use landing::{Estimator, EstimatorConfig, JointModel, Layout, PlatformModel};
@@ -19,9 +20,12 @@ where
     JointModel: ProcessModel<X, D, 4>,
 {
     let q = quad();
+    // With a rotor's loss read from the angular disturbance: the state's
+    // alpha below fits one rotor, so its thrust term is checked too.
     let model = JointModel {
         quad: q.clone(),
         layout,
+        rotor_loss: layout.disturbance,
     };
     let mut x = SVector::<f64, X>::from_fn(|i, _| 0.1 * ((i * 7 % 5) as f64 - 2.0));
     x.fixed_rows_mut::<4>(3)
@@ -61,13 +65,12 @@ fn jacobians_match_finite_differences_in_every_layout() {
 /// A vehicle at hover thrust pushed by a constant, unmodelled 0.22 m/s^2,
 /// and a platform driving straight at (0.4, -0.2) m/s; positions measured
 /// at 100 Hz with sigma = 0.1 m, attitude with 0.01 rad. The filter is told
-/// the hover input plus a torque the vehicle does not feel, the one of
-/// angular acceleration `alpha_lost` (a rotor's lost thrust seen from the
-/// filter): the angular acceleration it must find is `-alpha_lost`.
+/// the hover input plus `told_extra`, which the vehicle does not feel (what
+/// a weak rotor's lost thrust and torque look like from the filter).
 fn run(
     config: &EstimatorConfig,
     seconds: f64,
-    alpha_lost: Vector3<f64>,
+    told_extra: nalgebra::Vector4<f64>,
 ) -> (Estimator, Vector3<f64>) {
     let q = quad();
     let mut rng = Rng::new(5);
@@ -94,8 +97,7 @@ fn run(
         force_n: push * q.params().mass_kg,
         wind_mps: Vector3::zeros(),
     };
-    let tau = q.params().inertia_kgm2 * alpha_lost;
-    let told = u + nalgebra::Vector4::new(0.0, tau[0], tau[1], tau[2]);
+    let told = u + told_extra;
     let steps = (seconds / dt) as usize;
     for k in 1..=steps {
         truth = q.step_disturbed(&truth, &u, &d, dt).unwrap();
@@ -134,7 +136,7 @@ fn recovers_the_platform_velocity() {
                 platform_model: model,
                 ..EstimatorConfig::default()
             };
-            let (e, _) = run(&config, 8.0, Vector3::zeros());
+            let (e, _) = run(&config, 8.0, nalgebra::Vector4::zeros());
             let v = e.platform().velocity_mps;
             // sigma = 0.1 m at 100 Hz: the filter's own velocity sigma is a
             // few cm/s; 0.1 m/s is over three of them.
@@ -160,9 +162,16 @@ fn finds_the_unmodelled_acceleration() {
         adaptation: Adaptation::None,
         disturbance_drift_sigma: 0.05,
         angular_disturbance_drift_sigma: 0.2,
+        // The told torque has no lost thrust with it.
+        rotor_loss_thrust: false,
         ..EstimatorConfig::default()
     };
-    let (e, push) = run(&config, 20.0, ALPHA_LOST);
+    let tau = quad().params().inertia_kgm2 * ALPHA_LOST;
+    let (e, push) = run(
+        &config,
+        20.0,
+        nalgebra::Vector4::new(0.0, tau[0], tau[1], tau[2]),
+    );
     assert_eq!(e.tangent_dim(), 24);
     let d = e.disturbance_mps2();
     // A random walk of 0.05 m/s^2/sqrt(s) against 0.1 m position noise
@@ -178,10 +187,56 @@ fn finds_the_unmodelled_acceleration() {
         -ALPHA_LOST
     );
     // Without the states the filter has nothing to put them in.
-    let plain = run(&EstimatorConfig::default(), 1.0, Vector3::zeros()).0;
+    let plain = run(&EstimatorConfig::default(), 1.0, nalgebra::Vector4::zeros()).0;
     assert_eq!(plain.disturbance_mps2(), Vector3::zeros());
     assert_eq!(plain.angular_disturbance_radps2(), Vector3::zeros());
     assert_eq!(plain.tangent_dim(), 18);
+}
+
+/// Rotor 0 makes 80 % of its command, and the commands make up for it: the
+/// vehicle feels hover, the filter is told a fifth more on rotor 0 than it
+/// makes. Read as a rotor's loss, the torque it finds accounts for the
+/// missing thrust too, and the linear disturbance is the push alone; not
+/// read so, the linear disturbance takes up the lost thrust.
+#[test]
+fn reads_a_weak_rotor_from_its_torque() {
+    let q = quad();
+    let g = *q.allocation().matrix();
+    let mut commanded = q.allocation().thrusts(&q.hover_input());
+    commanded[0] /= 0.8;
+    let lost_n = 0.2 * commanded[0];
+    let told_extra = g * commanded - q.hover_input();
+    let config = |rotor_loss_thrust| EstimatorConfig {
+        estimate_disturbance: true,
+        adaptation: Adaptation::None,
+        rotor_loss_thrust,
+        ..EstimatorConfig::default()
+    };
+    let (e, push) = run(&config(true), 10.0, told_extra);
+    // The torque is estimated to a few per cent (0.2 rad/s^2 of about 9
+    // at the default random walk, see `finds_the_unmodelled_acceleration`),
+    // and the reading's dead band fades 2 / |alpha| off it: 2 of about 9
+    // rad/s^2 at this torque.
+    let faded = 1.0 - 2.0 / e.angular_disturbance_radps2().norm();
+    assert_relative_eq!(e.lost_thrust_n(), faded * lost_n, max_relative = 0.05);
+    // At the default random walk the steady error of the linear estimate
+    // is 0.08 m/s^2 in the median and 0.13 at most (30 seeds, see
+    // `finds_the_unmodelled_acceleration`); the lost lift alone would be
+    // 0.61 m/s^2 in z.
+    let d = e.disturbance_mps2();
+    assert!((d - push).norm() < 0.15, "estimated {d:?}, push {push:?}");
+    let (e, push) = run(&config(false), 10.0, told_extra);
+    assert_eq!(e.lost_thrust_n(), 0.0);
+    let m = q.params().mass_kg;
+    let d = e.disturbance_mps2();
+    assert!(
+        (d[2] + lost_n / m).abs() < 0.15,
+        "estimated {d:?}, lost {lost_n} N"
+    );
+    assert!(
+        (d.xy() - push.xy()).norm() < 0.15,
+        "estimated {d:?}, push {push:?}"
+    );
 }
 
 /// A vehicle cruising at 1 m/s whose measurements arrive 50 ms late. Told

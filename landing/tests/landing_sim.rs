@@ -1,7 +1,7 @@
 //! Closed-loop landings in the simulator: the default lander lands on every
 //! platform motion of the library, recovers from a platform blackout
-//! during the descent by going around, and flies the same flight for the
-//! same seed.
+//! and from a noise burst during the descent by going around, and flies
+//! the same flight for the same seed.
 
 use landing::sim::{PlatformMotion, Scenario, SimResult, Simulation, Wind};
 use landing::{AbortReason, LanderConfig, Phase};
@@ -188,17 +188,20 @@ fn lands_through_latency_dropouts_outliers_and_growing_noise() {
     assert!(rejected > 0, "no measurement was gated");
 }
 
+/// When a flight first descends, s.
+fn first_descent_s(r: &SimResult) -> f64 {
+    r.phases
+        .iter()
+        .find(|(_, p)| *p == Phase::Descend)
+        .map(|(t, _)| *t)
+        .expect("the clean flight descends")
+}
+
 #[test]
 fn a_platform_blackout_during_the_descent_is_a_go_around() {
     // Find when the undisturbed flight descends, then blind the platform
     // sensor for a second from just after that.
-    let clean = fly(Scenario::paper_like(18));
-    let descent = clean
-        .phases
-        .iter()
-        .find(|(_, p)| *p == Phase::Descend)
-        .map(|(t, _)| *t)
-        .expect("the clean flight descends");
+    let descent = first_descent_s(&fly(Scenario::paper_like(18)));
     let mut s = Scenario::paper_like(18);
     s.platform_position.blackout_s = Some((descent + 0.2, descent + 1.2));
     let r = fly(s);
@@ -216,6 +219,54 @@ fn a_platform_blackout_during_the_descent_is_a_go_around() {
     assert!(phases.contains(&Phase::GoAround), "phases {phases:?}");
     assert!(r.log.last().unwrap().output.telemetry.go_arounds >= 1);
     assert_landed("after the blackout", &r);
+}
+
+#[test]
+fn a_noise_burst_during_the_descent_is_a_go_around() {
+    // As above, but both position sensors get five times noisier for 2 s
+    // from just after the descent starts: the adapted noise outgrows
+    // `TouchdownConfig::max_noise_ratio` and the descent goes around, and
+    // no descent starts again until the noise estimate is back down.
+    use landing::sim::NoiseSigma;
+    let descent = first_descent_s(&fly_with(robust(), Scenario::paper_like(18)));
+    let mut s = Scenario::paper_like(18);
+    let burst = (descent + 0.2, descent + 2.2);
+    for sensor in [&mut s.vehicle_position, &mut s.platform_position] {
+        sensor.sigma = NoiseSigma::Burst {
+            base: sensor.sigma.at(0.0, 0.0),
+            factor: 5.0,
+            from_s: burst.0,
+            to_s: burst.1,
+        };
+    }
+    let config = robust();
+    let r = fly_with(config.clone(), s);
+    let abort = r
+        .log
+        .iter()
+        .find(|x| x.output.telemetry.last_abort.is_some())
+        .expect("the descent was abandoned");
+    assert_eq!(
+        abort.output.telemetry.last_abort,
+        Some(AbortReason::NoisyMeasurements),
+        "phases {:?}",
+        r.phases
+    );
+    assert!(abort.time_s < burst.1, "aborted at {} s", abort.time_s);
+    // Every later descent starts on a noise estimate under the ratio.
+    let ratio = config.touchdown.max_noise_ratio;
+    let e = config.estimator;
+    for (t, _) in r
+        .phases
+        .iter()
+        .filter(|(t, p)| *p == Phase::Descend && *t > descent)
+    {
+        let row = r.log.iter().find(|x| x.time_s >= *t).unwrap();
+        let n = row.output.telemetry.noise;
+        assert!(n.vehicle_position_sigma_m.max() <= ratio * e.vehicle_position_sigma_m);
+        assert!(n.platform_position_sigma_m.max() <= ratio * e.platform_position_sigma_m);
+    }
+    assert_landed("after the burst", &r);
 }
 
 #[test]

@@ -15,7 +15,7 @@ use std::collections::VecDeque;
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use quad_model::{Input, Quadrotor, State};
 
-use model::{angular_disturbance, disturbance, platform, platform_step, vehicle};
+use model::{angular_disturbance, disturbance, lost_thrust_n, platform, platform_step, vehicle};
 
 /// How the platform is assumed to move between measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -67,6 +67,20 @@ pub struct EstimatorConfig {
     /// 0.1 rad behind for more than a second at 0.2, and a descent that
     /// meets the fault went around with an estimate that missed its sink.
     pub angular_disturbance_drift_sigma: f64,
+    /// Read the angular disturbance as one rotor's lost thrust, and take
+    /// that thrust off the collective in the filter's model and the
+    /// controller's (a rotor that loses thrust loses both at once). Only
+    /// with [`Self::estimate_disturbance`]. Default true: the torque is
+    /// seen within a tenth of a second through the attitude, the lost
+    /// thrust alone under 0.1 m position noise only after a second (a
+    /// rotor that weakened 0.4 s before touchdown sank the vehicle onto
+    /// the pad at 0.54 m/s, fault Monte Carlo seed 918). Under 2 rad/s^2
+    /// nothing is read (the estimate's jitter; read, it and the pad's push
+    /// cost a go-around in the ten-minute landing cycle), and the reading
+    /// fades in above. Turn it off when steady torques of other causes (an
+    /// off-centre payload) are large: the linear disturbance then carries
+    /// their misread thrust.
+    pub rotor_loss_thrust: bool,
     /// Initial uncertainty of the unmodelled angular acceleration, rad/s^2. Default 0.2.
     pub initial_angular_disturbance_sigma_radps2: f64,
     /// Time step the process noise is built for, s. Default 0.01 (100 Hz).
@@ -141,6 +155,7 @@ impl Default for EstimatorConfig {
             disturbance_drift_sigma: 0.15,
             initial_disturbance_sigma_mps2: 0.5,
             angular_disturbance_drift_sigma: 1.0,
+            rotor_loss_thrust: true,
             initial_angular_disturbance_sigma_radps2: 0.2,
             nominal_dt_s: 0.01,
             vehicle_position_sigma_m: 0.1,
@@ -465,6 +480,46 @@ impl Estimator {
         with_joint!(&self.inner, j => angular_disturbance(&j.present(&self.history), &j.layout))
     }
 
+    /// Sets the estimated unmodelled accelerations, linear (ENU, m/s^2) and
+    /// angular (body FLU, rad/s^2), keeping the covariance: what a caller
+    /// that knows better (the lander, leaving the pad, restores what it
+    /// estimated before the contact) puts back. A no-op without
+    /// [`EstimatorConfig::estimate_disturbance`]; non-finite values are
+    /// refused and change nothing.
+    pub fn set_disturbances(
+        &mut self,
+        linear_mps2: &Vector3<f64>,
+        angular_radps2: &Vector3<f64>,
+    ) -> Result<(), FilterError> {
+        with_joint!(&mut self.inner, j => {
+            if !j.layout.disturbance {
+                return Ok(());
+            }
+            let mut x = *j.filter.state();
+            x.fixed_rows_mut::<3>(Layout::DISTURBANCE).copy_from(linear_mps2);
+            x.fixed_rows_mut::<3>(Layout::DISTURBANCE + 3).copy_from(angular_radps2);
+            let p = *j.filter.covariance();
+            j.filter.reset(x, p)?;
+            j.now.set(None);
+            Ok(())
+        })
+    }
+
+    /// The thrust a weak rotor is estimated to have lost, N: the angular
+    /// disturbance read as one rotor's loss (zero unless
+    /// [`EstimatorConfig::estimate_disturbance`] and
+    /// [`EstimatorConfig::rotor_loss_thrust`]).
+    pub fn lost_thrust_n(&self) -> f64 {
+        with_joint!(&self.inner, j => {
+            let m = j.filter.model();
+            if m.rotor_loss {
+                lost_thrust_n(&m.quad, &angular_disturbance(&j.present(&self.history), &j.layout)).0
+            } else {
+                0.0
+            }
+        })
+    }
+
     /// Dimension of the joint covariance: 18 (the paper's), 21 (constant
     /// acceleration), 24 (with the disturbances) or 27 (both).
     pub fn tangent_dim(&self) -> usize {
@@ -528,6 +583,7 @@ where
             JointModel {
                 quad: quad.clone(),
                 layout,
+                rotor_loss: c.rotor_loss_thrust,
             },
             FilterConfig {
                 method: c.method,

@@ -92,7 +92,7 @@ impl Lander {
         let t = trim.torque_nm;
         (
             attitude,
-            Input::new(params.mass_kg * norm, t[0], t[1], t[2]),
+            Input::new(params.mass_kg * norm + trim.lost_thrust_n, t[0], t[1], t[2]),
         )
     }
 
@@ -103,6 +103,7 @@ impl Lander {
         Trim {
             acceleration_mps2: self.estimator.disturbance_mps2(),
             torque_nm: -(self.quad.params().inertia_kgm2 * alpha),
+            lost_thrust_n: self.estimator.lost_thrust_n(),
         }
     }
 
@@ -202,13 +203,27 @@ impl Lander {
             }
             Phase::Hold | Phase::Settle | Phase::Touchdown | Phase::Landed => {
                 let hold = self.state.hold_position_m;
-                let (t0, climb) = self.state.climb;
+                let climb = self.state.climb;
                 let top = self.config.approach.tracking_height_m;
+                let (brake_s, v0) = self.state.hold_brake;
+                let decel = self.config.abort.hold_deceleration_mps2;
+                let speed0 = v0.norm();
                 for k in 0..self.ref_states.len() {
                     let (mut p, mut v, mut a) = (hold, Vector3::zeros(), Vector3::zeros());
-                    if let Some(q) = climb.filter(|_| self.state.phase == Phase::Hold) {
+                    let t = now + k as f64 * dt;
+                    // Braking to the hold point: at the start speed less
+                    // the deceleration, until at rest on it.
+                    let left_s = speed0 / decel - (t - brake_s).max(0.0);
+                    if self.state.phase == Phase::Hold && left_s > 0.0 && speed0 > 0.0 {
+                        let dir = v0 / speed0;
+                        p -= dir * (0.5 * decel * left_s * left_s);
+                        v = dir * (decel * left_s);
+                        a = -dir * decel;
+                    }
+                    if let Some([h, hd, hdd]) =
+                        climb.at(t).filter(|_| self.state.phase == Phase::Hold)
+                    {
                         // Up to the hold point from below (see `hold`).
-                        let [h, hd, hdd, _, _] = q.eval(now + k as f64 * dt - t0);
                         (p[2], v[2], a[2]) = (hold[2] - top + h, hd, hdd);
                     }
                     self.set_stage(k, &p, &v, &a, &trim);
@@ -223,11 +238,9 @@ impl Lander {
     fn climb_reference(&self, k: usize, now: f64) -> (f64, f64, f64) {
         let (target, target_v) = self.tracking_point(k);
         let accel = self.prediction[k].acceleration_mps2[2];
-        let (t0, profile) = self.state.climb;
-        let t = now + k as f64 * self.config.control_period_s - t0;
-        match profile {
-            Some(q) => {
-                let [h, hd, hdd, _, _] = q.eval(t);
+        let t = now + k as f64 * self.config.control_period_s;
+        match self.state.climb.at(t) {
+            Some([h, hd, hdd]) => {
                 let above = h - self.config.approach.tracking_height_m;
                 (target[2] + above, target_v[2] + hd, accel + hdd)
             }
@@ -262,10 +275,14 @@ impl Lander {
 }
 
 /// The disturbances the references cancel: linear acceleration (ENU,
-/// m/s^2) and the torque against the angular one (body FLU, N m).
+/// m/s^2), the torque against the angular one (body FLU, N m) and the
+/// thrust a weak rotor lost.
 struct Trim {
     acceleration_mps2: Vector3<f64>,
     torque_nm: Vector3<f64>,
+    /// The thrust the angular disturbance says a rotor lost, N (see
+    /// [`crate::EstimatorConfig::rotor_loss_thrust`]).
+    lost_thrust_n: f64,
 }
 
 fn motors_off() -> Command {

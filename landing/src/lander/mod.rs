@@ -1,7 +1,10 @@
 //! The per-tick landing state machine.
 
+mod climb;
 mod control;
 mod phases;
+
+use climb::Climb;
 
 use mjt::{FixedTimePlanner, PlannerConfig, VehicleLimits};
 use nalgebra::{Vector3, Vector4};
@@ -64,13 +67,19 @@ struct MachineState {
     /// Since when the estimate has put the descending vehicle on the pad, s.
     contact_since_s: Option<f64>,
     hold_position_m: Vector3<f64>,
+    /// A hold's horizontal brake: when it began, s, and the velocity it
+    /// began at, ENU, m/s (the hold point is where it ends).
+    hold_brake: (f64, Vector3<f64>),
     go_arounds: u32,
     last_abort: Option<AbortReason>,
     nmpc_failures: u32,
     estimator_faults: u32,
-    /// The climb of a take-off or a go-around: when it started, s, and its
-    /// height above the pad over time.
-    climb: (f64, Option<mjt::Quintic>),
+    /// The vertical profile of a take-off, go-around, hold or approach.
+    climb: Climb,
+    /// The estimated disturbances (linear, angular) when this descent's
+    /// estimate first put the vehicle within reach of the pad: what the
+    /// lander restores when it leaves the pad (see `leave_pad`).
+    pre_contact_disturbances: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl std::fmt::Debug for Lander {
@@ -105,12 +114,9 @@ impl Lander {
         nmpc_config.terminal_weight = config.terminal_weight;
         nmpc_config.input_weight = config.input_weight;
         nmpc_config.solver.time_limit_s = config.solver_time_limit_s;
-        let nmpc = Nmpc::new(
-            QuadNmpcModel::new(quad.clone(), config.control_period_s),
-            nmpc_config,
-            level,
-            hover,
-        )?;
+        let mut model = QuadNmpcModel::new(quad.clone(), config.control_period_s);
+        model.rotor_loss = config.estimator.rotor_loss_thrust;
+        let nmpc = Nmpc::new(model, nmpc_config, level, hover)?;
         let planner = FixedTimePlanner::new(
             PlannerConfig {
                 touchdown_offset_m: Vector3::new(0.0, 0.0, config.descent.gear_height_m),
@@ -157,11 +163,13 @@ impl Lander {
                 touched_down_s: 0.0,
                 contact_since_s: None,
                 hold_position_m: Vector3::zeros(),
+                hold_brake: (0.0, Vector3::zeros()),
                 go_arounds: 0,
                 last_abort: None,
                 nmpc_failures: 0,
                 estimator_faults: 0,
-                climb: (0.0, None),
+                climb: Climb::default(),
+                pre_contact_disturbances: None,
             },
             config,
         })
@@ -216,7 +224,13 @@ impl Lander {
         if self.state.phase != Phase::Landed {
             return Err(LanderError::NotLanded(self.state.phase));
         }
-        self.start_climb(self.estimator.vehicle()[POS + 2]);
+        // Not `leave_pad`: with the motors off the filter predicts as
+        // hovering (the pad carries the weight) and learns little there,
+        // and restoring the estimates of before the contact cost three of
+        // 58 landings of the ten-minute landing cycle (measured, with an
+        // earlier form of the rotor-loss reading).
+        self.state.pre_contact_disturbances = None;
+        self.start_climb(self.estimator.vehicle()[POS + 2], 0.0);
         let s = &mut self.state;
         s.touchdown_time_s = None;
         s.contact_since_s = None;
@@ -229,17 +243,46 @@ impl Lander {
         Ok(())
     }
 
-    /// Starts the climb of a take-off, go-around or hold from height `z_m`
-    /// (ENU) to the tracking height over the platform, from now.
-    fn start_climb(&mut self, z_m: f64) {
-        let from_m = z_m - self.estimator.platform().position_m[2];
-        self.set_climb([from_m, 0.0], self.config.approach.take_off_duration_s);
+    /// Puts back the disturbances estimated before this descent's contact,
+    /// if it came within reach of the pad. The filter knows no contact: on
+    /// the pad it takes the pad's push and drag (a platform accelerating
+    /// under the skids) for disturbances, and a vehicle that left the pad
+    /// with them flew against forces that had gone (one fell back onto
+    /// the pad at 0.62 m/s: fault Monte Carlo, seed 529).
+    fn leave_pad(&mut self) {
+        if let Some((d, alpha)) = self.state.pre_contact_disturbances.take() {
+            // Only non-finite values are refused, and these were estimates.
+            let _ = self.estimator.set_disturbances(&d, &alpha);
+        }
     }
 
-    /// The climb (see [`climb`]) from now, over the platform.
+    /// Starts the climb of a take-off, go-around or hold from height `z_m`
+    /// (ENU) and vertical speed `vz_mps` (ENU; relative to the platform
+    /// inside) to the tracking height over the platform, from now.
+    fn start_climb(&mut self, z_m: f64, vz_mps: f64) {
+        let pl = self.estimator.platform();
+        let above_m = z_m - pl.position_m[2];
+        let mut rate_mps = vz_mps - pl.velocity_mps[2];
+        if above_m <= self.config.descent.gear_height_m {
+            // Estimated on (or in) the pad: the filter knows no contact
+            // and takes the pad's push for disturbances, so its sink is
+            // not braked for (a brake from such a sink leapt 0.4 m).
+            rate_mps = rate_mps.max(0.0);
+        }
+        let from = [above_m, rate_mps];
+        self.set_climb(from, self.config.approach.take_off_duration_s);
+    }
+
+    /// The climb (see [`Climb`]) from now, over the platform.
     fn set_climb(&mut self, from: [f64; 2], duration_s: f64) {
-        let to_m = self.config.approach.tracking_height_m;
-        self.state.climb = (self.state.last_time_s, climb(from, to_m, duration_s));
+        let a = self.config.approach;
+        self.state.climb = Climb::new(
+            self.state.last_time_s,
+            from,
+            a.tracking_height_m,
+            duration_s,
+            a.climb_brake_mps2,
+        );
     }
 
     /// Starts the approach's vertical profile, the floor under its carrot:
@@ -397,13 +440,6 @@ impl Lander {
             p.velocity_mps,
         )
     }
-}
-
-/// A climb from `from_m` above the pad, rising at `from_mps`, to rest at
-/// `to_m` in `duration_s`; `None` only for values no validated configuration and
-/// accepted estimate produce (the climb then aims at the tracking point).
-fn climb([from_m, from_mps]: [f64; 2], to_m: f64, duration_s: f64) -> Option<mjt::Quintic> {
-    mjt::Quintic::new([from_m, from_mps, 0.0], [to_m, 0.0, 0.0], duration_s).ok()
 }
 
 /// What the descent may ask of the vehicle.

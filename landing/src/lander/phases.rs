@@ -4,7 +4,7 @@ use mjt::BoundaryState;
 use nalgebra::Vector3;
 use quad_model::{POS, QUAT, State, VEL, quat};
 
-use super::Lander;
+use super::{Climb, Lander};
 use crate::io::{AbortReason, Phase};
 
 /// Why the lander must hold when measurements stopped arriving, if they did
@@ -59,7 +59,7 @@ impl Lander {
             Phase::TakeOff => {
                 if let Some(reason) = lost(vehicle_lost, platform_lost) {
                     self.hold(p, reason);
-                } else if now - self.state.climb.0 >= a.take_off_duration_s {
+                } else if now - self.state.climb.start_s() >= self.state.climb.duration_s() {
                     // At the tracking point: from here it is a landing again.
                     self.enter(Phase::Track);
                 }
@@ -84,9 +84,12 @@ impl Lander {
         // not see the change that should abandon it: the dwell also waits
         // for that estimate to hold still.
         let alpha = self.estimator.angular_disturbance_radps2();
-        let steady = self.state.dwell_since_s.is_none()
-            || (alpha - self.state.dwell_alpha).norm()
-                <= self.config.abort.max_angular_disturbance_change_radps2;
+        // Nor does a descent start on estimates a noise burst may be
+        // leading astray (see `descend`).
+        let steady = !self.noise_too_high()
+            && (self.state.dwell_since_s.is_none()
+                || (alpha - self.state.dwell_alpha).norm()
+                    <= self.config.abort.max_angular_disturbance_change_radps2);
         if ep < a.dwell_position_tolerance_m && ev < a.dwell_velocity_tolerance_mps && steady {
             if self.state.dwell_since_s.is_none() {
                 self.state.dwell_alpha = alpha;
@@ -131,14 +134,24 @@ impl Lander {
     /// the platform low in the descent would otherwise hover where the
     /// platform moves on, a hand's width above the ground.
     fn hold(&mut self, at: Vector3<f64>, reason: AbortReason) {
+        self.leave_pad();
         let safe_z =
             self.estimator.platform().position_m[2] + self.config.approach.tracking_height_m;
         let mut hold = at;
-        self.state.climb = (self.state.last_time_s, None);
+        self.state.climb = Climb::default();
         if at[2] < safe_z {
             hold[2] = safe_z;
-            self.start_climb(at[2]);
+            self.start_climb(at[2], self.estimator.vehicle()[VEL + 2]);
         }
+        // A vehicle that was flying with the platform brakes to its hold
+        // point instead of being held where it was: from 2.8 m/s the step
+        // to a standstill tilted a vehicle with a weak rotor into the
+        // ground (fault Monte Carlo, seed 1680).
+        let v = self.estimator.vehicle().fixed_rows::<3>(VEL).into_owned();
+        let v = Vector3::new(v[0], v[1], 0.0);
+        let a = self.config.abort.hold_deceleration_mps2;
+        hold += v * (0.5 * v.norm() / a);
+        self.state.hold_brake = (self.state.last_time_s, v);
         self.state.hold_position_m = hold;
         self.state.last_abort = Some(reason);
         self.state.touchdown_time_s = None;
@@ -153,11 +166,12 @@ impl Lander {
             self.hold(at, AbortReason::TooManyGoArounds);
         } else {
             self.state.last_abort = Some(reason);
+            self.leave_pad();
             // The climb back to the tracking height is fixed now, not
             // re-anchored on the estimate each tick: an estimate that
             // misses a sink (a weak rotor, a noise burst) would take the
             // reference down with it, into the ground.
-            self.start_climb(at[2]);
+            self.start_climb(at[2], self.estimator.vehicle()[VEL + 2]);
             self.enter(Phase::GoAround);
         }
     }
@@ -235,6 +249,7 @@ impl Lander {
             .is_ok_and(|(_, fresh)| fresh);
         if feasible {
             self.state.contact_since_s = None;
+            self.state.pre_contact_disturbances = None;
             self.state.descent_platform = (self.estimator.platform(), now);
             self.state.descent_alpha = self.estimator.angular_disturbance_radps2();
             self.state.touchdown_time_s = Some(t_c);
@@ -263,6 +278,12 @@ impl Lander {
             Some(AbortReason::Tilt)
         } else if self.state.nmpc_failures >= ab.max_nmpc_failures {
             Some(AbortReason::ControllerFailures)
+        } else if clearance > ab.noise_check_clearance_m && self.noise_too_high() {
+            // A noise burst outruns the adaptation, and meanwhile the
+            // filter follows the noise: an estimate 10 cm high under a
+            // burst that began mid-descent met the pad 0.4 s early at
+            // 0.52 m/s (fault Monte Carlo, seed 1161).
+            Some(AbortReason::NoisyMeasurements)
         } else if clearance > ab.disturbance_check_clearance_m
             && (self.estimator.angular_disturbance_radps2() - alpha0).norm()
                 > ab.max_angular_disturbance_change_radps2
@@ -359,6 +380,14 @@ impl Lander {
             return self.abort(AbortReason::InfeasibleDescent, p);
         }
         let td = self.config.touchdown;
+        if clearance <= td.clearance_m + td.confirm_hysteresis_m
+            && self.state.pre_contact_disturbances.is_none()
+        {
+            self.state.pre_contact_disturbances = Some((
+                self.estimator.disturbance_mps2(),
+                self.estimator.angular_disturbance_radps2(),
+            ));
+        }
         let rel_speed = (v - pl.velocity_mps).norm();
         // Motors on until contact is sure: from 2 cm up, stopped motors
         // drop a vehicle onto the pad at over 0.6 m/s, and the estimated

@@ -1,0 +1,67 @@
+//! Trials of the fault Monte Carlo (`cargo run --release --example
+//! monte_carlo -- --faults`) that once ended unsafe, flown again with the
+//! same set-up: each must now end with every contact safe (on the pad,
+//! vertical speed at most 0.5 m/s, tilt at most 30 degrees), the issue's
+//! definition (or none: an abort is safe). Each is named by its seed and
+//! what took it down. (Seed 918, a rotor weakening in the flare, still
+//! meets the pad at 0.506 m/s: a known limit, in the README.)
+
+use landing::LanderConfig;
+use landing::sim::{ScenarioRanges, Simulation, with_random_faults};
+
+/// The Monte Carlo's limits of a safe contact.
+const UNSAFE_VERTICAL_MPS: f64 = 0.5;
+const UNSAFE_TILT_DEG: f64 = 30.0;
+
+fn fly_fault_trial(seed: u64) {
+    let (scenario, faults) = with_random_faults(ScenarioRanges::full().sample(seed), seed);
+    let mut config = LanderConfig::robust();
+    config.estimator.measurement_delay_s = scenario.vehicle_position.latency_s;
+    // Test builds are unoptimised and share the machine: a timing
+    // fallback would test the machine, not the lander.
+    config.solver_time_limit_s = 1.0;
+    let r = Simulation::new(config, scenario)
+        .expect("valid set-up")
+        .run()
+        .expect("the flight runs");
+    for c in &r.contacts {
+        assert!(
+            c.on_pad
+                && c.relative_velocity_mps.z.abs() <= UNSAFE_VERTICAL_MPS
+                && c.tilt_rad.to_degrees() <= UNSAFE_TILT_DEG,
+            "seed {seed} {faults:?}: unsafe contact {c:?}; phases {:?}",
+            r.phases
+        );
+    }
+}
+
+/// A rotor weakened 0.2 s before a go-around 0.2 m over the pad, sinking
+/// at 0.9 m/s: the climb started at rest and the sink was not braked
+/// (0.54 m/s at contact).
+#[test]
+fn seed_257_a_go_around_low_and_sinking_brakes() {
+    fly_fault_trial(257);
+}
+
+/// A platform accelerating under a vehicle already on the pad: the
+/// filter took the pad's drag for disturbances, and the go-around flew
+/// against them, back onto the pad at 0.62 m/s.
+#[test]
+fn seed_529_leaving_the_pad_forgets_the_pads_push() {
+    fly_fault_trial(529);
+}
+
+/// A noise burst that began mid-descent: the estimate 10 cm high met the
+/// pad 0.4 s early at 0.52 m/s.
+#[test]
+fn seed_1161_a_noise_burst_mid_descent_goes_around() {
+    fly_fault_trial(1161);
+}
+
+/// Platform measurements lost while the vehicle flew with a platform at
+/// 2.8 m/s: the hold stepped to a standstill, and the vehicle, a rotor
+/// weak, tilted into the ground at 2.3 m/s.
+#[test]
+fn seed_1680_a_hold_from_speed_brakes() {
+    fly_fault_trial(1680);
+}
