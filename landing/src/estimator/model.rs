@@ -49,7 +49,8 @@ pub struct JointModel {
     /// Which blocks the state holds.
     pub layout: Layout,
     /// Read the angular disturbance as one rotor's lost thrust, and take
-    /// that thrust off the collective ([`lost_thrust_n`]).
+    /// that thrust off the collective
+    /// ([`crate::EstimatorConfig::rotor_loss_thrust`]).
     pub rotor_loss: bool,
 }
 
