@@ -163,11 +163,11 @@ pub struct ApproachConfig {
     /// A climb that starts on a sink towards the pad (a go-around or a
     /// hold low in the descent) first brakes to rest at this deceleration,
     /// m/s^2, then climbs. Default 5 (half a g; the paper's vehicle has 10
-    /// m/s^2 above hover): from the descent's 1.2 m/s it stops in 0.15 m. Without the brake the climb
-    /// started at rest at the vehicle's height, and only the feedback,
-    /// held back by the input weight, stopped the sink: a go-around 0.2 m
-    /// over the pad at 0.9 m/s met it at 0.54 m/s (fault Monte Carlo,
-    /// seed 257).
+    /// m/s^2 above hover): from the descent's 1.2 m/s it stops in 0.15 m.
+    /// Without the brake the climb started at rest at the vehicle's
+    /// height, and only the feedback, held back by the input weight,
+    /// stopped the sink: a go-around 0.2 m over the pad at 0.9 m/s met it
+    /// at 0.54 m/s (fault Monte Carlo, seed 257).
     pub climb_brake_mps2: f64,
 }
 
