@@ -129,9 +129,11 @@ impl Lander {
         smoothed
     }
 
-    /// Holds over `at`, but at least at the tracking height over the last
-    /// platform estimate, climbing there on a quintic: a vehicle that loses
-    /// the platform low in the descent would otherwise hover where the
+    /// Holds where a brake from the vehicle's horizontal velocity ends,
+    /// seen from `at` (at `AbortConfig::hold_deceleration_mps2`), but at
+    /// least at the tracking height over the last platform estimate,
+    /// climbing there (braked first if sinking): a vehicle that loses the
+    /// platform low in the descent would otherwise hover where the
     /// platform moves on, a hand's width above the ground.
     fn hold(&mut self, at: Vector3<f64>, reason: AbortReason) {
         self.leave_pad();
