@@ -204,12 +204,24 @@ fn describe(s: &landing::sim::Scenario) -> String {
             0.5 * size_m * 2f64.sqrt() * std::f64::consts::TAU / period_s
         }
     };
+    use landing::sim::NoiseSigma as N;
     let sigma = match s.vehicle_position.sigma {
-        landing::sim::NoiseSigma::Constant(v) => v,
-        _ => f64::NAN,
+        N::Constant(v) => format!("{v:.3} m"),
+        N::Step {
+            before,
+            at_s,
+            after,
+        } => format!("{before:.3} m, {after:.3} from {at_s:.1} s"),
+        N::Burst {
+            base,
+            factor,
+            from_s,
+            to_s,
+        } => format!("{base:.3} m, x{factor:.0} over {from_s:.1}-{to_s:.1} s"),
+        N::DistanceRamp { near, far, .. } => format!("{near:.3}-{far:.3} m with distance"),
     };
     format!(
-        "{} {:.2} m/s, sigma {:.3} m, wind {:.1} m/s, latency {:.0} ms",
+        "{} {:.2} m/s, sigma {}, wind {:.1} m/s, latency {:.0} ms",
         s.platform.name(),
         speed,
         sigma,

@@ -165,6 +165,9 @@ pub struct Telemetry {
     pub rejected: [bool; 3],
     /// Estimator steps refused so far (numerical failure; the estimate was kept).
     pub estimator_faults: u32,
+    /// Sudden torques (a rotor losing thrust) the estimator has declared
+    /// so far ([`crate::EstimatorConfig::angular_fault_detection`]).
+    pub angular_faults: u32,
 }
 
 /// One tick's result.

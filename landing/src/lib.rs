@@ -82,8 +82,9 @@ pub use config::{
 };
 pub use error::LanderError;
 pub use estimator::{
-    Estimator, EstimatorConfig, JointModel, Layout, MAX_MEASUREMENT_DELAY_S, NoiseEstimates,
-    PlatformEstimate, PlatformModel, PlatformPosition, VehicleAttitude, VehiclePosition,
+    AngularFaultDetection, Estimator, EstimatorConfig, JointModel, Layout, MAX_MEASUREMENT_DELAY_S,
+    NoiseEstimates, PlatformEstimate, PlatformModel, PlatformPosition, VehicleAttitude,
+    VehiclePosition,
 };
 pub use io::{AbortReason, Command, LanderInput, LanderOutput, Phase, Telemetry};
 pub use lander::Lander;

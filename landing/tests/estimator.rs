@@ -6,7 +6,9 @@
 use approx::assert_relative_eq;
 use aukf::{Adaptation, Method, ProcessModel};
 use landing::sim::Rng;
-use landing::{Estimator, EstimatorConfig, JointModel, Layout, PlatformModel};
+use landing::{
+    AngularFaultDetection, Estimator, EstimatorConfig, JointModel, Layout, PlatformModel,
+};
 use nalgebra::{SMatrix, SVector, Vector3};
 use quad_model::{Disturbance, QuadParams, Quadrotor, quat};
 
@@ -72,6 +74,18 @@ fn run(
     seconds: f64,
     told_extra: nalgebra::Vector4<f64>,
 ) -> (Estimator, Vector3<f64>) {
+    run_with(config, seconds, told_extra, 0.0, |_, _| {})
+}
+
+/// [`run`], told of `told_extra` only from `extra_from_s` on, and `watch`
+/// called after each step's updates with the time.
+fn run_with(
+    config: &EstimatorConfig,
+    seconds: f64,
+    told_extra: nalgebra::Vector4<f64>,
+    extra_from_s: f64,
+    mut watch: impl FnMut(f64, &Estimator),
+) -> (Estimator, Vector3<f64>) {
     let q = quad();
     let mut rng = Rng::new(5);
     let push = Vector3::new(0.2, -0.1, 0.0);
@@ -97,12 +111,12 @@ fn run(
         force_n: push * q.params().mass_kg,
         wind_mps: Vector3::zeros(),
     };
-    let told = u + told_extra;
     let steps = (seconds / dt) as usize;
     for k in 1..=steps {
+        let t = k as f64 * dt;
+        let told = if t > extra_from_s { u + told_extra } else { u };
         truth = q.step_disturbed(&truth, &u, &d, dt).unwrap();
         e.predict(&told, dt).unwrap();
-        let t = k as f64 * dt;
         e.update_vehicle_position(&noisy(truth.fixed_rows::<3>(0).into_owned(), 0.1, &mut rng))
             .unwrap();
         e.update_vehicle_attitude(&quat::boxplus(
@@ -112,8 +126,20 @@ fn run(
         .unwrap();
         e.update_platform_position(&noisy(pad0 + pad_v * t, 0.1, &mut rng))
             .unwrap();
+        watch(t, &e);
     }
     (e, push)
+}
+
+/// What the filter is told beyond hover when `rotor` makes a fifth less
+/// than it is commanded (commanded a quarter over its hover share), and
+/// the thrust that rotor loses, N.
+fn weak_rotor(rotor: usize) -> (nalgebra::Vector4<f64>, f64) {
+    let q = quad();
+    let g = *q.allocation().matrix();
+    let mut commanded = q.allocation().thrusts(&q.hover_input());
+    commanded[rotor] /= 0.8;
+    (g * commanded - q.hover_input(), 0.2 * commanded[rotor])
 }
 
 /// The angular acceleration the filter is told of and the vehicle does not
@@ -201,11 +227,7 @@ fn finds_the_unmodelled_acceleration() {
 #[test]
 fn reads_a_weak_rotor_from_its_torque() {
     let q = quad();
-    let g = *q.allocation().matrix();
-    let mut commanded = q.allocation().thrusts(&q.hover_input());
-    commanded[0] /= 0.8;
-    let lost_n = 0.2 * commanded[0];
-    let told_extra = g * commanded - q.hover_input();
+    let (told_extra, lost_n) = weak_rotor(0);
     let config = |rotor_loss_thrust| EstimatorConfig {
         estimate_disturbance: true,
         adaptation: Adaptation::None,
@@ -236,6 +258,52 @@ fn reads_a_weak_rotor_from_its_torque() {
     assert!(
         (d.xy() - push.xy()).norm() < 0.15,
         "estimated {d:?}, push {push:?}"
+    );
+}
+
+/// A rotor that weakens after 3 s of hover: the torque it leaves shows in
+/// the attitude innovations, and the fault detection re-opens the angular
+/// disturbance, which then takes the torque up more than twice as fast as
+/// the random walk does alone. Nothing is declared before the fault.
+#[test]
+fn a_sudden_torque_is_taken_up_at_once() {
+    let (told_extra, _) = weak_rotor(1);
+    let fault_s = 3.0;
+    let take_up = |detection| {
+        let config = EstimatorConfig {
+            estimate_disturbance: true,
+            angular_fault_detection: detection,
+            ..EstimatorConfig::default()
+        };
+        let mut faults_before = None;
+        let mut reached_s = None;
+        let (e, _) = run_with(&config, 5.0, told_extra, fault_s, |t, e| {
+            if t <= fault_s {
+                faults_before = Some(e.angular_faults());
+            }
+            // Most of the torque (11.7 rad/s^2: a quarter of rotor 1's
+            // hover thrust, told and not made).
+            if reached_s.is_none() && e.angular_disturbance_radps2().norm() > 10.0 {
+                reached_s = Some(t - fault_s);
+            }
+        });
+        (
+            reached_s.unwrap_or(f64::INFINITY),
+            faults_before,
+            e.angular_faults(),
+        )
+    };
+    let (with_s, before, after) = take_up(Some(AngularFaultDetection::default()));
+    let (without_s, _, none) = take_up(None);
+    assert_eq!(before, Some(0), "false alarm before the fault");
+    assert!(after >= 1);
+    assert_eq!(none, 0);
+    // Measured: declared 0.13 s after the fault, 10 rad/s^2 at 0.20 s;
+    // 0.50 s at the random walk alone.
+    assert!(with_s < 0.25, "10 rad/s^2 after {with_s} s");
+    assert!(
+        without_s > 2.0 * with_s,
+        "{without_s} s without, {with_s} s with"
     );
 }
 

@@ -1,7 +1,9 @@
 //! The paper's joint vehicle-platform estimator on `aukf`.
 
+mod fault;
 mod model;
 
+pub use fault::AngularFaultDetection;
 pub use model::{JointModel, Layout, PlatformPosition, VehicleAttitude, VehiclePosition};
 pub(crate) use model::{unit_quaternion, with_angular_disturbance};
 
@@ -15,6 +17,7 @@ use std::collections::VecDeque;
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use quad_model::{Input, Quadrotor, State};
 
+use fault::NisMonitor;
 use model::{angular_disturbance, disturbance, lost_thrust_n, platform, platform_step, vehicle};
 
 /// How the platform is assumed to move between measurements.
@@ -83,6 +86,13 @@ pub struct EstimatorConfig {
     pub rotor_loss_thrust: bool,
     /// Initial uncertainty of the unmodelled angular acceleration, rad/s^2. Default 0.2.
     pub initial_angular_disturbance_sigma_radps2: f64,
+    /// Re-open the angular disturbance's uncertainty when the attitude
+    /// innovations say a torque appeared (a rotor lost thrust), while
+    /// [`Estimator::watch_angular_faults`] allows it. Only with
+    /// [`Self::estimate_disturbance`]. Default on
+    /// ([`AngularFaultDetection::default`]); `None` leaves the take-up of a
+    /// new torque to the random walk.
+    pub angular_fault_detection: Option<AngularFaultDetection>,
     /// Time step the process noise is built for, s. Default 0.01 (100 Hz).
     pub nominal_dt_s: f64,
     /// Vehicle position measurement noise, m. Default 0.1 (the paper's
@@ -157,6 +167,7 @@ impl Default for EstimatorConfig {
             angular_disturbance_drift_sigma: 1.0,
             rotor_loss_thrust: true,
             initial_angular_disturbance_sigma_radps2: 0.2,
+            angular_fault_detection: Some(AngularFaultDetection::default()),
             nominal_dt_s: 0.01,
             vehicle_position_sigma_m: 0.1,
             vehicle_attitude_sigma_rad: 0.01,
@@ -267,6 +278,12 @@ pub struct Estimator {
     history: VecDeque<(f64, Input)>,
     /// Their total duration, s.
     held_s: f64,
+    /// The attitude innovations, watched for a sudden torque.
+    nis_monitor: NisMonitor,
+    /// Whether a detected torque re-opens the angular disturbance now.
+    watch_angular_faults: bool,
+    /// Angular faults declared since the first measurements.
+    angular_faults: u32,
 }
 
 impl std::fmt::Debug for Estimator {
@@ -314,6 +331,9 @@ impl Estimator {
             config: *config,
             history: VecDeque::with_capacity(capacity),
             held_s: 0.0,
+            nis_monitor: NisMonitor::new(),
+            watch_angular_faults: true,
+            angular_faults: 0,
         })
     }
 
@@ -331,6 +351,8 @@ impl Estimator {
         with_joint!(&mut self.inner, j => j.reset(&c, &x0, platform_position_m))?;
         self.history.clear();
         self.held_s = 0.0;
+        self.nis_monitor = NisMonitor::new();
+        self.angular_faults = 0;
         Ok(())
     }
 
@@ -398,10 +420,36 @@ impl Estimator {
     ) -> Result<UpdateReport<3>, FilterError> {
         let q =
             unit_quaternion(z).ok_or(FilterError::NonFinite("attitude (not a unit quaternion)"))?;
-        with_joint!(&mut self.inner, j => {
+        let report = with_joint!(&mut self.inner, j => {
             j.now.set(None);
             j.filter.update(&mut j.attitude, &q)
-        })
+        })?;
+        if let Some(d) = self.config.angular_fault_detection
+            && self.config.estimate_disturbance
+            && self.nis_monitor.observe(report.nis, &d)
+            && self.watch_angular_faults
+        {
+            let alpha = Layout::DISTURBANCE_TANGENT + 3;
+            with_joint!(&mut self.inner, j => j.reopen(alpha..alpha + 3, d.reopen_sigma_radps2))?;
+            self.angular_faults += 1;
+        }
+        Ok(report)
+    }
+
+    /// Whether a sudden torque seen in the attitude innovations may re-open
+    /// the angular disturbance's uncertainty
+    /// ([`EstimatorConfig::angular_fault_detection`]); on from construction.
+    /// A caller turns it off where torques of known cause come and go: on
+    /// the pad, whose push on the skids is a torque too, and leaving it.
+    /// The innovations are watched either way.
+    pub fn watch_angular_faults(&mut self, on: bool) {
+        self.watch_angular_faults = on;
+    }
+
+    /// How many times a sudden torque re-opened the angular disturbance
+    /// since the first measurements.
+    pub fn angular_faults(&self) -> u32 {
+        self.angular_faults
     }
 
     /// Corrects with a platform position (ENU, m).
@@ -682,6 +730,20 @@ where
         self.platform_position.reset_noise();
         Ok(())
     }
+
+    /// Raises the standard deviation of the tangent coordinates `axes` to
+    /// at least `sigma`, keeping the rest (a PSD diagonal added: the
+    /// covariance stays positive definite).
+    fn reopen(&mut self, axes: std::ops::Range<usize>, sigma: f64) -> Result<(), FilterError> {
+        let x = *self.filter.state();
+        let mut p = *self.filter.covariance();
+        for i in axes {
+            p[(i, i)] = p[(i, i)].max(sigma * sigma);
+        }
+        self.filter.reset(x, p)?;
+        self.now.set(None);
+        Ok(())
+    }
 }
 
 /// Adds Bar-Shalom's piecewise-constant white noise of the highest
@@ -745,6 +807,11 @@ fn validate(c: &EstimatorConfig) -> Result<(), FilterError> {
         c.platform_vertical_manoeuvre_sigma,
         c.measurement_delay_s,
     ];
+    if !c.angular_fault_detection.is_none_or(|d| d.is_valid()) {
+        return Err(FilterError::InvalidConfig(
+            "angular fault detection needs a NIS threshold over 3, a weight in (0, 1] and a positive sigma",
+        ));
+    }
     if !positive.iter().all(|v| v.is_finite() && *v > 0.0)
         || !nonnegative.iter().all(|v| v.is_finite() && *v >= 0.0)
         || c.measurement_delay_s > MAX_MEASUREMENT_DELAY_S

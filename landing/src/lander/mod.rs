@@ -306,6 +306,16 @@ impl Lander {
         self.set_climb([from_m, rising_mps], duration_s);
     }
 
+    /// Whether the estimated skid clearance over the platform is within
+    /// [`crate::TouchdownConfig::confirm_hysteresis_m`] of where contact
+    /// is presumed: the vehicle may be on the pad.
+    fn within_reach_of_pad(&self) -> bool {
+        let z = self.estimator.vehicle()[POS + 2];
+        let pad = self.estimator.platform().position_m[2];
+        let td = self.config.touchdown;
+        z - pad - self.config.descent.gear_height_m <= td.clearance_m + td.confirm_hysteresis_m
+    }
+
     /// One control tick. Bad input is an error and changes nothing.
     pub fn tick(&mut self, input: &LanderInput) -> Result<LanderOutput, LanderError> {
         let now = input.time_s;
@@ -338,6 +348,15 @@ impl Lander {
             self.state.hold_position_m = p;
         }
         self.state.last_time_s = now;
+        // The pad's push on the skids, and its end at lift-off, are torques
+        // the filter would take for a fault; so are the settling estimate's
+        // first innovations.
+        let airborne = !matches!(
+            self.state.phase,
+            Phase::Settle | Phase::Touchdown | Phase::Landed
+        );
+        let watch = airborne && !self.within_reach_of_pad();
+        self.estimator.watch_angular_faults(watch);
         self.measure(input, &mut rejected);
         self.predict_platform();
         self.advance_phase(now);
@@ -375,6 +394,7 @@ impl Lander {
                 last_abort: s.last_abort,
                 rejected,
                 estimator_faults: s.estimator_faults,
+                angular_faults: self.estimator.angular_faults(),
             },
         })
     }

@@ -382,9 +382,7 @@ impl Lander {
             return self.abort(AbortReason::InfeasibleDescent, p);
         }
         let td = self.config.touchdown;
-        if clearance <= td.clearance_m + td.confirm_hysteresis_m
-            && self.state.pre_contact_disturbances.is_none()
-        {
+        if self.state.pre_contact_disturbances.is_none() && self.within_reach_of_pad() {
             self.state.pre_contact_disturbances = Some((
                 self.estimator.disturbance_mps2(),
                 self.estimator.angular_disturbance_radps2(),
