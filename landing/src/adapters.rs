@@ -6,6 +6,8 @@ use nmpc::{
 };
 use quad_model::{Disturbance, Input, Quadrotor, State, Tangent};
 
+pub use crate::weak_rotor::WeakRotor;
+
 /// The vehicle as an NMPC model: one RK4 step of `dt_s`, exact error-state
 /// Jacobians, the attitude error a body-frame rotation vector, and
 /// optional known disturbance accelerations, linear and angular (the
@@ -25,6 +27,11 @@ pub struct QuadNmpcModel {
     /// off the collective, as the estimator does
     /// ([`crate::EstimatorConfig::rotor_loss_thrust`]). Default false.
     pub rotor_loss: bool,
+    /// The rotor that loss is read on, as a fraction of its thrust: over
+    /// the horizon the loss then follows that rotor's thrust instead of
+    /// staying what it was at the current input. Only with
+    /// [`Self::rotor_loss`]. Default `None` (the loss held constant).
+    pub weak_rotor: Option<WeakRotor>,
 }
 
 impl QuadNmpcModel {
@@ -36,18 +43,24 @@ impl QuadNmpcModel {
             disturbance_mps2: Vector3::zeros(),
             angular_disturbance_radps2: Vector3::zeros(),
             rotor_loss: false,
+            weak_rotor: None,
         }
     }
 
     /// `u` as the rigid body feels it: plus the disturbance torque (less
-    /// the thrust it says a rotor lost).
-    fn felt(&self, u: &Input) -> Input {
-        crate::estimator::with_angular_disturbance(
+    /// the thrust it says a rotor lost, in proportion to that rotor's
+    /// thrust with a [`WeakRotor`]).
+    pub(crate) fn felt(&self, u: &Input) -> Input {
+        let felt = crate::estimator::with_angular_disturbance(
             &self.quad,
             u,
             &self.angular_disturbance_radps2,
             self.rotor_loss,
-        )
+        );
+        match self.weak_rotor {
+            Some(w) if self.rotor_loss => felt + w.correction(&self.quad, u),
+            _ => felt,
+        }
     }
 
     fn push(&self) -> Disturbance {
@@ -75,13 +88,18 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
         // A constant force enters the rigid body additively: the Jacobians
         // are the undisturbed ones, the next state is the disturbed step.
         // A torque is part of the input; with respect to the commanded
-        // input, B is unchanged.
+        // input, B is unchanged, but for a weak rotor's loss that follows
+        // its thrust.
+        let b = |b: SMatrix<f64, 12, 4>| match self.weak_rotor {
+            Some(w) if self.rotor_loss => b + b * w.correction_jacobian(&self.quad),
+            _ => b,
+        };
         match self
             .quad
             .step_tangent_jacobians(x, &self.felt(u), self.dt_s)
         {
-            Ok(j) if self.disturbance_mps2 == Vector3::zeros() => (j.next, j.a, j.b),
-            Ok(j) => (self.step(x, u), j.a, j.b),
+            Ok(j) if self.disturbance_mps2 == Vector3::zeros() => (j.next, j.a, b(j.b)),
+            Ok(j) => (self.step(x, u), j.a, b(j.b)),
             Err(_) => (
                 State::repeat(f64::NAN),
                 SMatrix::repeat(f64::NAN),
@@ -94,13 +112,14 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
     /// position feels everything; attitude only attitude and rate; velocity
     /// attitude, velocity and rate (drag couples v to v); rate only rate.
     /// Thrust moves velocity and position, torque everything but nothing
-    /// reaches the rate from the thrust.
+    /// reaches the rate from the thrust, unless a weak rotor's loss
+    /// follows its thrust ([`Self::rotor_loss`]: it may, from any tick on).
     fn jacobian_pattern(&self) -> Option<(SMatrix<f64, 12, 12>, SMatrix<f64, 12, 4>)> {
         let blocks_a = [[1, 1, 1, 1], [0, 1, 0, 1], [0, 1, 1, 1], [0, 0, 0, 1]];
         let a = SMatrix::from_fn(|i, j| blocks_a[i / 3][j / 3] as f64);
         let b = SMatrix::from_fn(|i, j| match (i / 3, j) {
             (0, _) | (2, _) => 1.0,
-            (1, 0) | (3, 0) => 0.0,
+            (1, 0) | (3, 0) if !self.rotor_loss => 0.0,
             _ => 1.0,
         });
         Some((a, b))

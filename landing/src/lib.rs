@@ -73,9 +73,11 @@ mod io;
 mod lander;
 pub mod sim;
 mod thrust;
+mod weak_rotor;
 
 pub use adapters::{
-    QuadNmpcModel, paper_nmpc_config, paper_state_weight, reference_state, rotor_constraint,
+    QuadNmpcModel, WeakRotor, paper_nmpc_config, paper_state_weight, reference_state,
+    rotor_constraint,
 };
 pub use config::{
     AbortConfig, ApproachConfig, DescentConfig, LanderConfig, TouchdownConfig, landing_state_weight,

@@ -5,7 +5,7 @@ mod model;
 
 pub use fault::AngularFaultDetection;
 pub use model::{JointModel, Layout, PlatformPosition, VehicleAttitude, VehiclePosition};
-pub(crate) use model::{unit_quaternion, with_angular_disturbance};
+pub(crate) use model::{unit_quaternion, weak_rotor_loss, with_angular_disturbance};
 
 use aukf::{
     Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
@@ -82,7 +82,8 @@ pub struct EstimatorConfig {
     /// cost a go-around in the ten-minute landing cycle), and the reading
     /// fades in above. Turn it off when steady torques of other causes (an
     /// off-centre payload) are large: the linear disturbance then carries
-    /// their misread thrust.
+    /// their misread thrust. Over its horizon the controller lets the loss
+    /// follow that rotor's thrust, as a fraction of it ([`crate::WeakRotor`]).
     pub rotor_loss_thrust: bool,
     /// Initial uncertainty of the unmodelled angular acceleration, rad/s^2. Default 0.2.
     pub initial_angular_disturbance_sigma_radps2: f64,

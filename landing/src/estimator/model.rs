@@ -125,6 +125,15 @@ pub(crate) fn with_angular_disturbance(
 /// off-centre payload) is read as a loss too; the linear disturbance
 /// estimate then carries the difference.
 pub(crate) fn lost_thrust_n(quad: &Quadrotor, alpha_radps2: &Vector3<f64>) -> (f64, Vector3<f64>) {
+    let (_, delta, grad) = weak_rotor_loss(quad, alpha_radps2);
+    (delta, grad)
+}
+
+/// [`lost_thrust_n`] with the rotor it is read on (0 when none).
+pub(crate) fn weak_rotor_loss(
+    quad: &Quadrotor,
+    alpha_radps2: &Vector3<f64>,
+) -> (usize, f64, Vector3<f64>) {
     let j = quad.params().inertia_kgm2;
     let tau = j * alpha_radps2;
     let g = quad.allocation().matrix();
@@ -136,23 +145,23 @@ pub(crate) fn lost_thrust_n(quad: &Quadrotor, alpha_radps2: &Vector3<f64>) -> (f
     // and the pad's push cost a go-around in the ten-minute landing cycle.
     let m = alpha_radps2.norm();
     if m.is_nan() || m <= ROTOR_LOSS_DEAD_BAND_RADPS2 {
-        return (0.0, Vector3::zeros());
+        return (0, 0.0, Vector3::zeros());
     }
-    let mut best = (0.0, Vector3::zeros());
+    let mut best = (0, 0.0, Vector3::zeros());
     for i in 0..4 {
         let gi = Vector3::new(g[(1, i)], g[(2, i)], g[(3, i)]);
         let n2 = gi.norm_squared();
         if n2 > 0.0 {
             let delta = -tau.dot(&gi) / n2;
-            if delta > best.0 {
-                best = (delta, -(j.transpose() * gi) / n2);
+            if delta > best.1 {
+                best = (i, delta, -(j.transpose() * gi) / n2);
             }
         }
     }
     let a0 = ROTOR_LOSS_DEAD_BAND_RADPS2;
     let scale = 1.0 - a0 / m;
-    let grad = best.1 * scale + alpha_radps2 * (best.0 * a0 / (m * m * m));
-    (best.0 * scale, grad)
+    let grad = best.2 * scale + alpha_radps2 * (best.1 * a0 / (m * m * m));
+    (best.0, best.1 * scale, grad)
 }
 
 /// Angular disturbance under which no rotor loss is read, rad/s^2: four

@@ -6,7 +6,7 @@ use quad_model::{Input, POS, QUAT, RATE, State, quat};
 
 use super::Lander;
 use crate::io::{Command, Phase};
-use crate::reference_state;
+use crate::{WeakRotor, reference_state};
 
 impl Lander {
     /// Fills the references for the phase and runs the NMPC.
@@ -33,6 +33,8 @@ impl Lander {
         let model = self.nmpc.model_mut();
         model.disturbance_mps2 = self.estimator.disturbance_mps2();
         model.angular_disturbance_radps2 = self.estimator.angular_disturbance_radps2();
+        let weak_rotor = self.weak_rotor();
+        self.nmpc.model_mut().weak_rotor = weak_rotor;
         let out = self.nmpc.tick(
             &x,
             &Reference {
@@ -90,10 +92,28 @@ impl Lander {
             quat::identity()
         };
         let t = trim.torque_nm;
-        (
-            attitude,
-            Input::new(params.mass_kg * norm + trim.lost_thrust_n, t[0], t[1], t[2]),
-        )
+        let constant = Input::new(params.mass_kg * norm + trim.lost_thrust_n, t[0], t[1], t[2]);
+        let input = match trim.weak_rotor {
+            Some(w) => w.reference_input(&self.quad, &constant),
+            None => constant,
+        };
+        (attitude, input)
+    }
+
+    /// The weak rotor the estimated angular disturbance says there is, at
+    /// the input the rotors produce now (with
+    /// [`crate::EstimatorConfig::rotor_loss_thrust`]). Not within reach of
+    /// the pad: there the angular disturbance holds the pad's push on the
+    /// skids too, and read as a loss that grows with the thrust it tilted
+    /// vehicles over 10 degrees at contact (2 of 200 trials in the paper's
+    /// conditions).
+    fn weak_rotor(&self) -> Option<WeakRotor> {
+        let e = self.estimator.config();
+        if !(e.rotor_loss_thrust && e.estimate_disturbance) || self.within_reach_of_pad() {
+            return None;
+        }
+        let alpha = self.estimator.angular_disturbance_radps2();
+        WeakRotor::read(&self.quad, &alpha, &self.state.produced)
     }
 
     /// What the references compensate: the estimator's disturbances, as
@@ -104,6 +124,7 @@ impl Lander {
             acceleration_mps2: self.estimator.disturbance_mps2(),
             torque_nm: -(self.quad.params().inertia_kgm2 * alpha),
             lost_thrust_n: self.estimator.lost_thrust_n(),
+            weak_rotor: self.weak_rotor(),
         }
     }
 
@@ -283,6 +304,8 @@ struct Trim {
     /// The thrust the angular disturbance says a rotor lost, N (see
     /// [`crate::EstimatorConfig::rotor_loss_thrust`]).
     lost_thrust_n: f64,
+    /// That rotor, its loss in proportion to its thrust.
+    weak_rotor: Option<WeakRotor>,
 }
 
 fn motors_off() -> Command {

@@ -115,7 +115,10 @@ impl Lander {
         nmpc_config.input_weight = config.input_weight;
         nmpc_config.solver.time_limit_s = config.solver_time_limit_s;
         let mut model = QuadNmpcModel::new(quad.clone(), config.control_period_s);
-        model.rotor_loss = config.estimator.rotor_loss_thrust;
+        // Without the disturbance estimates there is no loss to read, and
+        // the QP keeps the sparser pattern of a model without it.
+        model.rotor_loss =
+            config.estimator.rotor_loss_thrust && config.estimator.estimate_disturbance;
         let nmpc = Nmpc::new(model, nmpc_config, level, hover)?;
         let planner = FixedTimePlanner::new(
             PlannerConfig {
@@ -309,7 +312,7 @@ impl Lander {
     /// Whether the estimated skid clearance over the platform is within
     /// [`crate::TouchdownConfig::confirm_hysteresis_m`] of where contact
     /// is presumed: the vehicle may be on the pad.
-    fn within_reach_of_pad(&self) -> bool {
+    pub(super) fn within_reach_of_pad(&self) -> bool {
         let z = self.estimator.vehicle()[POS + 2];
         let pad = self.estimator.platform().position_m[2];
         let td = self.config.touchdown;
