@@ -316,6 +316,28 @@ pub struct TouchdownConfig {
     /// real noise: on a sensor steadily noisier than this ratio times its
     /// sigma the lander tracks and never descends.
     pub max_noise_ratio: f64,
+    /// Largest ratio of an adapted position-noise estimate (vehicle or
+    /// platform sensor, largest axis) to that sensor's own recent noise
+    /// (its baseline, see [`Self::noise_baseline_s`]) under which a
+    /// descent may start and goes on ([`crate::AbortReason::NoisyMeasurements`]
+    /// above it). Default 2. [`Self::max_noise_ratio`] judges against the
+    /// configured sigma, and misses a burst on a sensor much quieter than
+    /// that: a descent began inside a burst from 0.012 m to 0.06 m on a
+    /// sensor configured at 0.1 m, its estimate 6 cm low and 0.25 m/s too
+    /// fast downwards, and met the pad at 0.54 m/s (fault Monte Carlo,
+    /// seed 2248). Not used to presume contact, which stays as measured:
+    /// on the pad the pad's push shows in the innovations, and a vehicle
+    /// there must still be able to confirm. Must be over 1;
+    /// `f64::INFINITY` switches it off.
+    pub max_noise_rise: f64,
+    /// Time constant with which a sensor's noise baseline follows a rise
+    /// of its adapted noise, s; it follows a fall at once. Default 20: a
+    /// 2 s burst lifts it by a fifth, and a sensor that stays noisier is
+    /// accepted after a few time constants.
+    pub noise_baseline_s: f64,
+    /// Smallest noise baseline, m. Default 0.01: a rise from under it
+    /// (a burst on a millimetre-quiet sensor) leads no estimate astray.
+    pub noise_baseline_floor_m: f64,
     /// Largest horizontal distance from the pad centre for touchdown, m.
     /// Default 0.2 (inside the 0.5 m x 0.5 m pad with margin).
     pub horizontal_tolerance_m: f64,
@@ -333,6 +355,9 @@ impl Default for TouchdownConfig {
             confirm_hysteresis_m: 0.03,
             confirm_thrust_ratio: 1.0,
             max_noise_ratio: 1.5,
+            max_noise_rise: 2.0,
+            noise_baseline_s: 20.0,
+            noise_baseline_floor_m: 0.01,
             horizontal_tolerance_m: 0.2,
             relative_speed_tolerance_mps: 0.5,
             settle_s: 0.5,
@@ -382,7 +407,8 @@ pub struct AbortConfig {
     pub disturbance_check_clearance_m: f64,
     /// Estimated skid clearance above which a descent goes around when a
     /// position sensor's adapted noise is over
-    /// [`TouchdownConfig::max_noise_ratio`] times its sigma
+    /// [`TouchdownConfig::max_noise_ratio`] times its sigma, or over
+    /// [`TouchdownConfig::max_noise_rise`] times its own baseline
     /// ([`crate::AbortReason::NoisyMeasurements`]), m. Default 0.1: below,
     /// the vehicle may be on the pad, where the filter, which knows no
     /// contact, takes the pad's push for disturbances; a go-around from
@@ -498,6 +524,11 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
             c.touchdown.confirm_thrust_ratio,
         ),
         ("touchdown.max_noise_ratio", c.touchdown.max_noise_ratio),
+        ("touchdown.noise_baseline_s", c.touchdown.noise_baseline_s),
+        (
+            "touchdown.noise_baseline_floor_m",
+            c.touchdown.noise_baseline_floor_m,
+        ),
         ("abort.lateral_gate_m", c.abort.lateral_gate_m),
         ("abort.max_sink_ahead_m", c.abort.max_sink_ahead_m),
         ("abort.platform_timeout_s", c.abort.platform_timeout_s),
@@ -561,6 +592,14 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
         return bad(
             "touchdown.clearance_m",
             "must lie between minus the press depth (the reference goes no deeper) and the tracking height",
+        );
+    }
+    // Over 1: the baseline never exceeds the adapted noise, so a ratio
+    // of 1 or less would hold every descent off.
+    if !(t.max_noise_rise > 1.0) {
+        return bad(
+            "touchdown.max_noise_rise",
+            "must be over 1 (infinity switches the check off)",
         );
     }
     if c.descent.flare_height_m > 0.0 && c.descent.flare_time_s() > 0.5 * c.descent.duration_s {

@@ -65,3 +65,14 @@ fn seed_1161_a_noise_burst_mid_descent_goes_around() {
 fn seed_1680_a_hold_from_speed_brakes() {
     fly_fault_trial(1680);
 }
+
+/// A noise burst (0.012 m to 0.06 m) on sensors the lander is configured
+/// for at 0.1 m: under the configured sigma's ratio, it held nothing off,
+/// the descent began inside it on an estimate 6 cm low and 0.25 m/s too
+/// fast downwards, and met the pad at 0.54 m/s. Judged against the
+/// sensor's own baseline (`TouchdownConfig::max_noise_rise`), the burst
+/// holds the descent off until it has passed.
+#[test]
+fn seed_2248_a_burst_on_a_quiet_sensor_holds_the_descent_off() {
+    fly_fault_trial(2248);
+}

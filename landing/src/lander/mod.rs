@@ -2,9 +2,11 @@
 
 mod climb;
 mod control;
+mod noise;
 mod phases;
 
 use climb::Climb;
+use noise::NoiseBaseline;
 
 use mjt::{FixedTimePlanner, PlannerConfig, VehicleLimits};
 use nalgebra::{Vector3, Vector4};
@@ -80,6 +82,8 @@ struct MachineState {
     /// estimate first put the vehicle within reach of the pad: what the
     /// lander restores when it leaves the pad (see `leave_pad`).
     pre_contact_disturbances: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// Each position sensor's recent noise, against which a burst is judged.
+    noise_baseline: NoiseBaseline,
 }
 
 impl std::fmt::Debug for Lander {
@@ -138,6 +142,7 @@ impl Lander {
             reason: "the descent's vehicle limits leave nothing feasible",
         })?;
         let n = config.horizon;
+        let noise_baseline = NoiseBaseline::new(&estimator.noise());
         Ok(Self {
             quad,
             estimator,
@@ -173,6 +178,7 @@ impl Lander {
                 estimator_faults: 0,
                 climb: Climb::default(),
                 pre_contact_disturbances: None,
+                noise_baseline,
             },
             config,
         })
@@ -330,8 +336,9 @@ impl Lander {
         }
         check(input)?;
         let mut rejected = [false; 3];
+        let mut dt = 0.0;
         if self.state.initialised {
-            let dt = now - self.state.last_time_s;
+            dt = now - self.state.last_time_s;
             let (mean, end) = self.motor_response(dt);
             if self.estimator.predict(&mean, dt).is_err() {
                 self.state.estimator_faults += 1;
@@ -349,6 +356,7 @@ impl Lander {
             self.state.initialised = true;
             self.state.initialised_s = now;
             self.state.hold_position_m = p;
+            self.state.noise_baseline = NoiseBaseline::new(&self.estimator.noise());
         }
         self.state.last_time_s = now;
         // The pad's push on the skids, and its end at lift-off, are torques
@@ -361,6 +369,9 @@ impl Lander {
         let watch = airborne && !self.within_reach_of_pad();
         self.estimator.watch_angular_faults(watch);
         self.measure(input, &mut rejected);
+        let noise = self.estimator.noise();
+        let td = &self.config.touchdown;
+        self.state.noise_baseline.update(&noise, dt, td);
         self.predict_platform();
         self.advance_phase(now);
         let (command, solver, qp_iterations, solve_time_s) = self.control();

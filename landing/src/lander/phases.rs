@@ -86,7 +86,7 @@ impl Lander {
         let alpha = self.estimator.angular_disturbance_radps2();
         // Nor does a descent start on estimates a noise burst may be
         // leading astray (see `descend`).
-        let steady = !self.noise_too_high()
+        let steady = !self.noise_burst()
             && (self.state.dwell_since_s.is_none()
                 || (alpha - self.state.dwell_alpha).norm()
                     <= self.config.abort.max_angular_disturbance_change_radps2);
@@ -216,6 +216,14 @@ impl Lander {
             || n.platform_position_sigma_m.max() > ratio * e.platform_position_sigma_m
     }
 
+    /// Whether a noise burst may be leading the estimates astray: the
+    /// noise too high for the configured sigmas, or risen over a sensor's
+    /// own baseline ([`crate::TouchdownConfig::max_noise_rise`]).
+    fn noise_burst(&self) -> bool {
+        let n = self.estimator.noise();
+        self.noise_too_high() || self.state.noise_baseline.risen(&n, &self.config.touchdown)
+    }
+
     fn deck(&self) -> Option<mjt::DeckProfile> {
         let pl = self.estimator.platform();
         mjt::DeckProfile::new(
@@ -280,7 +288,7 @@ impl Lander {
             Some(AbortReason::Tilt)
         } else if self.state.nmpc_failures >= ab.max_nmpc_failures {
             Some(AbortReason::ControllerFailures)
-        } else if clearance > ab.noise_check_clearance_m && self.noise_too_high() {
+        } else if clearance > ab.noise_check_clearance_m && self.noise_burst() {
             // A noise burst outruns the adaptation, and meanwhile the
             // filter follows the noise: an estimate 10 cm high under a
             // burst that began mid-descent met the pad 0.4 s early at
