@@ -596,7 +596,7 @@ pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
     }
     // Over 1: the baseline never exceeds the adapted noise, so a ratio
     // of 1 or less would hold every descent off.
-    if !(t.max_noise_rise > 1.0) {
+    if t.max_noise_rise.is_nan() || t.max_noise_rise <= 1.0 {
         return bad(
             "touchdown.max_noise_rise",
             "must be over 1 (infinity switches the check off)",
