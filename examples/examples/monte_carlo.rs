@@ -4,13 +4,18 @@
 //! (`EstimatorConfig::measurement_delay_s`).
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
-//! [--scenario full|paper] [--faults] [--json PATH]`
+//! [--scenario full|paper] [--faults] [--platform-velocity SIGMA] [--json PATH]`
 //!
 //! `--faults` adds to every trial a random mix of faults
 //! (`landing::sim::with_random_faults`) and judges it as landed, aborted
 //! safely (no contact at the end, or a safe contact it lifted off from) or
 //! unsafe (any contact, a bounce's too, off the pad, with a vertical speed
 //! above `UNSAFE_VERTICAL_MPS` or a tilt above `UNSAFE_TILT_DEG`).
+//!
+//! `--platform-velocity SIGMA` gives every trial's platform a velocity
+//! sensor (noise SIGMA m/s, the platform position's rate, latency and link
+//! outages, none of its outliers or bursts), and tells the lander so
+//! (`EstimatorConfig::platform_velocity_sigma_mps`).
 //!
 //! A trial succeeds when the vehicle comes down on the pad with a relative
 //! speed under `MAX_SPEED_MPS` and a tilt under `MAX_TILT_DEG`, and the
@@ -41,6 +46,7 @@ struct Args {
     seed: u64,
     paper: bool,
     faults: bool,
+    platform_velocity_sigma_mps: Option<f64>,
     json: Option<String>,
 }
 
@@ -49,11 +55,16 @@ fn args() -> Result<Args, Box<dyn std::error::Error>> {
     if scenario != "full" && scenario != "paper" {
         return Err(format!("--scenario must be full or paper, got {scenario}").into());
     }
+    let platform_velocity_sigma_mps: Option<f64> = cli::parsed("--platform-velocity")?;
+    if platform_velocity_sigma_mps.is_some_and(|s| !(s.is_finite() && s > 0.0)) {
+        return Err("--platform-velocity must be a positive sigma, m/s".into());
+    }
     Ok(Args {
         trials: cli::parsed("--trials")?.unwrap_or(200),
         seed: cli::parsed("--seed")?.unwrap_or(1),
         paper: scenario == "paper",
         faults: cli::flag("--faults"),
+        platform_velocity_sigma_mps,
         json: cli::value("--json")?,
     })
 }
@@ -151,11 +162,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     if a.faults {
                         (scenario, faults) = landing::sim::with_random_faults(scenario, seed);
                     }
+                    if let Some(sigma) = a.platform_velocity_sigma_mps {
+                        scenario.platform_velocity = Some(scenario.platform_velocity_sensor(sigma));
+                    }
                     let name = describe(&scenario);
                     // The delay is a calibrated property of the sensor link
                     // (as PX4's EKF2_EV_DELAY): the lander is told it.
                     let mut config = config.clone();
                     config.estimator.measurement_delay_s = scenario.vehicle_position.latency_s;
+                    if let Some(sigma) = a.platform_velocity_sigma_mps {
+                        config.estimator.platform_velocity_sigma_mps = sigma;
+                    }
                     let trial = match Simulation::new(config, scenario).and_then(|sim| sim.run()) {
                         Ok(r) => judge(seed, name, &r, faults),
                         Err(e) => Trial {

@@ -17,9 +17,10 @@ pub const MAX_TICKS: usize = 400;
 /// through, in order.
 ///
 /// Per tick: a time byte (five in eight step 10 ms, then a random step, a
-/// step back, or any f64), a presence byte (each measurement present three
-/// times in four; one bit asks for a take-off), and the values (one in
-/// eight any f64, the rest plausible).
+/// step back, or any f64), a presence byte (each position and the attitude
+/// present three times in four, the platform's velocity one in four, a
+/// take-off asked for one in four), and the values (one in eight any f64,
+/// the rest plausible).
 pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
     let mut r = Reader { data, pos: 0 };
     let mut time_s = 0.0;
@@ -42,6 +43,7 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
             vehicle_position_m: has(0).then(|| r.vector(&vehicle, 0.5)),
             vehicle_attitude: has(1).then(|| Vector4::new(1.0, 0.0, 0.0, 0.0) + r.vector4(0.1)),
             platform_position_m: has(2).then(|| r.vector(&pad, 0.5)),
+            platform_velocity_mps: (present >> 6 == 1).then(|| r.vector(&Vector3::zeros(), 0.5)),
         };
         match lander.tick(&input) {
             Ok(out) => {

@@ -20,6 +20,12 @@ pub struct LanderInput {
     pub vehicle_attitude: Option<Vector4<f64>>,
     /// Platform (pad centre) position, ENU, m.
     pub platform_position_m: Option<Vector3<f64>>,
+    /// Platform velocity, ENU, m/s, if the platform sends its own (wheel
+    /// odometry, GNSS velocity, a deck's inertial navigation): optional,
+    /// and never needed to start. It shows a platform that brakes or
+    /// accelerates at once, where its position shows it only as
+    /// `a t^2 / 2` under the position noise.
+    pub platform_velocity_mps: Option<Vector3<f64>>,
 }
 
 /// Where the landing is.
@@ -162,8 +168,9 @@ pub struct Telemetry {
     /// The most recent abort or hold reason.
     pub last_abort: Option<AbortReason>,
     /// Measurements the innovation gate rejected this tick:
-    /// vehicle position, vehicle attitude, platform position.
-    pub rejected: [bool; 3],
+    /// vehicle position, vehicle attitude, platform position, platform
+    /// velocity.
+    pub rejected: [bool; 4],
     /// Estimator steps refused so far (numerical failure; the estimate was kept).
     pub estimator_faults: u32,
     /// Sudden torques (a rotor losing thrust) the estimator has declared

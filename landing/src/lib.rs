@@ -85,8 +85,8 @@ pub use config::{
 pub use error::LanderError;
 pub use estimator::{
     AngularFaultDetection, Estimator, EstimatorConfig, JointModel, Layout, MAX_MEASUREMENT_DELAY_S,
-    NoiseEstimates, PlatformEstimate, PlatformModel, PlatformPosition, VehicleAttitude,
-    VehiclePosition,
+    NoiseEstimates, PlatformEstimate, PlatformModel, PlatformPosition, PlatformVelocity,
+    VehicleAttitude, VehiclePosition,
 };
 pub use io::{AbortReason, Command, LanderInput, LanderOutput, Phase, Telemetry};
 pub use lander::Lander;

@@ -357,3 +357,62 @@ fn compensates_the_measurement_delay() {
     assert!(mean_lag[0].abs() < 0.015, "told the delay: {mean_lag:?}");
     assert!((mean_lag[1] + 0.05).abs() < 0.015, "not told: {mean_lag:?}");
 }
+
+/// The platform velocity error 0.3 s after a platform cruising at 0.5 m/s
+/// starts to accelerate at 2 m/s^2, under 0.086 m position noise at 100
+/// Hz (the fault Monte Carlo's seed 770), with its own velocity measured
+/// (sigma `velocity_sigma`) or not; `LanderConfig::robust`'s platform
+/// model (constant acceleration, jerk 2 m/s^3).
+fn velocity_error_after_a_step(velocity_sigma: Option<f64>) -> f64 {
+    let q = quad();
+    let mut rng = Rng::new(11);
+    let config = EstimatorConfig {
+        platform_model: PlatformModel::ConstantAcceleration,
+        platform_manoeuvre_sigma: 2.0,
+        platform_position_sigma_m: 0.086,
+        platform_velocity_sigma_mps: velocity_sigma.unwrap_or(0.1),
+        ..EstimatorConfig::default()
+    };
+    let hover = Vector3::new(0.0, 0.0, 2.0);
+    let pad0 = Vector3::new(0.0, 0.0, 0.1);
+    let mut e = Estimator::new(&q, &config, &hover, &quat::identity(), &pad0).unwrap();
+    let (cruise_s, step_s, dt) = (6.0, 0.3, 0.01);
+    let (v0, a) = (0.5, 2.0);
+    let truth = |t: f64| {
+        let late = (t - cruise_s).max(0.0);
+        (
+            pad0 + Vector3::x() * (v0 * t + 0.5 * a * late * late),
+            Vector3::x() * (v0 + a * late),
+        )
+    };
+    let noisy = |s: f64, rng: &mut Rng| Vector3::from_fn(|_, _| s * rng.normal());
+    let steps = ((cruise_s + step_s) / dt).round() as usize;
+    for k in 1..=steps {
+        let t = k as f64 * dt;
+        e.predict(&q.hover_input(), dt).unwrap();
+        e.update_vehicle_position(&(hover + noisy(0.1, &mut rng)))
+            .unwrap();
+        e.update_vehicle_attitude(&quat::identity()).unwrap();
+        let (p, v) = truth(t);
+        e.update_platform_position(&(p + noisy(0.086, &mut rng)))
+            .unwrap();
+        if let Some(s) = velocity_sigma {
+            e.update_platform_velocity(&(v + noisy(s, &mut rng)))
+                .unwrap();
+        }
+    }
+    (e.platform().velocity_mps - truth(cruise_s + step_s).1).norm()
+}
+
+#[test]
+fn a_platform_velocity_measurement_shows_a_manoeuvre_at_once() {
+    // Of the 0.6 m/s gained, the filter has taken up less than half from
+    // the position alone (the README's seed 770: 0.4-0.6 m/s behind half
+    // a second in), and all but a quarter with the velocity measured at
+    // 0.05 m/s (the model's jerk of 2 m/s^3 still has to build the
+    // acceleration: about 0.1 m/s behind).
+    let blind = velocity_error_after_a_step(None);
+    let told = velocity_error_after_a_step(Some(0.05));
+    assert!(blind > 0.3, "position only: {blind} m/s behind");
+    assert!(told < 0.15, "with velocity: {told} m/s behind");
+}

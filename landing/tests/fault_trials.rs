@@ -7,15 +7,21 @@
 //! meets the pad at 0.506 m/s: a known limit, in the README.)
 
 use landing::LanderConfig;
-use landing::sim::{ScenarioRanges, Simulation, with_random_faults};
+use landing::sim::{Scenario, ScenarioRanges, Simulation, with_random_faults};
 
 /// The Monte Carlo's limits of a safe contact.
 const UNSAFE_VERTICAL_MPS: f64 = 0.5;
 const UNSAFE_TILT_DEG: f64 = 30.0;
 
 fn fly_fault_trial(seed: u64) {
-    let (scenario, faults) = with_random_faults(ScenarioRanges::full().sample(seed), seed);
+    fly_fault_trial_with(seed, |_, _| {});
+}
+
+/// [`fly_fault_trial`], with the set-up changed by `change` first.
+fn fly_fault_trial_with(seed: u64, change: impl FnOnce(&mut Scenario, &mut LanderConfig)) {
+    let (mut scenario, faults) = with_random_faults(ScenarioRanges::full().sample(seed), seed);
     let mut config = LanderConfig::robust();
+    change(&mut scenario, &mut config);
     config.estimator.measurement_delay_s = scenario.vehicle_position.latency_s;
     // Test builds are unoptimised and share the machine: a timing
     // fallback would test the machine, not the lander.
@@ -75,4 +81,18 @@ fn seed_1680_a_hold_from_speed_brakes() {
 #[test]
 fn seed_2248_a_burst_on_a_quiet_sensor_holds_the_descent_off() {
     fly_fault_trial(2248);
+}
+
+/// The one fault trial of 2500 still unsafe from positions alone: the
+/// platform starts accelerating at 2 m/s^2 half a second before the skids
+/// reach the deck, and the vehicle comes down 0.38 m off the pad's centre
+/// (a detection limit under its 0.086 m noise: the README). With the
+/// platform's own velocity (sigma 0.05 m/s, over the platform position's
+/// link) every contact is safe.
+#[test]
+fn seed_770_is_safe_when_the_platform_sends_its_velocity() {
+    fly_fault_trial_with(770, |scenario, config| {
+        scenario.platform_velocity = Some(scenario.platform_velocity_sensor(0.05));
+        config.estimator.platform_velocity_sigma_mps = 0.05;
+    });
 }

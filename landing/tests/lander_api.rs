@@ -26,6 +26,7 @@ fn input(t: f64) -> LanderInput {
         vehicle_position_m: Some(Vector3::new(2.0, 2.0, 2.0)),
         vehicle_attitude: Some(quat::identity()),
         platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
+        platform_velocity_mps: None,
     }
 }
 
@@ -147,6 +148,14 @@ fn bad_ticks_are_errors_that_change_nothing() {
                 probed.tick(&inf),
                 Err(LanderError::BadMeasurement("platform position"))
             );
+            let nan_v = LanderInput {
+                platform_velocity_mps: Some(Vector3::new(0.0, 0.0, f64::NAN)),
+                ..input(t)
+            };
+            assert_eq!(
+                probed.tick(&nan_v),
+                Err(LanderError::BadMeasurement("platform velocity"))
+            );
             let back = input((k - 1) as f64 * 0.01);
             assert!(matches!(
                 probed.tick(&back),
@@ -204,7 +213,7 @@ proptest! {
     fn commands_are_never_nan(
         samples in prop::collection::vec(
             (prop::array::uniform3(-50.0..50.0f64), prop::array::uniform4(-1.0..1.0f64),
-             prop::array::uniform3(-50.0..50.0f64), 0u8..8),
+             prop::array::uniform3(-50.0..50.0f64), 0u8..16),
             30..60,
         ),
     ) {
@@ -215,6 +224,7 @@ proptest! {
                 vehicle_position_m: (k == 0 || mask & 1 != 0).then(|| Vector3::from(p)),
                 vehicle_attitude: (k == 0 || mask & 2 != 0).then(|| Vector4::from(q) + Vector4::new(1.5, 0.0, 0.0, 0.0)),
                 platform_position_m: (k == 0 || mask & 4 != 0).then(|| Vector3::from(pp)),
+                platform_velocity_mps: (mask & 8 != 0).then(|| Vector3::from(pp) * 0.1),
             };
             let out = lander.tick(&inp).unwrap();
             assert_finite(&out);

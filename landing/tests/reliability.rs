@@ -77,7 +77,7 @@ proptest! {
     /// nothing; a good one commands finite values.
     #[test]
     fn ticks_never_panic_and_never_output_nan(
-        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u8..8), 1..80),
+        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u8..16), 1..80),
     ) {
         let mut lander = Lander::new(small()).unwrap();
         let mut t = 0.0;
@@ -89,6 +89,7 @@ proptest! {
                 vehicle_position_m: (mask & 1 != 0).then(|| Vector3::new(v[0], v[1], v[2])),
                 vehicle_attitude: (mask & 2 != 0).then(|| Vector4::new(v[3], v[4], v[5], v[6])),
                 platform_position_m: (mask & 4 != 0).then(|| Vector3::new(v[7], v[8], v[9])),
+                platform_velocity_mps: (mask & 8 != 0).then(|| Vector3::new(v[9], v[0], v[5])),
             };
             match lander.tick(&input) {
                 Ok(out) => prop_assert!(finite_command(&out), "{out:?}"),
@@ -138,6 +139,7 @@ fn seeded_random_sequences_through_a_whole_landing() {
                 vehicle_position_m: Some(Vector3::new(pick(&mut rng), f64::NAN, 0.0)),
                 vehicle_attitude: row.input.vehicle_attitude,
                 platform_position_m: row.input.platform_position_m,
+                platform_velocity_mps: Some(Vector3::new(0.0, pick(&mut rng), 0.0)),
             };
             if let Ok(out) = lander.tick(&garbage) {
                 assert!(finite_command(&out));
@@ -171,6 +173,7 @@ fn a_missed_deadline_falls_back_to_a_finite_command() {
                 vehicle_position_m: Some(Vector3::new(2.0, 2.0, 2.0)),
                 vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)),
                 platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
+                platform_velocity_mps: None,
             })
             .unwrap();
         assert!(finite_command(&out));

@@ -4,7 +4,9 @@ mod fault;
 mod model;
 
 pub use fault::AngularFaultDetection;
-pub use model::{JointModel, Layout, PlatformPosition, VehicleAttitude, VehiclePosition};
+pub use model::{
+    JointModel, Layout, PlatformPosition, PlatformVelocity, VehicleAttitude, VehiclePosition,
+};
 pub(crate) use model::{unit_quaternion, weak_rotor_loss, with_angular_disturbance};
 
 use aukf::{
@@ -103,6 +105,11 @@ pub struct EstimatorConfig {
     pub vehicle_attitude_sigma_rad: f64,
     /// Platform position measurement noise, m. Default 0.1.
     pub platform_position_sigma_m: f64,
+    /// Platform velocity measurement noise, m/s, for a platform that sends
+    /// its own velocity ([`Estimator::update_platform_velocity`]). Default
+    /// 0.1 (wheel odometry, GNSS velocity). Not adapted: configure it at
+    /// the sensor's real noise.
+    pub platform_velocity_sigma_mps: f64,
     /// Largest factor by which noise adaptation may raise a position
     /// sensor's variance over the configured one (vehicle and platform).
     /// Default 100 (sigma x 10): room for noise bursts, not for a filter
@@ -173,6 +180,7 @@ impl Default for EstimatorConfig {
             vehicle_position_sigma_m: 0.1,
             vehicle_attitude_sigma_rad: 0.01,
             platform_position_sigma_m: 0.1,
+            platform_velocity_sigma_mps: 0.1,
             max_position_noise_inflation: 100.0,
             max_attitude_noise_inflation: 4.0,
             vehicle_acceleration_sigma_mps2: 0.3,
@@ -234,6 +242,8 @@ pub struct NoiseEstimates {
     pub vehicle_attitude_sigma_rad: Vector3<f64>,
     /// Platform position, m.
     pub platform_position_sigma_m: Vector3<f64>,
+    /// Platform velocity, m/s (not adapted: the configured sigma).
+    pub platform_velocity_sigma_mps: Vector3<f64>,
 }
 
 struct Joint<const X: usize, const D: usize> {
@@ -245,6 +255,7 @@ struct Joint<const X: usize, const D: usize> {
     vehicle_position: Sensor<VehiclePosition, 3, 3>,
     attitude: Sensor<VehicleAttitude, 4, 3>,
     platform_position: Sensor<PlatformPosition, 3, 3>,
+    platform_velocity: Sensor<PlatformVelocity, 3, 3>,
 }
 
 /// The four layouts: constant velocity or acceleration, with or without
@@ -268,9 +279,10 @@ macro_rules! with_joint {
     };
 }
 
-/// The joint estimator of vehicle and platform: one filter, three sensors
-/// (vehicle position, vehicle attitude, platform position), each updated
-/// only when it has a sample.
+/// The joint estimator of vehicle and platform: one filter, four sensors
+/// (vehicle position, vehicle attitude, platform position, and the
+/// platform's own velocity where it sends it), each updated only when it
+/// has a sample.
 pub struct Estimator {
     inner: Inner,
     config: EstimatorConfig,
@@ -464,6 +476,21 @@ impl Estimator {
         })
     }
 
+    /// Corrects with the platform's own velocity (ENU, m/s), for a platform
+    /// that sends it. It is taken to be as old as the position
+    /// measurements ([`EstimatorConfig::measurement_delay_s`]). A platform
+    /// that starts to brake or accelerate shows in its velocity at once,
+    /// and in its position only as `a t^2 / 2`.
+    pub fn update_platform_velocity(
+        &mut self,
+        z: &Vector3<f64>,
+    ) -> Result<UpdateReport<3>, FilterError> {
+        with_joint!(&mut self.inner, j => {
+            j.now.set(None);
+            j.filter.update(&mut j.platform_velocity, z)
+        })
+    }
+
     /// The vehicle's estimated state now (predicted through the
     /// measurement delay).
     pub fn vehicle(&self) -> State {
@@ -514,6 +541,7 @@ impl Estimator {
             vehicle_position_sigma_m: sigma(j.vehicle_position.noise()),
             vehicle_attitude_sigma_rad: sigma(j.attitude.noise()),
             platform_position_sigma_m: sigma(j.platform_position.noise()),
+            platform_velocity_sigma_mps: sigma(j.platform_velocity.noise()),
         })
     }
 
@@ -587,6 +615,7 @@ where
     VehiclePosition: MeasurementModel<X, D, 3, 3>,
     VehicleAttitude: MeasurementModel<X, D, 4, 3>,
     PlatformPosition: MeasurementModel<X, D, 3, 3>,
+    PlatformVelocity: MeasurementModel<X, D, 3, 3>,
 {
     fn new(
         quad: &Quadrotor,
@@ -661,6 +690,16 @@ where
             )?
             .with_noise_ceiling(c.max_position_noise_inflation)?
             .with_gate_reopening(c.gate_reopen_after),
+            // Not adapted: a manoeuvre shows in the velocity innovations
+            // first, and an adapted noise takes it for noise (0.23 m/s
+            // behind 0.3 s into a 2 m/s^2 step, against 0.12 held fixed).
+            platform_velocity: Sensor::new(
+                PlatformVelocity { layout },
+                r(c.platform_velocity_sigma_mps),
+                gate,
+            )?
+            .with_adaptation(false)
+            .with_gate_reopening(c.gate_reopen_after),
         })
     }
 
@@ -729,6 +768,7 @@ where
         self.vehicle_position.reset_noise();
         self.attitude.reset_noise();
         self.platform_position.reset_noise();
+        self.platform_velocity.reset_noise();
         Ok(())
     }
 
@@ -794,6 +834,7 @@ fn validate(c: &EstimatorConfig) -> Result<(), FilterError> {
         c.vehicle_position_sigma_m,
         c.vehicle_attitude_sigma_rad,
         c.platform_position_sigma_m,
+        c.platform_velocity_sigma_mps,
         c.initial_velocity_sigma_mps,
         c.initial_acceleration_sigma_mps2,
         c.initial_disturbance_sigma_mps2,

@@ -366,6 +366,14 @@ pub struct PlatformPosition {
     pub layout: Layout,
 }
 
+/// The platform's velocity (ENU, m/s): its own odometry, GNSS velocity or
+/// inertial navigation, sent over the link.
+#[derive(Debug, Clone, Copy)]
+pub struct PlatformVelocity {
+    /// Where the platform block sits in the state.
+    pub layout: Layout,
+}
+
 /// `d z / d dx`: identity on three tangent components starting at `col`.
 fn selector<const D: usize>(col: usize) -> SMatrix<f64, 3, D> {
     let mut h = SMatrix::<f64, 3, D>::zeros();
@@ -404,6 +412,15 @@ macro_rules! joint_sensors {
             }
             fn jacobian(&self, _x: &SVector<f64, $x>) -> Option<SMatrix<f64, 3, $d>> {
                 Some(selector(self.layout.platform_tangent()))
+            }
+        }
+        // The velocity follows the position in storage and tangent alike.
+        impl MeasurementModel<$x, $d, 3, 3> for PlatformVelocity {
+            fn measure(&self, x: &SVector<f64, $x>) -> SVector<f64, 3> {
+                x.fixed_rows::<3>(self.layout.platform() + 3).into_owned()
+            }
+            fn jacobian(&self, _x: &SVector<f64, $x>) -> Option<SMatrix<f64, 3, $d>> {
+                Some(selector(self.layout.platform_tangent() + 3))
             }
         }
     };

@@ -335,7 +335,7 @@ impl Lander {
             });
         }
         check(input)?;
-        let mut rejected = [false; 3];
+        let mut rejected = [false; 4];
         let mut dt = 0.0;
         if self.state.initialised {
             dt = now - self.state.last_time_s;
@@ -429,7 +429,7 @@ impl Lander {
         (mean, to + (from - to) * decay)
     }
 
-    fn measure(&mut self, input: &LanderInput, rejected: &mut [bool; 3]) {
+    fn measure(&mut self, input: &LanderInput, rejected: &mut [bool; 4]) {
         let now = input.time_s;
         let e = &mut self.estimator;
         let results = [
@@ -442,6 +442,9 @@ impl Lander {
             input
                 .platform_position_m
                 .map(|z| e.update_platform_position(&z)),
+            input
+                .platform_velocity_mps
+                .map(|z| e.update_platform_velocity(&z)),
         ];
         for (slot, r) in results.into_iter().enumerate() {
             match r {
@@ -513,6 +516,12 @@ fn check(input: &LanderInput) -> Result<(), LanderError> {
         .is_some_and(|z| !finite(z.as_slice()))
     {
         return Err(LanderError::BadMeasurement("platform position"));
+    }
+    if input
+        .platform_velocity_mps
+        .is_some_and(|z| !finite(z.as_slice()))
+    {
+        return Err(LanderError::BadMeasurement("platform velocity"));
     }
     Ok(())
 }

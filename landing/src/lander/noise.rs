@@ -60,6 +60,7 @@ mod tests {
             vehicle_position_sigma_m: Vector3::new(0.5 * v, v, 0.2 * v),
             vehicle_attitude_sigma_rad: Vector3::repeat(0.01),
             platform_position_sigma_m: Vector3::repeat(p),
+            platform_velocity_sigma_mps: Vector3::repeat(0.1),
         }
     }
 

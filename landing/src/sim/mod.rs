@@ -61,6 +61,11 @@ pub struct Scenario {
     pub vehicle_attitude: SensorSpec,
     /// Platform position sensor (m).
     pub platform_position: SensorSpec,
+    /// Platform velocity sensor (m/s), if the platform sends its own
+    /// velocity ([`crate::LanderInput::platform_velocity_mps`]). None
+    /// draws nothing from the random stream, so that a scenario without
+    /// it flies as it always did.
+    pub platform_velocity: Option<SensorSpec>,
     /// Height of the vehicle's centre of mass above its skids, m.
     pub gear_height_m: f64,
     /// Half the pad's side, m (the paper's pad: 0.25).
@@ -83,6 +88,18 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// A velocity sensor on the platform with noise `sigma_mps`, sent over
+    /// the platform position's link (its rate, latency, dropouts and
+    /// outages), with none of that sensor's outliers or noise bursts.
+    pub fn platform_velocity_sensor(&self, sigma_mps: f64) -> SensorSpec {
+        SensorSpec {
+            sigma: NoiseSigma::Constant(sigma_mps),
+            outlier_probability: 0.0,
+            outlier_magnitude: 0.0,
+            ..self.platform_position
+        }
+    }
+
     /// The paper's simulation: vehicle from (2, 2, 2), platform from
     /// (4, 6, 0.1) driving the TurtleBot-like motion at 0.26 m/s, N(0, 0.01 m^2)
     /// on both positions, 0.01 rad on attitude, no wind, the paper's vehicle.
@@ -97,6 +114,7 @@ impl Scenario {
             vehicle_position: SensorSpec::gaussian(0.1),
             vehicle_attitude: SensorSpec::gaussian(0.01),
             platform_position: SensorSpec::gaussian(0.1),
+            platform_velocity: None,
             gear_height_m: 0.1,
             pad_half_size_m: 0.25,
             max_time_s: 40.0,
@@ -208,6 +226,7 @@ pub struct Simulation {
     vehicle_position: Sensor<3>,
     vehicle_attitude: Sensor<4>,
     platform_position: Sensor<3>,
+    platform_velocity: Option<Sensor<3>>,
 }
 
 impl Simulation {
@@ -250,6 +269,7 @@ impl Simulation {
             vehicle_position: Sensor::new(scenario.vehicle_position, false),
             vehicle_attitude: Sensor::new(scenario.vehicle_attitude, true),
             platform_position: Sensor::new(scenario.platform_position, false),
+            platform_velocity: scenario.platform_velocity.map(|s| Sensor::new(s, false)),
             scenario,
         })
     }
@@ -287,6 +307,7 @@ impl Simulation {
                 vehicle_position_m: self.vehicle_position.deliver(t),
                 vehicle_attitude: self.vehicle_attitude.deliver(t),
                 platform_position_m: self.platform_position.deliver(t),
+                platform_velocity_mps: self.platform_velocity.as_mut().and_then(|s| s.deliver(t)),
             };
             let output = match self.lander.tick(&input) {
                 Ok(o) => o,
@@ -361,6 +382,9 @@ impl Simulation {
         self.vehicle_attitude.sample(t, &q, distance, &mut self.rng);
         self.platform_position
             .sample(t, &pad.position_m, distance, &mut self.rng);
+        if let Some(s) = &mut self.platform_velocity {
+            s.sample(t, &pad.velocity_mps, distance, &mut self.rng);
+        }
     }
 
     /// Steps the plant over one tick in physics steps, detecting contact.
