@@ -243,7 +243,7 @@ impl Chart {
     }
 }
 
-/// Line dash patterns by series index ("none": solid).
+/// Line dash patterns, one per labelled series in turn ("none": solid).
 const DASHES: [&str; 4] = ["none", "7 4", "2 3", "10 3 2 3"];
 
 /// Round tick values (steps of 1, 2 or 5 times a power of ten, about five
