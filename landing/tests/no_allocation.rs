@@ -49,25 +49,26 @@ fn lander_ticks_allocate_nothing() {
     use landing::sim::{Scenario, Simulation};
     use landing::{Lander, LanderConfig, LanderInput, Phase};
     // Fly a landing, a take-off and a second landing once to record the
-    // measurement stream, then replay it into a fresh lander under the
-    // counter (the simulator itself may allocate), taking off where the
-    // flight did.
-    let config = LanderConfig {
+    // measurement stream (every sensor, the platform's velocity too), then
+    // replay it into a fresh lander under the counter (the simulator
+    // itself may allocate), taking off where the flight did.
+    let mut config = LanderConfig {
         horizon: 20,
         ..LanderConfig::default()
     };
-    let flight = Simulation::new(
-        config.clone(),
-        Scenario {
-            max_time_s: 30.0,
-            take_off_after_landed_s: Some(1.0),
-            ..Scenario::with_motion(3, landing::sim::PlatformMotion::Stationary)
-        },
-    )
-    .unwrap()
-    .run()
-    .unwrap();
+    config.estimator.platform_velocity_sigma_mps = 0.05;
+    let mut scenario = Scenario {
+        max_time_s: 30.0,
+        take_off_after_landed_s: Some(1.0),
+        ..Scenario::with_motion(3, landing::sim::PlatformMotion::Stationary)
+    };
+    scenario.platform_velocity = Some(scenario.platform_velocity_sensor(0.05));
+    let flight = Simulation::new(config.clone(), scenario)
+        .unwrap()
+        .run()
+        .unwrap();
     let inputs: Vec<LanderInput> = flight.log.iter().map(|row| row.input).collect();
+    assert!(inputs.iter().any(|i| i.platform_velocity_mps.is_some()));
     let take_off_after: Vec<bool> = flight
         .log
         .windows(2)
