@@ -27,14 +27,13 @@ impl Lander {
             hold.body_rate_frd_radps = Vector3::zeros();
             return (hold, None, 0, 0.0);
         }
-        self.fill_references();
+        let trim = self.fill_references();
         // Offset-free control: the controller predicts with the
         // acceleration the estimator attributes to wind and drag.
         let model = self.nmpc.model_mut();
         model.disturbance_mps2 = self.estimator.disturbance_mps2();
         model.angular_disturbance_radps2 = self.estimator.angular_disturbance_radps2();
-        let weak_rotor = self.weak_rotor();
-        self.nmpc.model_mut().weak_rotor = weak_rotor;
+        model.weak_rotor = trim.weak_rotor;
         let out = self.nmpc.tick(
             &x,
             &Reference {
@@ -60,7 +59,7 @@ impl Lander {
         if self.state.phase == Phase::Descend && self.state.contact_since_s.is_some() {
             // Presumed down: no more than hover, so that a vehicle the pad
             // carries is not lifted off it again.
-            let hover = self.feedforward(&Vector3::zeros(), &self.trim()).1[0];
+            let hover = self.feedforward(&Vector3::zeros(), &trim).1[0];
             u[0] = u[0].min(self.config.touchdown.confirm_thrust_ratio * hover);
         }
         (
@@ -147,7 +146,9 @@ impl Lander {
         }
     }
 
-    fn fill_references(&mut self) {
+    /// Fills the references; returns the trim they cancel, which the
+    /// controller's model takes too (one reading of the estimates a tick).
+    fn fill_references(&mut self) -> Trim {
         let trim = self.trim();
         let dt = self.config.control_period_s;
         let now = self.state.last_time_s;
@@ -251,6 +252,7 @@ impl Lander {
                 }
             }
         }
+        trim
     }
 
     /// Stage `k`'s height (m), vertical speed (m/s) and vertical
