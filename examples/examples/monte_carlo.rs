@@ -4,7 +4,11 @@
 //! (`EstimatorConfig::measurement_delay_s`).
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
-//! [--scenario full|paper] [--faults] [--platform-velocity SIGMA] [--json PATH]`
+//! [--scenario full|paper] [--faults] [--platform-velocity SIGMA] [--no-deadline] [--json PATH]`
+//!
+//! `--no-deadline` lifts the NMPC's wall-clock time limit (to `NO_DEADLINE_S`),
+//! so that the outcomes do not depend on the machine's load: two builds are
+//! compared trial by trial with it.
 //!
 //! `--faults` adds to every trial a random mix of faults
 //! (`landing::sim::with_random_faults`) and judges it as landed, aborted
@@ -40,6 +44,8 @@ const MAX_TILT_DEG: f64 = 10.0;
 const UNSAFE_VERTICAL_MPS: f64 = 0.5;
 /// With `--faults`: tilt above which a contact is unsafe, deg.
 const UNSAFE_TILT_DEG: f64 = 30.0;
+/// With `--no-deadline`: the NMPC's time limit, s (no tick comes near it).
+const NO_DEADLINE_S: f64 = 1e3;
 
 struct Args {
     trials: usize,
@@ -47,6 +53,7 @@ struct Args {
     paper: bool,
     faults: bool,
     platform_velocity_sigma_mps: Option<f64>,
+    no_deadline: bool,
     json: Option<String>,
 }
 
@@ -65,6 +72,7 @@ fn args() -> Result<Args, Box<dyn std::error::Error>> {
         paper: scenario == "paper",
         faults: cli::flag("--faults"),
         platform_velocity_sigma_mps,
+        no_deadline: cli::flag("--no-deadline"),
         json: cli::value("--json")?,
     })
 }
@@ -136,7 +144,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     } else {
         ScenarioRanges::full()
     };
-    let config = LanderConfig::robust();
+    let mut config = LanderConfig::robust();
+    if a.no_deadline {
+        config.solver_time_limit_s = NO_DEADLINE_S;
+    }
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results = Mutex::new(Vec::with_capacity(a.trials));
