@@ -7,13 +7,13 @@
 
 use std::time::{Duration, Instant};
 
-use benches::record_landing_inputs;
 use criterion::{Criterion, criterion_group, criterion_main};
 use landing::{Estimator, Lander, LanderConfig};
+use landing_sim::tracking::record_landing_inputs;
 use quad_model::Quadrotor;
 
 fn lander_tick(c: &mut Criterion) {
-    let inputs = record_landing_inputs(1);
+    let inputs = record_landing_inputs(1).expect("the paper's landing flies");
     let mut lander = Lander::new(LanderConfig::default()).expect("valid");
     let mut k = 0;
     c.bench_function("landing/tick_n80", |b| {
@@ -36,7 +36,7 @@ fn lander_tick(c: &mut Criterion) {
 }
 
 fn estimator_tick(c: &mut Criterion) {
-    let inputs = record_landing_inputs(1);
+    let inputs = record_landing_inputs(1).expect("the paper's landing flies");
     let config = LanderConfig::default();
     let quad = Quadrotor::new(config.vehicle.clone()).expect("valid");
     let first = &inputs[0];

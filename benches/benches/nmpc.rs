@@ -6,8 +6,10 @@
 
 use std::time::{Duration, Instant};
 
-use benches::{TRACKING_TICKS, record_tracking_run, tracking_controller, tracking_reference};
 use criterion::{Criterion, criterion_group, criterion_main};
+use landing_sim::tracking::{
+    TRACKING_TICKS, record_tracking_run, tracking_controller, tracking_reference,
+};
 use nmpc::{Backend, Condensing, DiscreteModel, Reference};
 use quad_model::State;
 
@@ -24,8 +26,10 @@ fn replay(c: &mut Criterion, id: &str, horizon: usize, condensing: Condensing) {
     let mut k = 0;
     c.bench_function(id, |b| {
         let (run, nmpc, states, inputs, hover) = setup.get_or_insert_with(|| {
-            let run = record_tracking_run(horizon, backend, condensing);
-            let nmpc = tracking_controller(horizon, backend, condensing);
+            let run = record_tracking_run(horizon, backend, condensing)
+                .expect("the tracking scenario flies");
+            let nmpc =
+                tracking_controller(horizon, backend, condensing).expect("a valid controller");
             let hover = nmpc.model().quad.hover_input();
             (
                 run,
@@ -61,8 +65,10 @@ fn parts(c: &mut Criterion) {
     let mut setup = None;
     let mut k = 0;
     let mut init = || {
-        let run = record_tracking_run(horizon, Backend::default(), Condensing::default());
-        let nmpc = tracking_controller(horizon, Backend::default(), Condensing::default());
+        let run = record_tracking_run(horizon, Backend::default(), Condensing::default())
+            .expect("the tracking scenario flies");
+        let nmpc = tracking_controller(horizon, Backend::default(), Condensing::default())
+            .expect("a valid controller");
         let hover = nmpc.model().quad.hover_input();
         (
             run,

@@ -19,8 +19,8 @@ use std::path::Path;
 use examples::cli;
 use examples::stats::{max, mean, quantile};
 use examples::svg::{Chart, Series};
-use landing::sim::{LogRow, Scenario, SimResult, Simulation};
 use landing::{LanderConfig, Phase};
+use landing_sim::{LogRow, Scenario, SimResult, Simulation};
 use quad_model::Quadrotor;
 
 const OUT: &str = "out/dynamic_landing";

@@ -26,8 +26,8 @@ use std::fmt::Write as _;
 use aukf::{Adaptation, Method, SigmaParams};
 use examples::cli;
 use examples::svg::{Chart, Series};
-use landing::sim::{LogRow, NoiseSigma, Scenario, Simulation};
 use landing::{Estimator, EstimatorConfig, LanderConfig};
+use landing_sim::{LogRow, NoiseSigma, Scenario, Simulation};
 use nalgebra::Vector3;
 use quad_model::{Input, Quadrotor};
 

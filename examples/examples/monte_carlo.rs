@@ -11,7 +11,7 @@
 //! compared trial by trial with it.
 //!
 //! `--faults` adds to every trial a random mix of faults
-//! (`landing::sim::with_random_faults`) and judges it as landed, aborted
+//! (`landing_sim::with_random_faults`) and judges it as landed, aborted
 //! safely (no contact at the end, or a safe contact it lifted off from) or
 //! unsafe (any contact, a bounce's too, off the pad, with a vertical speed
 //! above `UNSAFE_VERTICAL_MPS` or a tilt above `UNSAFE_TILT_DEG`).
@@ -33,8 +33,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use examples::cli;
 use examples::stats::{max, mean, quantile};
 use examples::svg::{Chart, Series};
-use landing::sim::{Contact, ScenarioRanges, SimResult, Simulation};
 use landing::{LanderConfig, Phase};
+use landing_sim::{Contact, ScenarioRanges, SimResult, Simulation};
 
 /// Largest relative speed at contact of a success, m/s: a firm landing on skids.
 const MAX_SPEED_MPS: f64 = 1.0;
@@ -171,7 +171,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let mut scenario = ranges.sample(seed);
                     let mut faults = Vec::new();
                     if a.faults {
-                        (scenario, faults) = landing::sim::with_random_faults(scenario, seed);
+                        (scenario, faults) = landing_sim::with_random_faults(scenario, seed);
                     }
                     if let Some(sigma) = a.platform_velocity_sigma_mps {
                         scenario.platform_velocity = Some(scenario.platform_velocity_sensor(sigma));
@@ -221,8 +221,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-fn describe(s: &landing::sim::Scenario) -> String {
-    use landing::sim::PlatformMotion as M;
+fn describe(s: &landing_sim::Scenario) -> String {
+    use landing_sim::PlatformMotion as M;
     let speed = match s.platform {
         M::Stationary => 0.0,
         M::Line { speed_mps, .. } | M::Circle { speed_mps, .. } | M::Turtle { speed_mps, .. } => {
@@ -232,7 +232,7 @@ fn describe(s: &landing::sim::Scenario) -> String {
             0.5 * size_m * 2f64.sqrt() * std::f64::consts::TAU / period_s
         }
     };
-    use landing::sim::NoiseSigma as N;
+    use landing_sim::NoiseSigma as N;
     let sigma = match s.vehicle_position.sigma {
         N::Constant(v) => format!("{v:.3} m"),
         N::Step {

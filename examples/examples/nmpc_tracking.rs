@@ -5,8 +5,8 @@
 //!
 //! Run: `cargo run --release --example nmpc_tracking`
 
-use benches::{TRACKING_TICKS, TS, fly_tracking, tracking_controller};
 use examples::svg::{Chart, Series};
+use landing_sim::tracking::{TRACKING_TICKS, TS, fly_tracking, tracking_controller};
 use nmpc::{Backend, Condensing, TickStatus};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "seagreen",
         ),
     ] {
-        let mut nmpc = tracking_controller(n, backend, mode);
+        let mut nmpc = tracking_controller(n, backend, mode)?;
         let (mut times, mut errors, mut iters, mut fallbacks) =
             (Vec::new(), Vec::new(), 0u32, 0usize);
         fly_tracking(&mut nmpc, |t| {
@@ -57,7 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             // Position error at the tick, against the reference of that tick.
             let e = t.state.fixed_rows::<3>(0) - t.references[0].fixed_rows::<3>(0);
             errors.push((t.k as f64 * TS, e.norm()));
-        });
+        })?;
         let cold = times[0];
         let mut sorted = times.clone();
         sorted.sort_by(f64::total_cmp);

@@ -26,8 +26,8 @@ use std::time::{Duration, Instant};
 
 use examples::cli;
 use landing::frames::attitude_target;
-use landing::sim::{LogRow, Scenario, Simulation};
 use landing::{LanderConfig, Phase};
+use landing_sim::{LogRow, Scenario, Simulation};
 use mavlink::dialects::common::{
     AttitudeTargetTypemask, HEARTBEAT_DATA, MavAutopilot, MavMessage, MavModeFlag, MavState,
     MavType, SET_ATTITUDE_TARGET_DATA,

@@ -4,7 +4,7 @@
 
 use examples::fuzz::{MAX_TICKS, harness_lander, lander_ticks_from_bytes};
 use landing::Phase;
-use landing::sim::Rng;
+use landing_sim::Rng;
 
 #[test]
 fn seeded_byte_strings_never_break_the_lander() {

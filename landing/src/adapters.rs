@@ -4,9 +4,7 @@ use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use nmpc::{
     Condensing, DiscreteModel, InputConstraint, NmpcConfig, SoftConstraint, SolverSettings, SqpMode,
 };
-use quad_model::{Disturbance, Input, Quadrotor, State, Tangent};
-
-pub use crate::weak_rotor::WeakRotor;
+use quad_model::{Disturbance, Input, Quadrotor, State, Tangent, WeakRotor};
 
 /// The vehicle as an NMPC model: one RK4 step of `dt_s`, exact error-state
 /// Jacobians, the attitude error a body-frame rotation vector, and
@@ -51,8 +49,7 @@ impl QuadNmpcModel {
     /// the thrust it says a rotor lost, in proportion to that rotor's
     /// thrust with a [`WeakRotor`]).
     pub(crate) fn felt(&self, u: &Input) -> Input {
-        let felt = crate::estimator::with_angular_disturbance(
-            &self.quad,
+        let felt = self.quad.with_angular_disturbance(
             u,
             &self.angular_disturbance_radps2,
             self.rotor_loss,
@@ -194,4 +191,53 @@ pub fn reference_state(position_m: &Vector3<f64>, velocity_mps: &Vector3<f64>) -
     s.fixed_rows_mut::<3>(quad_model::VEL)
         .copy_from(velocity_mps);
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector4;
+    use nmpc::DiscreteModel;
+    use quad_model::QuadParams;
+
+    /// The paper's vehicle at hover whose rotor 2 makes a fifth less than
+    /// it is asked: the angular disturbance the estimator would find, and
+    /// the model that reads it as a weak rotor.
+    fn weak_model() -> (QuadNmpcModel, Input) {
+        let quad = Quadrotor::new(QuadParams::paper()).unwrap();
+        let u0 = quad.hover_input();
+        let g = *quad.allocation().matrix();
+        let lost = 0.2 * quad.allocation().thrusts(&u0)[2];
+        let tau = -(g.column(2) * lost).fixed_rows::<3>(1).into_owned();
+        let alpha = quad.params().inertia_kgm2.try_inverse().unwrap() * tau;
+        let mut m = QuadNmpcModel::new(quad.clone(), 0.01);
+        m.angular_disturbance_radps2 = alpha;
+        m.rotor_loss = true;
+        m.weak_rotor = WeakRotor::read(&quad, &alpha, &u0);
+        (m, u0)
+    }
+
+    #[test]
+    fn the_input_jacobian_holds_the_weak_rotor() {
+        let (m, u0) = weak_model();
+        let mut x = Quadrotor::hover_state(&Vector3::new(0.0, 0.0, 1.0));
+        x.fixed_rows_mut::<3>(quad_model::RATE)
+            .copy_from(&Vector3::new(0.1, -0.2, 0.05));
+        let u = u0 + Vector4::new(2.0, 0.01, -0.02, 0.0);
+        let (_, _, b) = m.linearize(&x, &u);
+        let h = 1e-6;
+        let fx = m.step(&x, &u);
+        for j in 0..4 {
+            let mut e = Vector4::zeros();
+            e[j] = h;
+            let plus = m.boxminus(&m.step(&x, &(u + e)), &fx);
+            let minus = m.boxminus(&m.step(&x, &(u - e)), &fx);
+            let numeric = (plus - minus) / (2.0 * h);
+            // Central differences at h = 1e-6 of a smooth map: ~1e-10.
+            assert!((b.column(j) - numeric).amax() < 1e-7, "column {j}");
+        }
+        // The pattern admits what the weak rotor adds.
+        let (_, pb) = m.jacobian_pattern().unwrap();
+        assert!(b.iter().zip(pb.iter()).all(|(v, p)| *v == 0.0 || *p != 0.0));
+    }
 }

@@ -19,28 +19,31 @@
 //!   optional measurement delay it compensates
 //!   ([`EstimatorConfig::measurement_delay_s`]).
 //! - [`frames`]: the one place where ENU / FLU meets PX4's NED / FRD.
-//! - [`sim`]: a seeded closed-loop simulator (plant, platform motions,
-//!   wind, sensors, pad contact) for tests, examples and benches.
+//! - The simulator is a crate of its own, `landing-sim`: a flight build
+//!   of this crate carries none of it.
 //! - The adapters that present the quadrotor to the controller
 //!   ([`QuadNmpcModel`], [`paper_nmpc_config`]).
 //!
-//! # Example: land on a platform driving at 0.3 m/s
+//! # Example: one tick
 //!
 //! ```
-//! use landing::sim::{Scenario, Simulation};
-//! use landing::{LanderConfig, Phase};
+//! use landing::{Lander, LanderConfig, LanderInput};
+//! use nalgebra::{Vector3, Vector4};
 //!
-//! let mut config = LanderConfig::default();
-//! // Doc tests run unoptimised: a shorter horizon keeps this one quick.
-//! config.horizon = 30;
-//! config.solver_time_limit_s = 1.0;
-//! let scenario = Scenario::paper_like(7);
-//! let result = Simulation::new(config, scenario)?.run()?;
-//! assert_eq!(result.final_phase, Phase::Landed);
-//! let contact = result.contact.expect("touched the pad");
-//! assert!(contact.on_pad);
-//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! let mut lander = Lander::new(LanderConfig::robust())?; // validates, allocates
+//! let out = lander.tick(&LanderInput {
+//!     time_s: 0.0,
+//!     vehicle_position_m: Some(Vector3::new(2.0, 2.0, 2.0)), // ENU
+//!     vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)), // FLU -> ENU
+//!     platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
+//!     platform_velocity_mps: None,
+//! })?; // allocates nothing
+//! assert!(out.command.is_finite());
+//! # Ok::<(), landing::LanderError>(())
 //! ```
+//!
+//! The crate `landing-sim` flies the lander in closed loop (plant, moving
+//! platforms, noisy and late sensors, faults).
 //!
 //! # Departures from the paper
 //!
@@ -71,13 +74,10 @@ mod estimator;
 pub mod frames;
 mod io;
 mod lander;
-pub mod sim;
 mod thrust;
-mod weak_rotor;
 
 pub use adapters::{
-    QuadNmpcModel, WeakRotor, paper_nmpc_config, paper_state_weight, reference_state,
-    rotor_constraint,
+    QuadNmpcModel, paper_nmpc_config, paper_state_weight, reference_state, rotor_constraint,
 };
 pub use config::{
     AbortConfig, ApproachConfig, DescentConfig, LanderConfig, TouchdownConfig, landing_state_weight,

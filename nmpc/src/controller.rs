@@ -671,15 +671,3 @@ fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), Nmpc
         })
     }
 }
-
-/// The body-rate setpoint the paper sends to PX4 from a torque command:
-/// `w_d = w + J^-1 (tau - w x J w) Ts` (rad/s, body frame).
-pub fn desired_body_rate(
-    inertia: &SMatrix<f64, 3, 3>,
-    inertia_inv: &SMatrix<f64, 3, 3>,
-    rate: &SVector<f64, 3>,
-    torque: &SVector<f64, 3>,
-    ts_s: f64,
-) -> SVector<f64, 3> {
-    rate + inertia_inv * (torque - rate.cross(&(inertia * rate))) * ts_s
-}

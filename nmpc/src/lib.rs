@@ -75,7 +75,7 @@ mod riccati;
 pub use config::{
     Backend, Condensing, InputConstraint, NmpcConfig, SoftConstraint, SolverSettings, SqpMode,
 };
-pub use controller::{Fallback, Nmpc, Reference, TickOutput, TickStatus, desired_body_rate};
+pub use controller::{Fallback, Nmpc, Reference, TickOutput, TickStatus};
 pub use error::NmpcError;
 pub use model::DiscreteModel;
 pub use ocp::OcpQp;

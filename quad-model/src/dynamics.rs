@@ -39,9 +39,6 @@ pub type TangentJacobian = SMatrix<f64, TANGENT_DIM, TANGENT_DIM>;
 /// Jacobian of the tangent form with respect to the input.
 pub type TangentInputJacobian = SMatrix<f64, TANGENT_DIM, INPUT_DIM>;
 
-/// Quaternion norm below which a state holds no attitude.
-const MIN_QUAT_NORM: f64 = 1e-6;
-
 /// Forces acting on the airframe besides rotors, gravity and still-air drag.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -118,6 +115,20 @@ impl Quadrotor {
     /// Inverse inertia, 1 / (kg m^2).
     pub fn inertia_inv(&self) -> &Matrix3<f64> {
         &self.inertia_inv
+    }
+
+    /// The body-rate setpoint for torque `torque_nm` at body rate
+    /// `rate_radps` (FLU): `w + J^-1 (tau - w x J w) Ts`, the rate the
+    /// vehicle reaches `ts_s` later under that torque (the paper's
+    /// `w_d`), for an autopilot whose rate loop takes rates, not torques.
+    pub fn body_rate_setpoint(
+        &self,
+        rate_radps: &Vector3<f64>,
+        torque_nm: &Vector3<f64>,
+        ts_s: f64,
+    ) -> Vector3<f64> {
+        let j = &self.params.inertia_kgm2;
+        rate_radps + self.inertia_inv * (torque_nm - rate_radps.cross(&(j * rate_radps))) * ts_s
     }
 
     /// Collective thrust that balances gravity, N.
@@ -388,11 +399,11 @@ fn check_step(s: &State, u: &Input, dt_s: f64) -> Result<(), ModelError> {
     if u.iter().any(|x| !x.is_finite()) {
         return Err(ModelError::NonFiniteInput("input"));
     }
-    let n = s.fixed_rows::<4>(QUAT).norm();
-    if n < MIN_QUAT_NORM {
-        return Err(ModelError::DegenerateQuaternion(n));
+    let q: Vector4<f64> = s.fixed_rows::<4>(QUAT).into_owned();
+    match quat::normalized(&q) {
+        Some(_) => Ok(()),
+        None => Err(ModelError::DegenerateQuaternion(q.norm())),
     }
-    Ok(())
 }
 
 fn normalized(mut s: State) -> Result<State, ModelError> {
@@ -401,11 +412,9 @@ fn normalized(mut s: State) -> Result<State, ModelError> {
             "propagated state (the step diverged)",
         ));
     }
-    let n = s.fixed_rows::<4>(QUAT).norm();
-    if n < MIN_QUAT_NORM {
-        return Err(ModelError::DegenerateQuaternion(n));
-    }
-    s.fixed_rows_mut::<4>(QUAT).unscale_mut(n);
+    let q: Vector4<f64> = s.fixed_rows::<4>(QUAT).into_owned();
+    let unit = quat::normalized(&q).ok_or(ModelError::DegenerateQuaternion(q.norm()))?;
+    s.fixed_rows_mut::<4>(QUAT).copy_from(&unit);
     Ok(s)
 }
 

@@ -13,8 +13,12 @@
 //! - [`Quadrotor`]: continuous dynamics, an RK4 step that keeps the
 //!   quaternion unit, and exact analytic Jacobians of both, also in the
 //!   12-dimensional error-state form ([`boxplus`], [`boxminus`]);
-//! - [`Plant`]: a simulation plant with rotor saturation, motor lag, drag,
-//!   wind and rotor faults.
+//! - [`Plant`]: a simulation plant with rotor saturation, motor lag
+//!   ([`MotorLag`]), drag, wind and rotor faults;
+//! - the wrench of a weak rotor read from an angular disturbance
+//!   ([`Quadrotor::rotor_loss`], [`WeakRotor`]), and the body-rate setpoint
+//!   an autopilot's rate loop takes for a torque
+//!   ([`Quadrotor::body_rate_setpoint`]).
 //!
 //! # Example
 //!
@@ -54,9 +58,11 @@
 mod allocation;
 mod dynamics;
 mod error;
+mod motor;
 mod params;
 mod plant;
 pub mod quat;
+mod rotor_loss;
 
 pub use allocation::{Allocation, Saturation, Wrench, WrenchBox};
 pub use dynamics::{
@@ -65,5 +71,7 @@ pub use dynamics::{
     TangentStepJacobians, VEL, boxminus, boxplus, boxplus_pair, tangent_lift, tangent_projection,
 };
 pub use error::ModelError;
+pub use motor::MotorLag;
 pub use params::{QuadParams, Rotor, Spin, quad_x_rotors};
 pub use plant::{Plant, PlantConfig};
+pub use rotor_loss::{ROTOR_LOSS_DEAD_BAND_RADPS2, RotorLoss, WeakRotor};

@@ -5,7 +5,7 @@ use nalgebra::Vector4;
 #[allow(unused_imports)] // Float methods without std: nalgebra's traits, on libm.
 use nalgebra::{ComplexField, RealField};
 
-use crate::{Disturbance, ModelError, Quadrotor, State, Wrench};
+use crate::{Disturbance, ModelError, MotorLag, Quadrotor, State, Wrench};
 
 /// Plant settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -134,12 +134,11 @@ impl Plant {
         let command = commanded_thrusts_n.map(|t| t.clamp(lo, hi));
         let substeps = (dt_s / self.config.max_substep_s).ceil().max(1.0) as usize;
         let h = dt_s / substeps as f64;
-        // Exact first-order lag over one substep.
-        let blend = 1.0 - (-h / self.model.params().motor_time_constant_s).exp();
+        let lag = MotorLag::new(self.model.params().motor_time_constant_s);
         let mut state = self.state;
         let mut thrusts = self.thrusts_n;
         for _ in 0..substeps {
-            thrusts += (command - thrusts) * blend;
+            thrusts = lag.advance(&thrusts, &command, h);
             let wrench = self
                 .model
                 .allocation()

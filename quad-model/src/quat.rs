@@ -197,6 +197,17 @@ fn renormalised(r: Vector4<f64>) -> Vector4<f64> {
     }
 }
 
+/// Norm under which a quaternion holds no attitude: one this short (a
+/// measurement of zero, a step that diverged) is refused, not scaled up.
+pub const MIN_NORM: f64 = 1e-6;
+
+/// `q / |q|`: the one normalisation rule of this crate and its users;
+/// `None` when `q` is not finite or shorter than [`MIN_NORM`].
+pub fn normalized(q: &Vector4<f64>) -> Option<Vector4<f64>> {
+    let n = q.norm();
+    (n.is_finite() && n >= MIN_NORM).then(|| q.unscale(n))
+}
+
 /// `q ⊟ q0 = log(q0^-1 ⊗ q)`: the body-frame rotation vector taking `q0` to `q`.
 pub fn boxminus(q: &Vector4<f64>, q0: &Vector4<f64>) -> Vector3<f64> {
     log(&multiply(&conjugate(q0), q))

@@ -7,7 +7,6 @@ pub use fault::AngularFaultDetection;
 pub use model::{
     JointModel, Layout, PlatformPosition, PlatformVelocity, VehicleAttitude, VehiclePosition,
 };
-pub(crate) use model::{unit_quaternion, weak_rotor_loss, with_angular_disturbance};
 
 use aukf::{
     Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
@@ -20,7 +19,7 @@ use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use quad_model::{Input, Quadrotor, State};
 
 use fault::NisMonitor;
-use model::{angular_disturbance, disturbance, lost_thrust_n, platform, platform_step, vehicle};
+use model::{angular_disturbance, disturbance, platform, platform_step, vehicle};
 
 /// How the platform is assumed to move between measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -431,8 +430,8 @@ impl Estimator {
         &mut self,
         z: &Vector4<f64>,
     ) -> Result<UpdateReport<3>, FilterError> {
-        let q =
-            unit_quaternion(z).ok_or(FilterError::NonFinite("attitude (not a unit quaternion)"))?;
+        let q = quad_model::quat::normalized(z)
+            .ok_or(FilterError::NonFinite("attitude (not a unit quaternion)"))?;
         let report = with_joint!(&mut self.inner, j => {
             j.now.set(None);
             j.filter.update(&mut j.attitude, &q)
@@ -590,7 +589,9 @@ impl Estimator {
         with_joint!(&self.inner, j => {
             let m = j.filter.model();
             if m.rotor_loss {
-                lost_thrust_n(&m.quad, &angular_disturbance(&j.present(&self.history), &j.layout)).0
+                m.quad
+                    .rotor_loss(&angular_disturbance(&j.present(&self.history), &j.layout))
+                    .loss_n
             } else {
                 0.0
             }
@@ -817,7 +818,7 @@ fn first_vehicle_state(
     attitude: &Vector4<f64>,
     platform_position_m: &Vector3<f64>,
 ) -> Result<State, FilterError> {
-    let q = unit_quaternion(attitude).ok_or(FilterError::NonFinite(
+    let q = quad_model::quat::normalized(attitude).ok_or(FilterError::NonFinite(
         "initial attitude (not a unit quaternion)",
     ))?;
     if !(position_m.iter().chain(platform_position_m.iter())).all(|v| v.is_finite()) {

@@ -12,7 +12,7 @@
 //! acceleration), 25 / 24 (with the disturbances), 28 / 27 (both).
 
 use aukf::{MeasurementModel, ProcessModel};
-use nalgebra::{SMatrix, SVector, Vector3, Vector4};
+use nalgebra::{SMatrix, SVector, Vector3};
 use quad_model::{Disturbance, Input, Quadrotor, State, Tangent, quat};
 
 /// Where the blocks after the vehicle sit, in storage and in the tangent.
@@ -92,83 +92,6 @@ pub(crate) fn angular_disturbance<const X: usize>(
     }
 }
 
-/// `u` with the torque that produces the angular acceleration `alpha_radps2`
-/// added, and with `rotor_loss` the thrust that torque says a rotor lost
-/// taken off: the rotors' wrench as the rigid body feels it.
-pub(crate) fn with_angular_disturbance(
-    quad: &Quadrotor,
-    u: &Input,
-    alpha_radps2: &Vector3<f64>,
-    rotor_loss: bool,
-) -> Input {
-    let tau = quad.params().inertia_kgm2 * alpha_radps2;
-    let lost = if rotor_loss {
-        lost_thrust_n(quad, alpha_radps2).0
-    } else {
-        0.0
-    };
-    Input::new(u[0] - lost, u[1] + tau[0], u[2] + tau[1], u[3] + tau[2])
-}
-
-/// The thrust one rotor lost, N, if the disturbance torque `J alpha` is
-/// that loss, and its gradient in `alpha`.
-///
-/// A rotor `i` that produces `delta` less than commanded takes `delta`
-/// off the collective and adds `-delta g_i` to the torque, `g_i` its
-/// column of the allocation matrix. The torque is read as the loss of the
-/// rotor it fits best: `delta = max_i (-tau . g_i / |g_i|^2)`, at least 0.
-/// The angular disturbance is seen within a tenth of a second through the
-/// attitude, while the lost thrust alone, as a linear disturbance under
-/// 0.1 m position noise, took a second: a rotor that weakened 0.4 s
-/// before touchdown sank the vehicle onto the pad at 0.54 m/s unseen
-/// (fault Monte Carlo, seed 918). A torque of another cause (an
-/// off-centre payload) is read as a loss too; the linear disturbance
-/// estimate then carries the difference.
-pub(crate) fn lost_thrust_n(quad: &Quadrotor, alpha_radps2: &Vector3<f64>) -> (f64, Vector3<f64>) {
-    let (_, delta, grad) = weak_rotor_loss(quad, alpha_radps2);
-    (delta, grad)
-}
-
-/// [`lost_thrust_n`] with the rotor it is read on (0 when none).
-pub(crate) fn weak_rotor_loss(
-    quad: &Quadrotor,
-    alpha_radps2: &Vector3<f64>,
-) -> (usize, f64, Vector3<f64>) {
-    let j = quad.params().inertia_kgm2;
-    let tau = j * alpha_radps2;
-    let g = quad.allocation().matrix();
-    // The estimate's jitter in fault-free flight (under 0.5 rad/s^2) is
-    // no loss: a dead band fades the reading in from ROTOR_LOSS_DEAD_BAND,
-    // continuously (scale 1 - a0 / |alpha|: 0.78 at a fifth of a rotor's
-    // thrust; the quadratic fade, 0.95 there, put a fault-free landing of
-    // the ten-minute cycle 0.24 m off the pad's centre). Read without it, the jitter
-    // and the pad's push cost a go-around in the ten-minute landing cycle.
-    let m = alpha_radps2.norm();
-    if m.is_nan() || m <= ROTOR_LOSS_DEAD_BAND_RADPS2 {
-        return (0, 0.0, Vector3::zeros());
-    }
-    let mut best = (0, 0.0, Vector3::zeros());
-    for i in 0..4 {
-        let gi = Vector3::new(g[(1, i)], g[(2, i)], g[(3, i)]);
-        let n2 = gi.norm_squared();
-        if n2 > 0.0 {
-            let delta = -tau.dot(&gi) / n2;
-            if delta > best.1 {
-                best = (i, delta, -(j.transpose() * gi) / n2);
-            }
-        }
-    }
-    let a0 = ROTOR_LOSS_DEAD_BAND_RADPS2;
-    let scale = 1.0 - a0 / m;
-    let grad = best.2 * scale + alpha_radps2 * (best.1 * a0 / (m * m * m));
-    (best.0, best.1 * scale, grad)
-}
-
-/// Angular disturbance under which no rotor loss is read, rad/s^2: four
-/// times the estimate's jitter in fault-free flight; a fifth of one
-/// rotor's thrust is 7-10 on the paper's vehicle.
-pub(crate) const ROTOR_LOSS_DEAD_BAND_RADPS2: f64 = 2.0;
-
 /// Platform `(position, velocity, acceleration)`; zero acceleration for the
 /// constant-velocity layout.
 pub(crate) fn platform<const X: usize>(
@@ -205,7 +128,9 @@ fn propagate<const X: usize>(
         force_n: disturbance(x, &m.layout) * m.quad.params().mass_kg,
         wind_mps: Vector3::zeros(),
     };
-    let u = with_angular_disturbance(&m.quad, u, &angular_disturbance(x, &m.layout), m.rotor_loss);
+    let u = m
+        .quad
+        .with_angular_disturbance(u, &angular_disturbance(x, &m.layout), m.rotor_loss);
     // A step that cannot be taken (non-finite data) propagates NaN, which
     // the filter reports as divergence and refuses.
     let v = m
@@ -281,7 +206,7 @@ fn jacobian<const X: usize, const D: usize>(
     // A constant force enters the rigid body additively, so the vehicle's
     // Jacobian does not depend on it; a constant torque is part of the input.
     let alpha = angular_disturbance(x, &m.layout);
-    let u = with_angular_disturbance(&m.quad, u, &alpha, m.rotor_loss);
+    let u = m.quad.with_angular_disturbance(u, &alpha, m.rotor_loss);
     let j = m.quad.step_tangent_jacobians(&vehicle(x), &u, dt).ok()?;
     let mut f = SMatrix::<f64, D, D>::identity();
     f.fixed_view_mut::<12, 12>(0, 0).copy_from(&j.a);
@@ -296,7 +221,7 @@ fn jacobian<const X: usize, const D: usize>(
         }
         let mut by_alpha = j.b.fixed_columns::<3>(1) * m.quad.params().inertia_kgm2;
         if m.rotor_loss {
-            let (_, grad) = lost_thrust_n(&m.quad, &alpha);
+            let grad = m.quad.rotor_loss(&alpha).gradient;
             by_alpha -= j.b.column(0) * grad.transpose();
         }
         f.fixed_view_mut::<12, 3>(0, c + 3).copy_from(&by_alpha);
@@ -429,46 +354,3 @@ joint_sensors!(19, 18);
 joint_sensors!(22, 21);
 joint_sensors!(25, 24);
 joint_sensors!(28, 27);
-
-/// Normalises a measured quaternion, refusing one with no attitude in it.
-pub(crate) fn unit_quaternion(q: &Vector4<f64>) -> Option<Vector4<f64>> {
-    let n = q.norm();
-    (n.is_finite() && n > 0.5).then(|| q / n)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use approx::assert_relative_eq;
-    use quad_model::QuadParams;
-
-    #[test]
-    fn a_single_rotors_loss_is_read_back_from_its_torque() {
-        let quad = Quadrotor::new(QuadParams::paper()).unwrap();
-        let g = *quad.allocation().matrix();
-        let j_inv = quad.params().inertia_kgm2.try_inverse().unwrap();
-        for i in 0..4 {
-            // Rotor i produces 1.1 N less than commanded: the body feels
-            // -1.1 N times its allocation column.
-            let mut lost = Vector4::zeros();
-            lost[i] = -1.1;
-            let w = g * lost;
-            let alpha = j_inv * Vector3::new(w[1], w[2], w[3]);
-            let (delta, grad) = lost_thrust_n(&quad, &alpha);
-            let faded = 1.0 - ROTOR_LOSS_DEAD_BAND_RADPS2 / alpha.norm();
-            assert_relative_eq!(delta, 1.1 * faded, epsilon = 1e-12);
-            assert_relative_eq!(w[0] * faded, -delta, epsilon = 1e-12);
-            // The gradient is the derivative.
-            let h = 1e-6;
-            for k in 0..3 {
-                let mut a = alpha;
-                a[k] += h;
-                let numeric = (lost_thrust_n(&quad, &a).0 - delta) / h;
-                assert_relative_eq!(grad[k], numeric, epsilon = 1e-6);
-            }
-        }
-        // No loss read inside the dead band.
-        assert_eq!(lost_thrust_n(&quad, &Vector3::zeros()).0, 0.0);
-        assert_eq!(lost_thrust_n(&quad, &Vector3::new(1.0, -1.0, 0.5)).0, 0.0);
-    }
-}

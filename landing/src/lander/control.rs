@@ -6,7 +6,8 @@ use quad_model::{Input, POS, QUAT, RATE, State, quat};
 
 use super::Lander;
 use crate::io::{Command, Phase};
-use crate::{WeakRotor, reference_state};
+use crate::reference_state;
+use quad_model::WeakRotor;
 
 impl Lander {
     /// Fills the references for the phase and runs the NMPC.
@@ -277,10 +278,7 @@ impl Lander {
         let sat = alloc.saturate(u);
         let w = sat.wrench;
         let torque = Vector3::new(w[1], w[2], w[3]);
-        let params = self.quad.params();
-        let rate = nmpc::desired_body_rate(
-            &params.inertia_kgm2,
-            self.quad.inertia_inv(),
+        let rate = self.quad.body_rate_setpoint(
             &x.fixed_rows::<3>(RATE).into_owned(),
             &torque,
             self.config.control_period_s,

@@ -11,7 +11,7 @@ use noise::NoiseBaseline;
 use mjt::{FixedTimePlanner, PlannerConfig, VehicleLimits};
 use nalgebra::{Vector3, Vector4};
 use nmpc::Nmpc;
-use quad_model::{Input, POS, Quadrotor, State, VEL};
+use quad_model::{Input, MotorLag, POS, Quadrotor, State, VEL};
 
 use crate::config::validate;
 use crate::io::{AbortReason, LanderInput, LanderOutput, Phase, Telemetry};
@@ -419,14 +419,11 @@ impl Lander {
     /// estimate runs ahead of a vehicle whose thrust is still rising, and
     /// the descent lands early.
     fn motor_response(&self, dt_s: f64) -> (Input, Input) {
-        let tau = self.quad.params().motor_time_constant_s;
-        let (from, to) = (self.state.produced, self.state.applied);
-        if tau <= 0.0 {
-            return (to, to);
-        }
-        let decay = (-dt_s / tau).exp();
-        let mean = to + (from - to) * (tau / dt_s * (1.0 - decay));
-        (mean, to + (from - to) * decay)
+        MotorLag::new(self.quad.params().motor_time_constant_s).mean_and_end(
+            &self.state.produced,
+            &self.state.applied,
+            dt_s,
+        )
     }
 
     fn measure(&mut self, input: &LanderInput, rejected: &mut [bool; 4]) {
@@ -507,7 +504,7 @@ fn check(input: &LanderInput) -> Result<(), LanderError> {
     }
     if input
         .vehicle_attitude
-        .is_some_and(|q| crate::estimator::unit_quaternion(&q).is_none())
+        .is_some_and(|q| quad_model::quat::normalized(&q).is_none())
     {
         return Err(LanderError::BadMeasurement("vehicle attitude"));
     }

@@ -1,10 +1,10 @@
 //! Bad input across the public API and the NMPC deadline: no panic, typed
 //! errors, and never a non-finite command.
 
-use landing::sim::{PlatformMotion, Scenario, Simulation};
 use landing::{
     EstimatorConfig, Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, ThrustMap,
 };
+use landing_sim::{PlatformMotion, Scenario, Simulation};
 use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
 use quad_model::{QuadParams, Quadrotor};
@@ -105,7 +105,7 @@ proptest! {
 /// phase's code with garbage interleaved.
 #[test]
 fn seeded_random_sequences_through_a_whole_landing() {
-    let mut rng = landing::sim::Rng::new(2024);
+    let mut rng = landing_sim::Rng::new(2024);
     let config = LanderConfig {
         horizon: 30,
         ..small()
@@ -123,7 +123,7 @@ fn seeded_random_sequences_through_a_whole_landing() {
     for row in &flight.log {
         // Garbage first (refused), then the real tick.
         for _ in 0..2 {
-            let pick = |rng: &mut landing::sim::Rng| match rng.next_u64() % 5 {
+            let pick = |rng: &mut landing_sim::Rng| match rng.next_u64() % 5 {
                 0 => f64::NAN,
                 1 => f64::INFINITY,
                 2 => rng.range(-1e6, 1e6),

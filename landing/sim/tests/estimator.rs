@@ -5,10 +5,10 @@
 
 use approx::assert_relative_eq;
 use aukf::{Adaptation, Method, ProcessModel};
-use landing::sim::Rng;
 use landing::{
     AngularFaultDetection, Estimator, EstimatorConfig, JointModel, Layout, PlatformModel,
 };
+use landing_sim::Rng;
 use nalgebra::{SMatrix, SVector, Vector3};
 use quad_model::{Disturbance, QuadParams, Quadrotor, quat};
 

@@ -3,8 +3,8 @@
 //! and from a noise burst during the descent by going around, and flies
 //! the same flight for the same seed.
 
-use landing::sim::{PlatformMotion, Scenario, SimResult, Simulation, Wind};
 use landing::{AbortReason, LanderConfig, Phase};
+use landing_sim::{PlatformMotion, Scenario, SimResult, Simulation, Wind};
 use nalgebra::Vector3;
 
 /// Touchdown bounds every landing here must meet. The pad is 0.5 m square:
@@ -162,7 +162,7 @@ fn lands_in_gusty_wind_with_an_unmodelled_drag() {
 
 #[test]
 fn lands_through_latency_dropouts_outliers_and_growing_noise() {
-    use landing::sim::NoiseSigma;
+    use landing_sim::NoiseSigma;
     let mut s = Scenario::paper_like(21);
     for sensor in [&mut s.vehicle_position, &mut s.platform_position] {
         sensor.latency_s = 0.02;
@@ -227,7 +227,7 @@ fn a_noise_burst_during_the_descent_is_a_go_around() {
     // from just after the descent starts: the adapted noise outgrows
     // `TouchdownConfig::max_noise_ratio` and the descent goes around, and
     // no descent starts again until the noise estimate is back down.
-    use landing::sim::NoiseSigma;
+    use landing_sim::NoiseSigma;
     let descent = first_descent_s(&fly_with(robust(), Scenario::paper_like(18)));
     let mut s = Scenario::paper_like(18);
     let burst = (descent + 0.2, descent + 2.2);

@@ -3,8 +3,8 @@
 //! estimator, planner and controller that fly each tick never rebuilt.
 //! (That no tick allocates over such a cycle is `no_allocation`'s test.)
 
-use landing::sim::{PlatformMotion, Scenario, Simulation};
 use landing::{AbortReason, LanderConfig, Phase};
+use landing_sim::{PlatformMotion, Scenario, Simulation};
 use nmpc::TickStatus;
 
 /// Simulated time, s.

@@ -7,7 +7,7 @@
 //! meets the pad at 0.506 m/s: a known limit, in the README.)
 
 use landing::LanderConfig;
-use landing::sim::{Scenario, ScenarioRanges, Simulation, with_random_faults};
+use landing_sim::{Scenario, ScenarioRanges, Simulation, with_random_faults};
 
 /// The Monte Carlo's limits of a safe contact.
 const UNSAFE_VERTICAL_MPS: f64 = 0.5;

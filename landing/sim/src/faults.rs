@@ -111,7 +111,7 @@ impl WarpedTrack {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::PlatformMotion;
+    use crate::PlatformMotion;
 
     /// Braking at 2 m/s^2 on a 1 m/s line stops the platform in 0.5 s,
     /// 0.25 m further on, with velocity the derivative of position.

@@ -46,8 +46,8 @@ fn the_counter_counts() {
 
 #[test]
 fn lander_ticks_allocate_nothing() {
-    use landing::sim::{Scenario, Simulation};
     use landing::{Lander, LanderConfig, LanderInput, Phase};
+    use landing_sim::{Scenario, Simulation};
     // Fly a landing, a take-off and a second landing once to record the
     // measurement stream (every sensor, the platform's velocity too), then
     // replay it into a fresh lander under the counter (the simulator
@@ -60,7 +60,7 @@ fn lander_ticks_allocate_nothing() {
     let mut scenario = Scenario {
         max_time_s: 30.0,
         take_off_after_landed_s: Some(1.0),
-        ..Scenario::with_motion(3, landing::sim::PlatformMotion::Stationary)
+        ..Scenario::with_motion(3, landing_sim::PlatformMotion::Stationary)
     };
     scenario.platform_velocity = Some(scenario.platform_velocity_sensor(0.05));
     let flight = Simulation::new(config.clone(), scenario)

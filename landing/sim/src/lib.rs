@@ -5,12 +5,31 @@
 //!
 //! Plant and contact are stepped at 1 ms, the lander at its control period.
 //! The pad is a square aligned with the platform's heading.
+//!
+//! # Example: land on a platform driving at 0.3 m/s
+//!
+//! ```
+//! use landing::{LanderConfig, Phase};
+//! use landing_sim::{Scenario, Simulation};
+//!
+//! let mut config = LanderConfig::default();
+//! // Doc tests run unoptimised: a shorter horizon keeps this one quick.
+//! config.horizon = 30;
+//! config.solver_time_limit_s = 1.0;
+//! let result = Simulation::new(config, Scenario::paper_like(7))?.run()?;
+//! assert_eq!(result.final_phase, Phase::Landed);
+//! let contact = result.contact.expect("touched the pad");
+//! assert!(contact.on_pad);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![deny(missing_docs)]
 
 mod faults;
 mod platform;
 mod random;
 mod rng;
 mod sensors;
+pub mod tracking;
 
 pub use faults::{GustEvent, PlatformEvent, RotorFault};
 pub use platform::{PlatformMotion, PlatformState, PlatformTrack, RAMP_S};
@@ -23,8 +42,8 @@ use quad_model::{
     Disturbance, POS, Plant, PlantConfig, QUAT, QuadParams, Quadrotor, State, VEL, quat,
 };
 
-use crate::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
 use faults::WarpedTrack;
+use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
 use sensors::Sensor;
 
 /// Wind: a steady part plus first-order Gauss-Markov gusts per axis. It
@@ -62,7 +81,7 @@ pub struct Scenario {
     /// Platform position sensor (m).
     pub platform_position: SensorSpec,
     /// Platform velocity sensor (m/s), if the platform sends its own
-    /// velocity ([`crate::LanderInput::platform_velocity_mps`]). None
+    /// velocity ([`landing::LanderInput::platform_velocity_mps`]). None
     /// draws nothing from the random stream, so that a scenario without
     /// it flies as it always did.
     pub platform_velocity: Option<SensorSpec>,
@@ -81,7 +100,7 @@ pub struct Scenario {
     /// The platform braking or accelerating during the descent.
     pub platform_event: Option<PlatformEvent>,
     /// Landing cycles: with `Some(d)` the lander is told to take off `d` s
-    /// after each landing ([`crate::Lander::take_off`]) and the flight runs
+    /// after each landing ([`landing::Lander::take_off`]) and the flight runs
     /// to [`Self::max_time_s`]; with `None` it ends
     /// [`Self::after_landed_s`] after the first landing.
     pub take_off_after_landed_s: Option<f64>,

@@ -1,8 +1,7 @@
-//! Criterion benchmarks for the workspace (see `benches/`), and the
-//! scenarios they replay. Run them from the workspace root with
-//! `cargo bench -p benches`.
+//! The scenarios the benchmarks and the NMPC example replay: the paper's
+//! reference tracking on the plant, and a recorded simulated landing.
 
-use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
+use landing::{LanderError, LanderInput, QuadNmpcModel, paper_nmpc_config, reference_state};
 use nalgebra::Vector3;
 use nmpc::{Backend, Condensing, Nmpc, NmpcConfig, Reference, TickOutput};
 use quad_model::{Input, Plant, PlantConfig, QuadParams, Quadrotor, State};
@@ -18,18 +17,17 @@ pub fn tracking_controller(
     horizon: usize,
     backend: Backend,
     condensing: Condensing,
-) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0> {
-    let quad = Quadrotor::new(QuadParams::paper()).expect("valid preset");
+) -> Result<Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>, LanderError> {
+    let quad = Quadrotor::new(QuadParams::paper())?;
     let mut config: NmpcConfig<12, 4, 4, 0> = paper_nmpc_config(&quad, horizon, condensing);
     config.backend = backend;
     let hover = quad.hover_input();
-    Nmpc::new(
+    Ok(Nmpc::new(
         QuadNmpcModel::new(quad, TS),
         config,
         Quadrotor::hover_state(&Vector3::zeros()),
         hover,
-    )
-    .expect("valid config")
+    )?)
 }
 
 /// The tracking scenario's references at tick `k`: the reference moves
@@ -70,7 +68,7 @@ pub struct TrackingTick<'a> {
 pub fn fly_tracking(
     nmpc: &mut Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
     mut on_tick: impl FnMut(TrackingTick<'_>),
-) {
+) -> Result<(), LanderError> {
     let horizon = nmpc.config().horizon;
     let quad = nmpc.model().quad.clone();
     let hover = quad.hover_input();
@@ -78,27 +76,22 @@ pub fn fly_tracking(
         quad.clone(),
         Quadrotor::hover_state(&Vector3::zeros()),
         PlantConfig::default(),
-    )
-    .expect("valid");
+    )?;
     let mut states = vec![State::zeros(); horizon + 1];
     let mut inputs = vec![hover; horizon];
     for k in 0..TRACKING_TICKS {
         tracking_reference(k, horizon, &mut states, &mut inputs, hover);
         let state = *plant.state();
         let start = std::time::Instant::now();
-        let output = nmpc
-            .tick(
-                &state,
-                &Reference {
-                    states: &states,
-                    inputs: &inputs,
-                },
-            )
-            .expect("valid input");
+        let output = nmpc.tick(
+            &state,
+            &Reference {
+                states: &states,
+                inputs: &inputs,
+            },
+        )?;
         let elapsed_s = start.elapsed().as_secs_f64();
-        plant
-            .step(&quad.allocation().saturate(&output.input).thrusts_n, TS)
-            .expect("finite");
+        plant.step(&quad.allocation().saturate(&output.input).thrusts_n, TS)?;
         on_tick(TrackingTick {
             k,
             state: &state,
@@ -107,26 +100,29 @@ pub fn fly_tracking(
             elapsed_s,
         });
     }
+    Ok(())
 }
 
 /// The state measured at every tick of [`fly_tracking`], so a benchmark can
 /// replay exactly the QPs a controller meets.
-pub fn record_tracking_run(horizon: usize, backend: Backend, condensing: Condensing) -> Vec<State> {
-    let mut nmpc = tracking_controller(horizon, backend, condensing);
+pub fn record_tracking_run(
+    horizon: usize,
+    backend: Backend,
+    condensing: Condensing,
+) -> Result<Vec<State>, LanderError> {
+    let mut nmpc = tracking_controller(horizon, backend, condensing)?;
     let mut out = Vec::with_capacity(TRACKING_TICKS);
-    fly_tracking(&mut nmpc, |t| out.push(*t.state));
-    out
+    fly_tracking(&mut nmpc, |t| out.push(*t.state))?;
+    Ok(out)
 }
 
 /// The measurements a lander with the default configuration received over
 /// the paper's simulated landing (seed `seed`), tick by tick, to replay.
-pub fn record_landing_inputs(seed: u64) -> Vec<landing::LanderInput> {
-    let flight = landing::sim::Simulation::new(
+pub fn record_landing_inputs(seed: u64) -> Result<Vec<LanderInput>, LanderError> {
+    let flight = crate::Simulation::new(
         landing::LanderConfig::default(),
-        landing::sim::Scenario::paper_like(seed),
-    )
-    .expect("valid set-up")
-    .run()
-    .expect("the flight runs");
-    flight.log.iter().map(|row| row.input).collect()
+        crate::Scenario::paper_like(seed),
+    )?
+    .run()?;
+    Ok(flight.log.iter().map(|row| row.input).collect())
 }
