@@ -1,5 +1,5 @@
 //! `aukf/*`: one predict + update of the paper's joint vehicle-platform
-//! filter (`landing::JointModel`): 19 stored states (vehicle 13 with a
+//! filter (`landing::estimator::JointModel`): 19 stored states (vehicle 13 with a
 //! quaternion, platform position and velocity 6), an 18-dimensional tangent
 //! (37 sigma points), and one 9-dimensional measurement residual (vehicle
 //! position, attitude as a quaternion with a 3-dimensional residual,
@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 use aukf::{Adaptation, Filter, FilterConfig, Gate, MeasurementModel, Method, Sensor, SigmaParams};
 use criterion::{Criterion, criterion_group, criterion_main};
-use landing::JointModel;
+use landing::estimator::JointModel;
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use quad_model::{QuadParams, Quadrotor, quat};
 

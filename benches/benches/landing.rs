@@ -8,7 +8,8 @@
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use landing::{Estimator, Lander, LanderConfig};
+use landing::estimator::Estimator;
+use landing::{Lander, LanderConfig};
 use landing_sim::tracking::record_landing_inputs;
 use quad_model::Quadrotor;
 

@@ -217,7 +217,7 @@ fn write_csv(r: &SimResult, path: &Path) -> std::io::Result<()> {
             c.torque_nm.z,
             c.throttle,
             c.motors_off as u8,
-            t.solve_time_s * 1e3,
+            t.solver.solve_time_s * 1e3,
         );
     }
     std::fs::write(path, s)
@@ -229,10 +229,11 @@ fn phase_color(p: Phase) -> &'static str {
         Phase::Settle | Phase::Approach => "gray",
         Phase::Track => "steelblue",
         Phase::Descend => "crimson",
-        Phase::Touchdown | Phase::Landed => "black",
+        Phase::Touchdown | Phase::Landed | Phase::MotorsOff => "black",
         Phase::GoAround => "darkorange",
         Phase::Hold => "purple",
         Phase::TakeOff => "seagreen",
+        _ => "gray",
     }
 }
 

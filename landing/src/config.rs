@@ -1,11 +1,13 @@
 //! The lander's configuration: plain data, every threshold named, with
-//! documented defaults. [`crate::Lander::new`] validates all of it.
+//! documented defaults. [`LanderConfig::validate`] checks all of it, and
+//! [`crate::Lander::new`] calls it first.
 
 use nalgebra::SMatrix;
 use nmpc::{Backend, Condensing};
 use quad_model::QuadParams;
 
-use crate::{EstimatorConfig, LanderError, ThrustMap, paper_state_weight};
+pub use crate::thrust::ThrustMap;
+use crate::{EstimatorConfig, LanderError, paper_state_weight};
 
 /// The lander's NMPC weights: the paper's ([`paper_state_weight`]) with the
 /// body-rate weight lowered from 4e3 to 4e2.
@@ -111,11 +113,19 @@ impl LanderConfig {
     /// pad before its motors stop.
     pub fn robust() -> Self {
         let mut c = Self::default();
-        c.estimator.platform_model = crate::PlatformModel::ConstantAcceleration;
+        c.estimator.platform_model = crate::estimator::PlatformModel::ConstantAcceleration;
         c.estimator.platform_manoeuvre_sigma = 2.0;
         c.estimator.estimate_disturbance = true;
         c.touchdown.confirm_thrust_ratio = 0.9;
         c
+    }
+
+    /// Checks every field; the error names the first that is wrong. What
+    /// [`crate::Lander::new`] calls first, for a middleware that loads a
+    /// configuration file to call before it builds a lander.
+    pub fn validate(&self) -> Result<(), LanderError> {
+        validate(self)?;
+        self.thrust_map.validate()
     }
 
     /// The default configuration for another vehicle (its thrust map too).
@@ -299,7 +309,7 @@ pub struct TouchdownConfig {
     /// hovering 4-5 cm up looks down for as long as one on the pad, and its
     /// motors stopped there (0.6-0.8 m/s at contact, measured in the fault
     /// Monte Carlo). That needs an estimator that explains the pad's
-    /// push ([`crate::EstimatorConfig::estimate_disturbance`]); without it
+    /// push ([`crate::estimator::EstimatorConfig::estimate_disturbance`]); without it
     /// the estimate takes the capped thrust for a fall and never confirms.
     /// [`LanderConfig::robust`] uses 0.9 (about 1 m/s^2 of sink).
     pub confirm_thrust_ratio: f64,
@@ -393,7 +403,7 @@ pub struct AbortConfig {
     /// that met such a fault fell 10-15 cm below its plan and met the pad
     /// at 0.6-0.9 m/s (measured in the fault Monte Carlo); a go-around
     /// learns the fault and descends again. Only with
-    /// [`crate::EstimatorConfig::estimate_disturbance`].
+    /// [`crate::estimator::EstimatorConfig::estimate_disturbance`].
     pub max_angular_disturbance_change_radps2: f64,
     /// ... plus this fraction of the angular disturbance the descent began
     /// with. Default 0.5: a rotor's lost thrust is a torque that grows
@@ -469,163 +479,199 @@ impl Default for AbortConfig {
     }
 }
 
-pub(crate) fn validate(c: &LanderConfig) -> Result<(), LanderError> {
-    let bad =
-        |name: &'static str, reason: &'static str| Err(LanderError::InvalidConfig { name, reason });
-    let positive = |x: f64| x.is_finite() && x > 0.0;
-    let nonneg = |x: f64| x.is_finite() && x >= 0.0;
-    if !positive(c.control_period_s) {
-        return bad("control_period_s", "must be positive and finite");
-    }
-    if c.horizon < 2 {
-        return bad("horizon", "needs at least 2 stages");
-    }
-    if !positive(c.solver_time_limit_s) {
-        return bad("solver_time_limit_s", "must be positive and finite");
-    }
-    let a = &c.approach;
-    for (name, v) in [
-        ("approach.approach_speed_mps", a.approach_speed_mps),
-        (
-            "approach.approach_acceleration_mps2",
-            a.approach_acceleration_mps2,
-        ),
-        ("approach.capture_radius_m", a.capture_radius_m),
-        ("approach.take_off_duration_s", a.take_off_duration_s),
-        ("approach.climb_brake_mps2", a.climb_brake_mps2),
-        (
-            "abort.hold_deceleration_mps2",
-            c.abort.hold_deceleration_mps2,
-        ),
-        (
-            "approach.dwell_position_tolerance_m",
-            a.dwell_position_tolerance_m,
-        ),
-        (
-            "approach.dwell_velocity_tolerance_mps",
-            a.dwell_velocity_tolerance_mps,
-        ),
-        ("descent.duration_s", c.descent.duration_s),
-        ("descent.body_rate_max_radps", c.descent.body_rate_max_radps),
-        (
-            "descent.max_endpoint_drift_m",
-            c.descent.max_endpoint_drift_m,
-        ),
-        (
-            "touchdown.horizontal_tolerance_m",
-            c.touchdown.horizontal_tolerance_m,
-        ),
-        (
-            "touchdown.relative_speed_tolerance_mps",
-            c.touchdown.relative_speed_tolerance_mps,
-        ),
-        (
-            "touchdown.confirm_thrust_ratio",
-            c.touchdown.confirm_thrust_ratio,
-        ),
-        ("touchdown.max_noise_ratio", c.touchdown.max_noise_ratio),
-        ("touchdown.noise_baseline_s", c.touchdown.noise_baseline_s),
-        (
-            "touchdown.noise_baseline_floor_m",
-            c.touchdown.noise_baseline_floor_m,
-        ),
-        ("abort.lateral_gate_m", c.abort.lateral_gate_m),
-        ("abort.max_sink_ahead_m", c.abort.max_sink_ahead_m),
-        ("abort.platform_timeout_s", c.abort.platform_timeout_s),
-        ("abort.vehicle_timeout_s", c.abort.vehicle_timeout_s),
-        (
-            "abort.descent_tracking_error_m",
-            c.abort.descent_tracking_error_m,
-        ),
-        (
-            "abort.max_angular_disturbance_change_radps2",
-            c.abort.max_angular_disturbance_change_radps2,
-        ),
-    ] {
-        if !positive(v) {
-            return bad(name, "must be positive and finite");
+/// Returns [`LanderError::InvalidConfig`] naming the field, its path from
+/// the configuration's root as written in the code, unless `test(field)`.
+macro_rules! require {
+    ($prefix:literal, $c:ident . $($field:ident).+, $test:expr, $reason:expr) => {
+        if !$test($c.$($field).+) {
+            return Err(LanderError::InvalidConfig {
+                name: concat!($prefix, stringify!($($field).+)),
+                reason: $reason,
+            });
         }
-    }
-    for (name, v) in [
-        ("settle_s", c.settle_s),
-        ("approach.tracking_height_m", a.tracking_height_m),
-        ("approach.dwell_s", a.dwell_s),
-        ("approach.dwell_smoothing_s", a.dwell_smoothing_s),
-        ("descent.gear_height_m", c.descent.gear_height_m),
-        ("descent.sink_rate_mps", c.descent.sink_rate_mps),
-        ("descent.max_press_m", c.descent.max_press_m),
-        ("descent.flare_height_m", c.descent.flare_height_m),
-        ("descent.freeze_time_s", c.descent.freeze_time_s),
-        ("touchdown.settle_s", c.touchdown.settle_s),
-        ("touchdown.confirm_s", c.touchdown.confirm_s),
-        (
-            "touchdown.confirm_hysteresis_m",
-            c.touchdown.confirm_hysteresis_m,
-        ),
-        ("abort.touchdown_grace_s", c.abort.touchdown_grace_s),
-        (
-            "abort.lateral_gate_clearance_m",
-            c.abort.lateral_gate_clearance_m,
-        ),
-        (
-            "abort.disturbance_check_clearance_m",
-            c.abort.disturbance_check_clearance_m,
-        ),
-        (
-            "abort.noise_check_clearance_m",
-            c.abort.noise_check_clearance_m,
-        ),
-        (
-            "abort.angular_disturbance_change_ratio",
-            c.abort.angular_disturbance_change_ratio,
-        ),
-    ] {
-        if !nonneg(v) {
-            return bad(name, "must be finite and not negative");
-        }
-    }
-    let t = &c.touchdown;
-    if !(t.clearance_m.is_finite()
-        && t.clearance_m >= -c.descent.max_press_m
-        && t.clearance_m <= a.tracking_height_m)
-    {
-        return bad(
-            "touchdown.clearance_m",
-            "must lie between minus the press depth (the reference goes no deeper) and the tracking height",
-        );
-    }
+    };
+}
+pub(crate) use require;
+
+pub(crate) const POSITIVE: &str = "must be positive and finite";
+pub(crate) const NOT_NEGATIVE: &str = "must be finite and not negative";
+
+pub(crate) fn positive(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}
+
+pub(crate) fn not_negative(x: f64) -> bool {
+    x.is_finite() && x >= 0.0
+}
+
+fn validate(c: &LanderConfig) -> Result<(), LanderError> {
+    require!("", c.control_period_s, positive, POSITIVE);
+    require!("", c.horizon, |n| n >= 2, "needs at least 2 stages");
+    require!("", c.solver_time_limit_s, positive, POSITIVE);
+    require!("", c.settle_s, not_negative, NOT_NEGATIVE);
+    c.estimator.validate()?;
+    validate_approach(c)?;
+    validate_descent(c)?;
+    validate_touchdown(c)?;
+    validate_abort(c)
+}
+
+fn validate_approach(c: &LanderConfig) -> Result<(), LanderError> {
+    require!("", c.approach.approach_speed_mps, positive, POSITIVE);
+    require!(
+        "",
+        c.approach.approach_acceleration_mps2,
+        positive,
+        POSITIVE
+    );
+    require!("", c.approach.capture_radius_m, positive, POSITIVE);
+    require!("", c.approach.take_off_duration_s, positive, POSITIVE);
+    require!("", c.approach.climb_brake_mps2, positive, POSITIVE);
+    require!(
+        "",
+        c.approach.dwell_position_tolerance_m,
+        positive,
+        POSITIVE
+    );
+    require!(
+        "",
+        c.approach.dwell_velocity_tolerance_mps,
+        positive,
+        POSITIVE
+    );
+    require!("", c.approach.tracking_height_m, not_negative, NOT_NEGATIVE);
+    require!("", c.approach.dwell_s, not_negative, NOT_NEGATIVE);
+    require!("", c.approach.dwell_smoothing_s, not_negative, NOT_NEGATIVE);
+    let gear_m = c.descent.gear_height_m;
+    require!(
+        "",
+        c.approach.tracking_height_m,
+        |h| h > gear_m,
+        "must be above the gear height, or the descent would start on the pad"
+    );
+    Ok(())
+}
+
+fn validate_descent(c: &LanderConfig) -> Result<(), LanderError> {
+    require!("", c.descent.duration_s, positive, POSITIVE);
+    require!("", c.descent.body_rate_max_radps, positive, POSITIVE);
+    require!("", c.descent.max_endpoint_drift_m, positive, POSITIVE);
+    require!("", c.descent.gear_height_m, not_negative, NOT_NEGATIVE);
+    require!("", c.descent.sink_rate_mps, not_negative, NOT_NEGATIVE);
+    require!("", c.descent.max_press_m, not_negative, NOT_NEGATIVE);
+    require!("", c.descent.flare_height_m, not_negative, NOT_NEGATIVE);
+    require!("", c.descent.freeze_time_s, not_negative, NOT_NEGATIVE);
+    let d = &c.descent;
+    let flare_fits = !(d.flare_height_m > 0.0 && d.flare_time_s() > 0.5 * d.duration_s);
+    require!(
+        "",
+        c.descent.flare_height_m,
+        |_| flare_fits,
+        "the flare (its height over the sink rate) may take at most half the descent"
+    );
+    let right_angle = core::f64::consts::FRAC_PI_2;
+    require!(
+        "",
+        c.descent.tilt_max_rad,
+        |t| t > 0.0 && t < right_angle,
+        "must lie in (0, pi/2)"
+    );
+    require!(
+        "",
+        c.descent.thrust_margin,
+        |m| m > 0.0 && m <= 1.0,
+        "must lie in (0, 1]"
+    );
+    require!(
+        "",
+        c.descent.freeze_time_s,
+        |t| t < d.duration_s,
+        "must be shorter than the descent"
+    );
+    Ok(())
+}
+
+fn validate_touchdown(c: &LanderConfig) -> Result<(), LanderError> {
+    require!("", c.touchdown.horizontal_tolerance_m, positive, POSITIVE);
+    require!(
+        "",
+        c.touchdown.relative_speed_tolerance_mps,
+        positive,
+        POSITIVE
+    );
+    require!("", c.touchdown.confirm_thrust_ratio, positive, POSITIVE);
+    require!("", c.touchdown.max_noise_ratio, positive, POSITIVE);
+    require!("", c.touchdown.noise_baseline_s, positive, POSITIVE);
+    require!("", c.touchdown.noise_baseline_floor_m, positive, POSITIVE);
+    require!("", c.touchdown.settle_s, not_negative, NOT_NEGATIVE);
+    require!("", c.touchdown.confirm_s, not_negative, NOT_NEGATIVE);
+    require!(
+        "",
+        c.touchdown.confirm_hysteresis_m,
+        not_negative,
+        NOT_NEGATIVE
+    );
+    let (press_m, top_m) = (c.descent.max_press_m, c.approach.tracking_height_m);
+    require!(
+        "",
+        c.touchdown.clearance_m,
+        |x: f64| x.is_finite() && x >= -press_m && x <= top_m,
+        "must lie between minus the press depth (the reference goes no deeper) and the tracking height"
+    );
     // Over 1: the baseline never exceeds the adapted noise, so a ratio
     // of 1 or less would hold every descent off.
-    if t.max_noise_rise.is_nan() || t.max_noise_rise <= 1.0 {
-        return bad(
-            "touchdown.max_noise_rise",
-            "must be over 1 (infinity switches the check off)",
-        );
-    }
-    if c.descent.flare_height_m > 0.0 && c.descent.flare_time_s() > 0.5 * c.descent.duration_s {
-        return bad(
-            "descent.flare_height_m",
-            "the flare (its height over the sink rate) may take at most half the descent",
-        );
-    }
-    if a.tracking_height_m <= c.descent.gear_height_m {
-        return bad(
-            "approach.tracking_height_m",
-            "must be above the gear height, or the descent would start on the pad",
-        );
-    }
-    let right_angle = core::f64::consts::FRAC_PI_2;
-    if !(c.descent.tilt_max_rad > 0.0 && c.descent.tilt_max_rad < right_angle) {
-        return bad("descent.tilt_max_rad", "must lie in (0, pi/2)");
-    }
-    if !(c.abort.tilt_max_rad > 0.0 && c.abort.tilt_max_rad <= core::f64::consts::PI) {
-        return bad("abort.tilt_max_rad", "must lie in (0, pi]");
-    }
-    if !(c.descent.thrust_margin > 0.0 && c.descent.thrust_margin <= 1.0) {
-        return bad("descent.thrust_margin", "must lie in (0, 1]");
-    }
-    if c.descent.freeze_time_s >= c.descent.duration_s {
-        return bad("descent.freeze_time_s", "must be shorter than the descent");
-    }
+    require!(
+        "",
+        c.touchdown.max_noise_rise,
+        |r: f64| r > 1.0,
+        "must be over 1 (infinity switches the check off)"
+    );
+    Ok(())
+}
+
+fn validate_abort(c: &LanderConfig) -> Result<(), LanderError> {
+    require!("", c.abort.hold_deceleration_mps2, positive, POSITIVE);
+    require!("", c.abort.lateral_gate_m, positive, POSITIVE);
+    require!("", c.abort.max_sink_ahead_m, positive, POSITIVE);
+    require!("", c.abort.platform_timeout_s, positive, POSITIVE);
+    require!("", c.abort.vehicle_timeout_s, positive, POSITIVE);
+    require!("", c.abort.descent_tracking_error_m, positive, POSITIVE);
+    require!(
+        "",
+        c.abort.max_angular_disturbance_change_radps2,
+        positive,
+        POSITIVE
+    );
+    require!("", c.abort.touchdown_grace_s, not_negative, NOT_NEGATIVE);
+    require!(
+        "",
+        c.abort.lateral_gate_clearance_m,
+        not_negative,
+        NOT_NEGATIVE
+    );
+    require!(
+        "",
+        c.abort.disturbance_check_clearance_m,
+        not_negative,
+        NOT_NEGATIVE
+    );
+    require!(
+        "",
+        c.abort.noise_check_clearance_m,
+        not_negative,
+        NOT_NEGATIVE
+    );
+    require!(
+        "",
+        c.abort.angular_disturbance_change_ratio,
+        not_negative,
+        NOT_NEGATIVE
+    );
+    require!(
+        "",
+        c.abort.tilt_max_rad,
+        |t| t > 0.0 && t <= core::f64::consts::PI,
+        "must lie in (0, pi]"
+    );
     Ok(())
 }

@@ -45,4 +45,13 @@ pub enum LanderError {
     /// [`crate::Phase::Landed`].
     #[error("take-off requested in phase {0:?}: only a landed vehicle takes off")]
     NotLanded(crate::Phase),
+    /// An operator command ([`crate::Lander::abort`], [`crate::Lander::hold`],
+    /// [`crate::Lander::resume`]) in a phase it has no meaning in.
+    #[error("`{command}` refused in phase {phase:?}")]
+    CommandRefused {
+        /// The command.
+        command: &'static str,
+        /// The phase the lander was in.
+        phase: crate::Phase,
+    },
 }

@@ -48,7 +48,7 @@ pub struct AttitudeTarget {
     /// Body rates roll, pitch, yaw about FRD axes, rad/s.
     pub body_rate_frd_radps: Vector3<f64>,
     /// Collective thrust normalised to `[0, 1]` through the lander's
-    /// [`ThrustMap`](crate::ThrustMap) (PX4's `THR_MDL_FAC` curve).
+    /// [`ThrustMap`](crate::config::ThrustMap) (PX4's `THR_MDL_FAC` curve).
     pub thrust: f64,
 }
 

@@ -30,6 +30,7 @@ pub struct LanderInput {
 
 /// Where the landing is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Phase {
     /// The estimator converges from its first measurements for
@@ -49,14 +50,18 @@ pub enum Phase {
     Landed,
     /// Climbing back to the tracking point after an abandoned descent.
     GoAround,
-    /// Holding position: the platform is lost, or too many go-arounds.
-    /// Leaves for approach when the platform is seen again, unless the
-    /// go-arounds are used up.
+    /// Holding position: measurements lost, too many go-arounds, or the
+    /// operator's [`crate::Lander::hold`]. Leaves for approach when the
+    /// measurements are back, unless the go-arounds are used up or the
+    /// operator asked for it: then only on [`crate::Lander::resume`].
     Hold,
     /// Climbing off the pad to the tracking point on a minimum-jerk profile
     /// that rides on the platform's motion, after [`crate::Lander::take_off`];
     /// then track, and land again.
     TakeOff,
+    /// Motors stopped by [`crate::Lander::motors_off`], until
+    /// [`crate::Lander::take_off`].
+    MotorsOff,
 }
 
 /// Why a descent was abandoned or the lander holds.
@@ -86,17 +91,21 @@ pub enum AbortReason {
     /// centre than the touchdown allows.
     NotOverPad,
     /// A position sensor's adapted noise rose over
-    /// [`crate::TouchdownConfig::max_noise_ratio`] times its configured
-    /// sigma, or over [`crate::TouchdownConfig::max_noise_rise`] times its
+    /// [`crate::config::TouchdownConfig::max_noise_ratio`] times its configured
+    /// sigma, or over [`crate::config::TouchdownConfig::max_noise_rise`] times its
     /// own recent noise, during the descent: the relative estimate the
     /// descent flies on is no longer trusted.
     NoisyMeasurements,
     /// Go-arounds used up.
     TooManyGoArounds,
+    /// The operator asked for it ([`crate::Lander::abort`],
+    /// [`crate::Lander::hold`]).
+    Operator,
 }
 
 /// The command for the vehicle, in every form a middleware might want.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Command {
     /// Collective thrust along body z, N.
@@ -109,7 +118,7 @@ pub struct Command {
     pub body_rate_flu_radps: Vector3<f64>,
     /// The same setpoint in PX4's FRD body frame, rad/s.
     pub body_rate_frd_radps: Vector3<f64>,
-    /// Collective thrust through the configured [`crate::ThrustMap`], in [0, 1].
+    /// Collective thrust through the configured [`crate::config::ThrustMap`], in [0, 1].
     pub throttle: f64,
     /// Stop the motors (touchdown and landed): thrusts and throttle are zero.
     pub motors_off: bool,
@@ -130,56 +139,102 @@ impl Command {
     }
 }
 
+/// Which measurements of this tick the innovation gate rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Rejected {
+    /// The vehicle position.
+    pub vehicle_position: bool,
+    /// The vehicle attitude.
+    pub vehicle_attitude: bool,
+    /// The platform position.
+    pub platform_position: bool,
+    /// The platform velocity.
+    pub platform_velocity: bool,
+}
+
+impl Rejected {
+    /// Whether any measurement was rejected.
+    pub fn any(&self) -> bool {
+        self.vehicle_position
+            || self.vehicle_attitude
+            || self.platform_position
+            || self.platform_velocity
+    }
+}
+
+/// What the NMPC did this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SolverReport {
+    /// Its status, `None` when it did not run (settling, motors off).
+    pub status: Option<TickStatus>,
+    /// QP iterations.
+    pub qp_iterations: u32,
+    /// Wall-clock time of the tick, s.
+    pub solve_time_s: f64,
+}
+
+/// Standard deviations of the platform estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PlatformSigma {
+    /// Position, ENU, m.
+    pub position_m: Vector3<f64>,
+    /// Velocity, ENU, m/s.
+    pub velocity_mps: Vector3<f64>,
+}
+
 /// What the lander knows and did this tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Telemetry {
     /// Vehicle state estimate.
     pub vehicle: State,
     /// Platform estimate.
     pub platform: PlatformEstimate,
-    /// Standard deviations of the platform position (m) and velocity (m/s) estimates.
-    pub platform_sigma: (Vector3<f64>, Vector3<f64>),
+    /// Standard deviations of the platform estimate.
+    pub platform_sigma: PlatformSigma,
     /// Standard deviations of the vehicle's position relative to the
     /// platform, ENU, m.
     pub relative_sigma_m: Vector3<f64>,
     /// Measurement-noise estimates.
     pub noise: NoiseEstimates,
     /// Estimated unmodelled acceleration of the vehicle, ENU, m/s^2 (zero
-    /// unless [`crate::EstimatorConfig::estimate_disturbance`]).
+    /// unless [`crate::estimator::EstimatorConfig::estimate_disturbance`]).
     pub disturbance_mps2: Vector3<f64>,
     /// Estimated unmodelled angular acceleration of the vehicle, body FLU,
-    /// rad/s^2 (zero unless [`crate::EstimatorConfig::estimate_disturbance`]).
+    /// rad/s^2 (zero unless [`crate::estimator::EstimatorConfig::estimate_disturbance`]).
     pub angular_disturbance_radps2: Vector3<f64>,
     /// Reference position for this instant, ENU, m.
     pub reference_position_m: Vector3<f64>,
     /// Reference velocity for this instant, ENU, m/s.
     pub reference_velocity_mps: Vector3<f64>,
-    /// NMPC status, `None` when the controller did not run (motors off).
-    pub solver: Option<TickStatus>,
-    /// Interior-point iterations this tick.
-    pub qp_iterations: u32,
-    /// Time of the NMPC tick, s.
-    pub solve_time_s: f64,
-    /// Prescribed touchdown time of the current descent, s.
+    /// What the NMPC did.
+    pub solver: SolverReport,
+    /// Prescribed touchdown time of the current descent, s (also while
+    /// touching down and landed).
     pub touchdown_time_s: Option<f64>,
     /// Go-arounds flown so far.
     pub go_arounds: u32,
     /// The most recent abort or hold reason.
     pub last_abort: Option<AbortReason>,
-    /// Measurements the innovation gate rejected this tick:
-    /// vehicle position, vehicle attitude, platform position, platform
-    /// velocity.
-    pub rejected: [bool; 4],
+    /// Measurements the innovation gate rejected this tick.
+    pub rejected: Rejected,
     /// Estimator steps refused so far (numerical failure; the estimate was kept).
     pub estimator_faults: u32,
     /// Sudden torques (a rotor losing thrust) the estimator has declared
-    /// so far ([`crate::EstimatorConfig::angular_fault_detection`]).
+    /// so far ([`crate::estimator::EstimatorConfig::angular_fault_detection`]).
     pub angular_faults: u32,
 }
 
 /// One tick's result.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LanderOutput {
     /// The command (never NaN).

@@ -2,9 +2,9 @@
 //! --features serde --test config_file` (`.ci/run` does).
 #![cfg(feature = "serde")]
 
-use landing::{
-    DescentConfig, Lander, LanderConfig, LanderError, LanderInput, Phase, PlatformModel,
-};
+use landing::config::DescentConfig;
+use landing::estimator::PlatformModel;
+use landing::{Lander, LanderConfig, LanderError, LanderInput, Phase};
 use nalgebra::Vector3;
 use quad_model::quat;
 

@@ -2,11 +2,12 @@
 //! commands that are never NaN, frames and the thrust map.
 
 use approx::assert_relative_eq;
+use landing::config::ThrustMap;
 use landing::frames::{
     attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, attitude_target, enu_to_ned,
     flu_to_frd,
 };
-use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, ThrustMap};
+use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
 use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
 use quad_model::quat;

@@ -1,7 +1,7 @@
 //! The Riccati interior-point backend against Clarabel on the quadrotor's
 //! QPs: random initial states with the rotor limits active, and closed loop.
 
-use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
+use landing::control::{QuadNmpcModel, paper_nmpc_config, reference_state};
 use nalgebra::Vector3;
 use nmpc::{Backend, Condensing, Nmpc, Reference, SqpMode, TickStatus};
 use proptest::prelude::*;

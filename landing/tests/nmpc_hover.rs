@@ -3,7 +3,7 @@
 //! hover, with the rotor
 //! thrusts inside their limits at every tick.
 
-use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
+use landing::control::{QuadNmpcModel, paper_nmpc_config, reference_state};
 use nalgebra::Vector3;
 use nmpc::{Condensing, Nmpc, Reference, TickStatus};
 use quad_model::{Plant, PlantConfig, QuadParams, Quadrotor, VEL};

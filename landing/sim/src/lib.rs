@@ -211,8 +211,8 @@ impl SimResult {
     pub fn solve_times_s(&self) -> Vec<f64> {
         self.log
             .iter()
-            .filter(|r| r.output.telemetry.solver.is_some())
-            .map(|r| r.output.telemetry.solve_time_s)
+            .filter(|r| r.output.telemetry.solver.status.is_some())
+            .map(|r| r.output.telemetry.solver.solve_time_s)
             .collect()
     }
 

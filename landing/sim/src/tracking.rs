@@ -1,7 +1,8 @@
 //! The scenarios the benchmarks and the NMPC example replay: the paper's
 //! reference tracking on the plant, and a recorded simulated landing.
 
-use landing::{LanderError, LanderInput, QuadNmpcModel, paper_nmpc_config, reference_state};
+use landing::control::{QuadNmpcModel, paper_nmpc_config, reference_state};
+use landing::{LanderError, LanderInput};
 use nalgebra::Vector3;
 use nmpc::{Backend, Condensing, Nmpc, NmpcConfig, Reference, TickOutput};
 use quad_model::{Input, Plant, PlantConfig, QuadParams, Quadrotor, State};

@@ -5,8 +5,8 @@
 
 use approx::assert_relative_eq;
 use aukf::{Adaptation, Method, ProcessModel};
-use landing::{
-    AngularFaultDetection, Estimator, EstimatorConfig, JointModel, Layout, PlatformModel,
+use landing::estimator::{
+    AngularFaultDetection, Estimator, EstimatorConfig, JointLayout, JointModel, PlatformModel,
 };
 use landing_sim::Rng;
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -17,7 +17,7 @@ fn quad() -> Quadrotor {
 }
 
 /// `d (f(x ⊞ dx) ⊟ f(x)) / d dx` by central differences against the analytic one.
-fn check_jacobian<const X: usize, const D: usize>(layout: Layout)
+fn check_jacobian<const X: usize, const D: usize>(layout: JointLayout)
 where
     JointModel: ProcessModel<X, D, 4>,
 {
@@ -58,10 +58,10 @@ where
 
 #[test]
 fn jacobians_match_finite_differences_in_every_layout() {
-    check_jacobian::<19, 18>(Layout { disturbance: false });
-    check_jacobian::<22, 21>(Layout { disturbance: false });
-    check_jacobian::<25, 24>(Layout { disturbance: true });
-    check_jacobian::<28, 27>(Layout { disturbance: true });
+    check_jacobian::<19, 18>(JointLayout { disturbance: false });
+    check_jacobian::<22, 21>(JointLayout { disturbance: false });
+    check_jacobian::<25, 24>(JointLayout { disturbance: true });
+    check_jacobian::<28, 27>(JointLayout { disturbance: true });
 }
 
 /// A vehicle at hover thrust pushed by a constant, unmodelled 0.22 m/s^2,
@@ -166,7 +166,7 @@ fn recovers_the_platform_velocity() {
             let v = e.platform().velocity_mps;
             // sigma = 0.1 m at 100 Hz: the filter's own velocity sigma is a
             // few cm/s; 0.1 m/s is over three of them.
-            let (_, sigma_v) = e.platform_sigma();
+            let sigma_v = e.platform_sigma().velocity_mps;
             assert!(
                 (v - Vector3::new(0.4, -0.2, 0.0)).norm() < 0.1,
                 "{method:?} {model:?}: {v:?}"

@@ -76,7 +76,7 @@ fn assert_landed(name: &str, r: &SimResult) {
         assert!(row.output.command.thrust_n.is_finite());
         assert!(
             !matches!(
-                row.output.telemetry.solver,
+                row.output.telemetry.solver.status,
                 Some(nmpc::TickStatus::Fallback(_))
             ),
             "{name}: NMPC fell back at {}",
@@ -183,7 +183,7 @@ fn lands_through_latency_dropouts_outliers_and_growing_noise() {
     let rejected = r
         .log
         .iter()
-        .filter(|x| x.output.telemetry.rejected.iter().any(|b| *b))
+        .filter(|x| x.output.telemetry.rejected.any())
         .count();
     assert!(rejected > 0, "no measurement was gated");
 }

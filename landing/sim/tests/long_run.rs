@@ -61,7 +61,12 @@ fn ten_minutes_of_landing_cycles() {
     let fallbacks = result
         .log
         .iter()
-        .filter(|r| matches!(r.output.telemetry.solver, Some(TickStatus::Fallback(_))))
+        .filter(|r| {
+            matches!(
+                r.output.telemetry.solver.status,
+                Some(TickStatus::Fallback(_))
+            )
+        })
         .count();
     assert_eq!(fallbacks, 0, "NMPC fallbacks");
     let last = &result.log.last().unwrap().output.telemetry;
@@ -90,7 +95,7 @@ fn ten_minutes_of_landing_cycles() {
             .log
             .iter()
             .filter(|r| (from..to).contains(&r.time_s))
-            .map(|r| r.output.telemetry.platform_sigma.0.norm())
+            .map(|r| r.output.telemetry.platform_sigma.position_m.norm())
             .fold(0.0, f64::max)
     };
     let (early, late) = (

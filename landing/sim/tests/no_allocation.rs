@@ -8,7 +8,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use landing::{QuadNmpcModel, paper_nmpc_config, reference_state};
+use landing::control::{QuadNmpcModel, paper_nmpc_config, reference_state};
 use nalgebra::Vector3;
 use nmpc::{Backend, Condensing, Nmpc, Reference};
 use quad_model::{QuadParams, Quadrotor, State};

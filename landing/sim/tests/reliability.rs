@@ -1,9 +1,9 @@
 //! Bad input across the public API and the NMPC deadline: no panic, typed
 //! errors, and never a non-finite command.
 
-use landing::{
-    EstimatorConfig, Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, ThrustMap,
-};
+use landing::config::ThrustMap;
+use landing::estimator::EstimatorConfig;
+use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
 use landing_sim::{PlatformMotion, Scenario, Simulation};
 use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
@@ -65,7 +65,7 @@ proptest! {
         let _ = Lander::new(c);
         let q = Quadrotor::new(QuadParams::paper()).unwrap();
         let e = EstimatorConfig { initial_velocity_sigma_mps: v[20], ..EstimatorConfig::default() };
-        let _ = landing::Estimator::new(&q, &e, &Vector3::new(v[21], v[22], v[23]), &Vector4::new(v[20], v[21], v[22], v[23]), &Vector3::repeat(v[0]));
+        let _ = landing::estimator::Estimator::new(&q, &e, &Vector3::new(v[21], v[22], v[23]), &Vector4::new(v[20], v[21], v[22], v[23]), &Vector3::repeat(v[0]));
         let _ = ThrustMap::from_hover_throttle(v[1], v[2]);
         let mut s = Scenario::paper_like(1);
         s.max_time_s = v[3];
@@ -177,7 +177,10 @@ fn a_missed_deadline_falls_back_to_a_finite_command() {
             })
             .unwrap();
         assert!(finite_command(&out));
-        if matches!(out.telemetry.solver, Some(nmpc::TickStatus::Fallback(_))) {
+        if matches!(
+            out.telemetry.solver.status,
+            Some(nmpc::TickStatus::Fallback(_))
+        ) {
             fallbacks += 1;
         }
     }

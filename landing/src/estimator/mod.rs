@@ -5,7 +5,7 @@ mod model;
 
 pub use fault::AngularFaultDetection;
 pub use model::{
-    JointModel, Layout, PlatformPosition, PlatformVelocity, VehicleAttitude, VehiclePosition,
+    JointLayout, JointModel, PlatformPosition, PlatformVelocity, VehicleAttitude, VehiclePosition,
 };
 
 use aukf::{
@@ -18,6 +18,7 @@ use std::collections::VecDeque;
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use quad_model::{Input, Quadrotor, State};
 
+use crate::LanderError;
 use fault::NisMonitor;
 use model::{angular_disturbance, disturbance, platform, platform_step, vehicle};
 
@@ -246,7 +247,7 @@ pub struct NoiseEstimates {
 }
 
 struct Joint<const X: usize, const D: usize> {
-    layout: Layout,
+    layout: JointLayout,
     filter: Filter<JointModel, X, D, 4>,
     /// The filter's state predicted to the present through the delay
     /// (computed when first asked for after a change).
@@ -317,8 +318,8 @@ impl Estimator {
         vehicle_position_m: &Vector3<f64>,
         vehicle_attitude: &Vector4<f64>,
         platform_position_m: &Vector3<f64>,
-    ) -> Result<Self, FilterError> {
-        validate(config)?;
+    ) -> Result<Self, LanderError> {
+        config.validate()?;
         let x0 = first_vehicle_state(vehicle_position_m, vehicle_attitude, platform_position_m)?;
         let p = platform_position_m;
         let inner = match (config.platform_model, config.estimate_disturbance) {
@@ -441,7 +442,7 @@ impl Estimator {
             && self.nis_monitor.observe(report.nis, &d)
             && self.watch_angular_faults
         {
-            let alpha = Layout::DISTURBANCE_TANGENT + 3;
+            let alpha = JointLayout::DISTURBANCE_TANGENT + 3;
             with_joint!(&mut self.inner, j => j.reopen(alpha..alpha + 3, d.reopen_sigma_radps2))?;
             self.angular_faults += 1;
         }
@@ -509,14 +510,14 @@ impl Estimator {
     }
 
     /// Standard deviations of the platform's position (m) and velocity (m/s) estimates.
-    pub fn platform_sigma(&self) -> (Vector3<f64>, Vector3<f64>) {
+    pub fn platform_sigma(&self) -> crate::PlatformSigma {
         with_joint!(&self.inner, j => {
             let p = j.filter.covariance();
             let o = j.layout.platform_tangent();
-            (
-                Vector3::from_fn(|i, _| p[(o + i, o + i)].sqrt()),
-                Vector3::from_fn(|i, _| p[(o + 3 + i, o + 3 + i)].sqrt()),
-            )
+            crate::PlatformSigma {
+                position_m: Vector3::from_fn(|i, _| p[(o + i, o + i)].sqrt()),
+                velocity_mps: Vector3::from_fn(|i, _| p[(o + 3 + i, o + 3 + i)].sqrt()),
+            }
         })
     }
 
@@ -572,8 +573,8 @@ impl Estimator {
                 return Ok(());
             }
             let mut x = *j.filter.state();
-            x.fixed_rows_mut::<3>(Layout::DISTURBANCE).copy_from(linear_mps2);
-            x.fixed_rows_mut::<3>(Layout::DISTURBANCE + 3).copy_from(angular_radps2);
+            x.fixed_rows_mut::<3>(JointLayout::DISTURBANCE).copy_from(linear_mps2);
+            x.fixed_rows_mut::<3>(JointLayout::DISTURBANCE + 3).copy_from(angular_radps2);
             let p = *j.filter.covariance();
             j.filter.reset(x, p)?;
             j.now.set(None);
@@ -624,7 +625,7 @@ where
         vehicle0: &State,
         platform_position_m: &Vector3<f64>,
     ) -> Result<Self, FilterError> {
-        let layout = Layout {
+        let layout = JointLayout {
             disturbance: c.estimate_disturbance,
         };
         let (x0, p0) = Self::initial(c, &layout, vehicle0, platform_position_m);
@@ -648,7 +649,7 @@ where
         );
         add_kinematic_noise(&mut q, &chain, [h, h, v], dt);
         if layout.disturbance {
-            let d = Layout::DISTURBANCE_TANGENT;
+            let d = JointLayout::DISTURBANCE_TANGENT;
             for i in 0..3 {
                 q[(d + i, d + i)] += c.disturbance_drift_sigma.powi(2) * dt;
                 q[(d + 3 + i, d + 3 + i)] += c.angular_disturbance_drift_sigma.powi(2) * dt;
@@ -725,7 +726,7 @@ where
     /// Mean and covariance from first measurements.
     fn initial(
         c: &EstimatorConfig,
-        layout: &Layout,
+        layout: &JointLayout,
         vehicle0: &State,
         platform_position_m: &Vector3<f64>,
     ) -> (nalgebra::SVector<f64, X>, SMatrix<f64, D, D>) {
@@ -829,39 +830,104 @@ fn first_vehicle_state(
     Ok(x0)
 }
 
-fn validate(c: &EstimatorConfig) -> Result<(), FilterError> {
-    let positive = [
-        c.nominal_dt_s,
-        c.vehicle_position_sigma_m,
-        c.vehicle_attitude_sigma_rad,
-        c.platform_position_sigma_m,
-        c.platform_velocity_sigma_mps,
-        c.initial_velocity_sigma_mps,
-        c.initial_acceleration_sigma_mps2,
-        c.initial_disturbance_sigma_mps2,
-        c.initial_angular_disturbance_sigma_radps2,
-    ];
-    let nonnegative = [
-        c.disturbance_drift_sigma,
-        c.angular_disturbance_drift_sigma,
-        c.vehicle_acceleration_sigma_mps2,
-        c.vehicle_angular_acceleration_sigma_radps2,
-        c.platform_manoeuvre_sigma,
-        c.platform_vertical_manoeuvre_sigma,
-        c.measurement_delay_s,
-    ];
-    if !c.angular_fault_detection.is_none_or(|d| d.is_valid()) {
-        return Err(FilterError::InvalidConfig(
-            "angular fault detection needs a NIS threshold over 3, a weight in (0, 1] and a positive sigma",
-        ));
+impl EstimatorConfig {
+    /// Checks every field; the error names the first that is wrong (as a
+    /// path from [`crate::LanderConfig`], `estimator.` first).
+    pub fn validate(&self) -> Result<(), LanderError> {
+        use crate::config::{NOT_NEGATIVE, POSITIVE, not_negative, positive, require};
+        let c = self;
+        require!("estimator.", c.nominal_dt_s, positive, POSITIVE);
+        require!("estimator.", c.vehicle_position_sigma_m, positive, POSITIVE);
+        require!(
+            "estimator.",
+            c.vehicle_attitude_sigma_rad,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.",
+            c.platform_position_sigma_m,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.",
+            c.platform_velocity_sigma_mps,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.",
+            c.initial_velocity_sigma_mps,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.",
+            c.initial_acceleration_sigma_mps2,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.",
+            c.initial_disturbance_sigma_mps2,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.",
+            c.initial_angular_disturbance_sigma_radps2,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.",
+            c.disturbance_drift_sigma,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.angular_disturbance_drift_sigma,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.vehicle_acceleration_sigma_mps2,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.vehicle_angular_acceleration_sigma_radps2,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.platform_manoeuvre_sigma,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.platform_vertical_manoeuvre_sigma,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.measurement_delay_s,
+            |d| not_negative(d) && d <= MAX_MEASUREMENT_DELAY_S,
+            "must be finite, not negative, and at most MAX_MEASUREMENT_DELAY_S (0.5 s)"
+        );
+        require!(
+            "estimator.",
+            c.angular_fault_detection,
+            |d: Option<AngularFaultDetection>| d.is_none_or(|d| d.is_valid()),
+            "needs a NIS threshold over 3, a weight in (0, 1] and a positive sigma"
+        );
+        Ok(())
     }
-    if !positive.iter().all(|v| v.is_finite() && *v > 0.0)
-        || !nonnegative.iter().all(|v| v.is_finite() && *v >= 0.0)
-        || c.measurement_delay_s > MAX_MEASUREMENT_DELAY_S
-    {
-        return Err(FilterError::InvalidConfig(
-            "estimator time step and noise figures must be finite, sigmas of measurements positive, the measurement delay at most 0.5 s",
-        ));
-    }
-    Ok(())
 }

@@ -17,12 +17,12 @@ use quad_model::{Disturbance, Input, Quadrotor, State, Tangent, quat};
 
 /// Where the blocks after the vehicle sit, in storage and in the tangent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Layout {
+pub struct JointLayout {
     /// Whether the state carries the unmodelled accelerations `d` and `alpha`.
     pub disturbance: bool,
 }
 
-impl Layout {
+impl JointLayout {
     /// Storage offset of `d` (valid when present); `alpha` follows it.
     pub(crate) const DISTURBANCE: usize = 13;
     /// Tangent offset of `d`; `alpha` follows it.
@@ -47,10 +47,10 @@ pub struct JointModel {
     /// The vehicle.
     pub quad: Quadrotor,
     /// Which blocks the state holds.
-    pub layout: Layout,
+    pub layout: JointLayout,
     /// Read the angular disturbance as one rotor's lost thrust, and take
     /// that thrust off the collective
-    /// ([`crate::EstimatorConfig::rotor_loss_thrust`]).
+    /// ([`crate::estimator::EstimatorConfig::rotor_loss_thrust`]).
     pub rotor_loss: bool,
 }
 
@@ -59,7 +59,7 @@ impl JointModel {
     pub fn paper(quad: Quadrotor) -> Self {
         Self {
             quad,
-            layout: Layout { disturbance: false },
+            layout: JointLayout { disturbance: false },
             rotor_loss: false,
         }
     }
@@ -71,9 +71,12 @@ pub(crate) fn vehicle<const X: usize>(x: &SVector<f64, X>) -> State {
 }
 
 /// The unmodelled acceleration, m/s^2 (zero when the layout has none).
-pub(crate) fn disturbance<const X: usize>(x: &SVector<f64, X>, layout: &Layout) -> Vector3<f64> {
+pub(crate) fn disturbance<const X: usize>(
+    x: &SVector<f64, X>,
+    layout: &JointLayout,
+) -> Vector3<f64> {
     if layout.disturbance {
-        x.fixed_rows::<3>(Layout::DISTURBANCE).into_owned()
+        x.fixed_rows::<3>(JointLayout::DISTURBANCE).into_owned()
     } else {
         Vector3::zeros()
     }
@@ -83,10 +86,10 @@ pub(crate) fn disturbance<const X: usize>(x: &SVector<f64, X>, layout: &Layout) 
 /// layout has none).
 pub(crate) fn angular_disturbance<const X: usize>(
     x: &SVector<f64, X>,
-    layout: &Layout,
+    layout: &JointLayout,
 ) -> Vector3<f64> {
     if layout.disturbance {
-        x.fixed_rows::<3>(Layout::DISTURBANCE + 3).into_owned()
+        x.fixed_rows::<3>(JointLayout::DISTURBANCE + 3).into_owned()
     } else {
         Vector3::zeros()
     }
@@ -96,7 +99,7 @@ pub(crate) fn angular_disturbance<const X: usize>(
 /// constant-velocity layout.
 pub(crate) fn platform<const X: usize>(
     x: &SVector<f64, X>,
-    layout: &Layout,
+    layout: &JointLayout,
 ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
     let o = layout.platform();
     let p = x.fixed_rows::<3>(o).into_owned();
@@ -214,7 +217,7 @@ fn jacobian<const X: usize, const D: usize>(
         // Position and velocity feel d as they feel a constant acceleration;
         // alpha is the torque J alpha added to the input (and, read as a
         // rotor's loss, the thrust it takes off).
-        let c = Layout::DISTURBANCE_TANGENT;
+        let c = JointLayout::DISTURBANCE_TANGENT;
         for i in 0..3 {
             f[(i, c + i)] = 0.5 * dt * dt;
             f[(6 + i, c + i)] = dt;
@@ -288,7 +291,7 @@ pub struct VehicleAttitude;
 #[derive(Debug, Clone, Copy)]
 pub struct PlatformPosition {
     /// Where the platform block sits in the state.
-    pub layout: Layout,
+    pub layout: JointLayout,
 }
 
 /// The platform's velocity (ENU, m/s): its own odometry, GNSS velocity or
@@ -296,7 +299,7 @@ pub struct PlatformPosition {
 #[derive(Debug, Clone, Copy)]
 pub struct PlatformVelocity {
     /// Where the platform block sits in the state.
-    pub layout: Layout,
+    pub layout: JointLayout,
 }
 
 /// `d z / d dx`: identity on three tangent components starting at `col`.

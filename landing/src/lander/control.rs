@@ -4,29 +4,29 @@ use nalgebra::{Vector3, Vector4};
 use nmpc::{Reference, TickStatus};
 use quad_model::{Input, POS, QUAT, RATE, State, quat};
 
-use super::Lander;
-use crate::io::{Command, Phase};
+use super::{Lander, Mode};
+use crate::io::{Command, SolverReport};
 use crate::reference_state;
 use quad_model::WeakRotor;
 
 impl Lander {
     /// Fills the references for the phase and runs the NMPC.
-    pub(super) fn control(&mut self) -> (Command, Option<TickStatus>, u32, f64) {
-        if matches!(self.state.phase, Phase::Touchdown | Phase::Landed) {
-            let here = self.estimator.vehicle().fixed_rows::<3>(POS).into_owned();
+    pub(super) fn control(&mut self) -> (Command, SolverReport) {
+        let idle = SolverReport::default();
+        let x = self.estimator.vehicle();
+        let here = x.fixed_rows::<3>(POS).into_owned();
+        if self.mode.motors_stopped() {
             self.ref_states
                 .fill(reference_state(&here, &Vector3::zeros()));
-            return (motors_off(), None, 0, 0.0);
+            return (motors_off(), idle);
         }
-        let x = self.estimator.vehicle();
-        if self.state.phase == Phase::Settle {
-            let here = x.fixed_rows::<3>(POS).into_owned();
+        if matches!(self.mode, Mode::Settle) {
             self.ref_states
                 .fill(reference_state(&here, &Vector3::zeros()));
             let mut hold = self.command(&self.hover, &x);
             hold.body_rate_flu_radps = Vector3::zeros();
             hold.body_rate_frd_radps = Vector3::zeros();
-            return (hold, None, 0, 0.0);
+            return (hold, idle);
         }
         let trim = self.fill_references();
         // Offset-free control: the controller predicts with the
@@ -42,33 +42,48 @@ impl Lander {
                 inputs: &self.ref_inputs,
             },
         );
-        let out = match out {
-            Ok(out) => out,
-            Err(_) => {
-                // Only non-finite estimates or references get here; the
-                // estimator refuses those, so this is a last line: hover.
-                self.state.nmpc_failures += 1;
-                return (self.command(&self.hover, &x), None, 0, 0.0);
-            }
+        let Ok(out) = out else {
+            // Only non-finite estimates or references get here; the
+            // estimator refuses those, so this is a last line: hover.
+            self.flight.nmpc_failures += 1;
+            return (self.command(&self.hover, &x), idle);
         };
         if matches!(out.status, TickStatus::Fallback(_)) {
-            self.state.nmpc_failures += 1;
+            self.flight.nmpc_failures += 1;
         } else {
-            self.state.nmpc_failures = 0;
+            self.flight.nmpc_failures = 0;
         }
         let mut u = out.input;
-        if self.state.phase == Phase::Descend && self.state.contact_since_s.is_some() {
+        if matches!(self.mode, Mode::Descend(d) if d.contact.holding()) {
             // Presumed down: no more than hover, so that a vehicle the pad
             // carries is not lifted off it again.
             let hover = self.feedforward(&Vector3::zeros(), &trim).1[0];
             u[0] = u[0].min(self.config.touchdown.confirm_thrust_ratio * hover);
         }
-        (
-            self.command(&u, &x),
-            Some(out.status),
-            out.qp_iterations,
-            out.tick_time_s,
-        )
+        let report = SolverReport {
+            status: Some(out.status),
+            qp_iterations: out.qp_iterations,
+            solve_time_s: out.tick_time_s,
+        };
+        (self.command(&u, &x), report)
+    }
+
+    /// Fills the references of the phase; returns the trim they cancel,
+    /// which the controller's model takes too (one reading of the
+    /// estimates a tick).
+    fn fill_references(&mut self) -> Trim {
+        let trim = self.trim();
+        match self.mode {
+            Mode::Approach { profile } => self.closing_in_references(profile, false, &trim),
+            Mode::GoAround { climb } => self.closing_in_references(climb, true, &trim),
+            Mode::TakeOff { climb } => self.take_off_references(climb, &trim),
+            Mode::Track(_) => self.track_references(&trim),
+            Mode::Descend(d) => self.descend_references(&d, &trim),
+            Mode::Hold(h) => self.hold_references(&h, &trim),
+            // The motors are off, or the controller does not run yet.
+            Mode::Settle | Mode::Touchdown { .. } | Mode::Landed { .. } | Mode::MotorsOff => {}
+        }
+        trim
     }
 
     /// The attitude (zero yaw) and input that produce acceleration `a`
@@ -102,7 +117,7 @@ impl Lander {
 
     /// The weak rotor the estimated angular disturbance says there is, at
     /// the input the rotors produce now (with
-    /// [`crate::EstimatorConfig::rotor_loss_thrust`]). Not within reach of
+    /// [`crate::estimator::EstimatorConfig::rotor_loss_thrust`]). Not within reach of
     /// the pad: there the angular disturbance holds the pad's push on the
     /// skids too, and read as a loss that grows with the thrust it tilted
     /// vehicles over 10 degrees at contact (2 of 200 trials in the paper's
@@ -113,7 +128,7 @@ impl Lander {
             return None;
         }
         let alpha = self.estimator.angular_disturbance_radps2();
-        WeakRotor::read(&self.quad, &alpha, &self.state.produced)
+        WeakRotor::read(&self.quad, &alpha, &self.flight.produced)
     }
 
     /// What the references compensate: the estimator's disturbances, as
@@ -130,7 +145,7 @@ impl Lander {
 
     /// Stage `k`'s references: position and velocity, and the attitude and
     /// input that produce `acceleration` (zero rate).
-    fn set_stage(
+    pub(super) fn set_stage(
         &mut self,
         k: usize,
         position: &Vector3<f64>,
@@ -144,131 +159,6 @@ impl Lander {
         self.ref_states[k] = r;
         if k < self.ref_inputs.len() {
             self.ref_inputs[k] = input;
-        }
-    }
-
-    /// Fills the references; returns the trim they cancel, which the
-    /// controller's model takes too (one reading of the estimates a tick).
-    fn fill_references(&mut self) -> Trim {
-        let trim = self.trim();
-        let dt = self.config.control_period_s;
-        let now = self.state.last_time_s;
-        let x = self.estimator.vehicle();
-        let p = x.fixed_rows::<3>(POS).into_owned();
-        match self.state.phase {
-            Phase::Approach | Phase::GoAround => {
-                // A carrot that leaves the vehicle's position towards the
-                // tracking point, riding on the platform's motion: it speeds
-                // up from the vehicle's own closing speed and brakes onto the
-                // point, both at the approach acceleration, never faster
-                // than the approach speed. (Vertically it is not let below
-                // the approach's profile, which does not follow a sinking
-                // vehicle.)
-                let a = self.config.approach;
-                let (target0, target_v0) = self.tracking_point(0);
-                let d = target0 - p;
-                let mut remaining = d.norm();
-                let dir = if remaining > 1e-9 {
-                    d / remaining
-                } else {
-                    Vector3::zeros()
-                };
-                let v = x.fixed_rows::<3>(quad_model::VEL).into_owned();
-                let closing_now = (v - target_v0).dot(&dir).max(0.0);
-                for k in 0..self.ref_states.len() {
-                    let (target, target_v) = self.tracking_point(k);
-                    let speed = a
-                        .approach_speed_mps
-                        .min((2.0 * a.approach_acceleration_mps2 * remaining).sqrt())
-                        .min(closing_now + a.approach_acceleration_mps2 * k as f64 * dt);
-                    let mut accel = self.prediction[k].acceleration_mps2;
-                    let mut position = target - dir * remaining;
-                    let mut velocity = target_v + dir * speed;
-                    // Vertically, the go-around's own climb; the approach's
-                    // profile is a floor under its carrot.
-                    let climb = self.climb_reference(k, now);
-                    if self.state.phase == Phase::GoAround || climb.0 > position[2] {
-                        (position[2], velocity[2], accel[2]) = climb;
-                    }
-                    self.set_stage(k, &position, &velocity, &accel, &trim);
-                    remaining = (remaining - speed * dt).max(0.0);
-                }
-            }
-            Phase::TakeOff => {
-                // Straight up off the pad, carried along by it.
-                for k in 0..self.ref_states.len() {
-                    let (mut target, mut target_v) = self.tracking_point(k);
-                    let mut accel = self.prediction[k].acceleration_mps2;
-                    (target[2], target_v[2], accel[2]) = self.climb_reference(k, now);
-                    self.set_stage(k, &target, &target_v, &accel, &trim);
-                }
-            }
-            Phase::Track => {
-                for k in 0..self.ref_states.len() {
-                    let (target, target_v) = self.tracking_point(k);
-                    let accel = self.prediction[k].acceleration_mps2;
-                    self.set_stage(k, &target, &target_v, &accel, &trim);
-                }
-            }
-            Phase::Descend => {
-                let target = self.touchdown_target(now);
-                for k in 0..self.ref_states.len() {
-                    let t = now + k as f64 * dt;
-                    let s = self.planner.reference(t, &target).unwrap_or_default();
-                    self.set_stage(
-                        k,
-                        &s.position_m,
-                        &s.velocity_mps,
-                        &s.acceleration_mps2,
-                        &trim,
-                    );
-                }
-            }
-            Phase::Hold | Phase::Settle | Phase::Touchdown | Phase::Landed => {
-                let hold = self.state.hold_position_m;
-                let climb = self.state.climb;
-                let top = self.config.approach.tracking_height_m;
-                let (brake_s, v0) = self.state.hold_brake;
-                let decel = self.config.abort.hold_deceleration_mps2;
-                let speed0 = v0.norm();
-                for k in 0..self.ref_states.len() {
-                    let (mut p, mut v, mut a) = (hold, Vector3::zeros(), Vector3::zeros());
-                    let t = now + k as f64 * dt;
-                    // Braking to the hold point: at the start speed less
-                    // the deceleration, until at rest on it.
-                    let left_s = speed0 / decel - (t - brake_s).max(0.0);
-                    if self.state.phase == Phase::Hold && left_s > 0.0 && speed0 > 0.0 {
-                        let dir = v0 / speed0;
-                        p -= dir * (0.5 * decel * left_s * left_s);
-                        v = dir * (decel * left_s);
-                        a = -dir * decel;
-                    }
-                    if let Some([h, hd, hdd]) =
-                        climb.at(t).filter(|_| self.state.phase == Phase::Hold)
-                    {
-                        // Up to the hold point from below (see `hold`).
-                        (p[2], v[2], a[2]) = (hold[2] - top + h, hd, hdd);
-                    }
-                    self.set_stage(k, &p, &v, &a, &trim);
-                }
-            }
-        }
-        trim
-    }
-
-    /// Stage `k`'s height (m), vertical speed (m/s) and vertical
-    /// acceleration (m/s^2) on the climb of a take-off or go-around, riding
-    /// on the platform; at the tracking height once the climb is over.
-    fn climb_reference(&self, k: usize, now: f64) -> (f64, f64, f64) {
-        let (target, target_v) = self.tracking_point(k);
-        let accel = self.prediction[k].acceleration_mps2[2];
-        let t = now + k as f64 * self.config.control_period_s;
-        match self.state.climb.at(t) {
-            Some([h, hd, hdd]) => {
-                let above = h - self.config.approach.tracking_height_m;
-                (target[2] + above, target_v[2] + hd, accel + hdd)
-            }
-            None => (target[2], target_v[2], accel),
         }
     }
 
@@ -298,14 +188,14 @@ impl Lander {
 /// The disturbances the references cancel: linear acceleration (ENU,
 /// m/s^2), the torque against the angular one (body FLU, N m) and the
 /// thrust a weak rotor lost.
-struct Trim {
-    acceleration_mps2: Vector3<f64>,
-    torque_nm: Vector3<f64>,
+pub(super) struct Trim {
+    pub(super) acceleration_mps2: Vector3<f64>,
+    pub(super) torque_nm: Vector3<f64>,
     /// The thrust the angular disturbance says a rotor lost, N (see
-    /// [`crate::EstimatorConfig::rotor_loss_thrust`]).
-    lost_thrust_n: f64,
+    /// [`crate::estimator::EstimatorConfig::rotor_loss_thrust`]).
+    pub(super) lost_thrust_n: f64,
     /// That rotor, its loss in proportion to its thrust.
-    weak_rotor: Option<WeakRotor>,
+    pub(super) weak_rotor: Option<WeakRotor>,
 }
 
 fn motors_off() -> Command {

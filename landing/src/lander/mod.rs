@@ -1,11 +1,18 @@
-//! The per-tick landing state machine.
+//! The per-tick landing state machine: one file per phase, holding its
+//! transitions (`run_*`, `switch_to_*`) beside its references.
 
+mod approach;
 mod climb;
+mod commands;
 mod control;
+mod descend;
+mod hold;
+mod mode;
 mod noise;
-mod phases;
+mod track;
 
 use climb::Climb;
+use mode::Mode;
 use noise::NoiseBaseline;
 
 use mjt::{FixedTimePlanner, PlannerConfig, VehicleLimits};
@@ -13,8 +20,7 @@ use nalgebra::{Vector3, Vector4};
 use nmpc::Nmpc;
 use quad_model::{Input, MotorLag, POS, Quadrotor, State, VEL};
 
-use crate::config::validate;
-use crate::io::{AbortReason, LanderInput, LanderOutput, Phase, Telemetry};
+use crate::io::{AbortReason, LanderInput, LanderOutput, Phase, Rejected, SolverReport, Telemetry};
 use crate::{
     Estimator, LanderConfig, LanderError, PlatformEstimate, QuadNmpcModel, paper_nmpc_config,
 };
@@ -27,6 +33,27 @@ type Controller = Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>;
 ///
 /// [`Lander::new`] validates the configuration and allocates every buffer;
 /// [`Lander::tick`] allocates nothing.
+///
+/// ```
+/// use landing::{Lander, LanderConfig, LanderInput, Phase};
+/// use nalgebra::{Vector3, Vector4};
+///
+/// let mut lander = Lander::new(LanderConfig::robust())?;
+/// let level = Vector4::new(1.0, 0.0, 0.0, 0.0);
+/// for k in 0..3 {
+///     let out = lander.tick(&LanderInput {
+///         time_s: 0.01 * k as f64,
+///         vehicle_position_m: Some(Vector3::new(2.0, 2.0, 2.0)),
+///         vehicle_attitude: Some(level),
+///         platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
+///         ..LanderInput::default()
+///     })?;
+///     // Hover thrust, level, while the filter settles.
+///     assert_eq!(out.phase, Phase::Settle);
+///     assert!(out.command.is_finite() && !out.command.motors_off);
+/// }
+/// # Ok::<(), landing::LanderError>(())
+/// ```
 pub struct Lander {
     config: LanderConfig,
     quad: Quadrotor,
@@ -38,13 +65,14 @@ pub struct Lander {
     ref_states: Vec<State>,
     ref_inputs: Vec<Input>,
     prediction: Vec<PlatformEstimate>,
-    state: MachineState,
+    mode: Mode,
+    flight: Flight,
 }
 
-/// Everything that changes from tick to tick besides the buffers.
+/// What lives across phases: the clock, the rotors, when each sensor was
+/// last heard, and the counters.
 #[derive(Debug, Clone, Copy)]
-struct MachineState {
-    phase: Phase,
+struct Flight {
     initialised: bool,
     /// When the first measurements arrived, s.
     initialised_s: f64,
@@ -55,33 +83,10 @@ struct MachineState {
     produced: Input,
     vehicle_seen_s: f64,
     platform_seen_s: f64,
-    dwell_since_s: Option<f64>,
-    /// The estimated angular disturbance when the dwell clock started, rad/s^2.
-    dwell_alpha: Vector3<f64>,
-    /// Smoothed track errors `(time, position m, velocity m/s)`.
-    dwell_errors: Option<(f64, f64, f64)>,
-    touchdown_time_s: Option<f64>,
-    /// The platform estimate the current descent plan was made with, and when.
-    descent_platform: (PlatformEstimate, f64),
-    /// The estimated angular disturbance when the descent began, rad/s^2.
-    descent_alpha: Vector3<f64>,
-    touched_down_s: f64,
-    /// Since when the estimate has put the descending vehicle on the pad, s.
-    contact_since_s: Option<f64>,
-    hold_position_m: Vector3<f64>,
-    /// A hold's horizontal brake: when it began, s, and the velocity it
-    /// began at, ENU, m/s (the hold point is where it ends).
-    hold_brake: (f64, Vector3<f64>),
     go_arounds: u32,
     last_abort: Option<AbortReason>,
     nmpc_failures: u32,
     estimator_faults: u32,
-    /// The vertical profile of a take-off, go-around, hold or approach.
-    climb: Climb,
-    /// The estimated disturbances (linear, angular) when this descent's
-    /// estimate first put the vehicle within reach of the pad: what the
-    /// lander restores when it leaves the pad (see `leave_pad`).
-    pre_contact_disturbances: Option<(Vector3<f64>, Vector3<f64>)>,
     /// Each position sensor's recent noise, against which a burst is judged.
     noise_baseline: NoiseBaseline,
 }
@@ -89,7 +94,7 @@ struct MachineState {
 impl std::fmt::Debug for Lander {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Lander")
-            .field("phase", &self.state.phase)
+            .field("phase", &self.mode.phase())
             .field("estimator", &self.estimator)
             .finish()
     }
@@ -98,8 +103,7 @@ impl std::fmt::Debug for Lander {
 impl Lander {
     /// Validates `config` and builds estimator, planner and controller.
     pub fn new(config: LanderConfig) -> Result<Self, LanderError> {
-        validate(&config)?;
-        config.thrust_map.validate()?;
+        config.validate()?;
         let quad = Quadrotor::new(config.vehicle.clone())?;
         let hover = quad.hover_input();
         let level = Quadrotor::hover_state(&Vector3::zeros());
@@ -153,31 +157,19 @@ impl Lander {
             ref_states: vec![level; n + 1],
             ref_inputs: vec![hover; n],
             prediction: vec![PlatformEstimate::default(); n + 1],
-            state: MachineState {
-                phase: Phase::Settle,
-                initialised_s: 0.0,
+            mode: Mode::Settle,
+            flight: Flight {
                 initialised: false,
+                initialised_s: 0.0,
                 last_time_s: f64::NEG_INFINITY,
                 applied: hover,
                 produced: hover,
                 vehicle_seen_s: 0.0,
                 platform_seen_s: 0.0,
-                dwell_since_s: None,
-                dwell_alpha: Vector3::zeros(),
-                dwell_errors: None,
-                touchdown_time_s: None,
-                descent_platform: (PlatformEstimate::default(), 0.0),
-                descent_alpha: Vector3::zeros(),
-                touched_down_s: 0.0,
-                contact_since_s: None,
-                hold_position_m: Vector3::zeros(),
-                hold_brake: (0.0, Vector3::zeros()),
                 go_arounds: 0,
                 last_abort: None,
                 nmpc_failures: 0,
                 estimator_faults: 0,
-                climb: Climb::default(),
-                pre_contact_disturbances: None,
                 noise_baseline,
             },
             config,
@@ -191,7 +183,7 @@ impl Lander {
 
     /// The phase.
     pub fn phase(&self) -> Phase {
-        self.state.phase
+        self.mode.phase()
     }
 
     /// The estimator (vehicle and platform estimates, noise estimates).
@@ -217,106 +209,11 @@ impl Lander {
 
     /// The current descent plan, if descending.
     pub fn plan(&self) -> Option<&mjt::Plan> {
-        match self.state.phase {
-            Phase::Descend | Phase::Touchdown | Phase::Landed => self.planner.plan(),
-            _ => None,
-        }
-    }
-
-    /// Lifts off again after a landing: from the next tick the vehicle
-    /// climbs to the tracking point above the platform ([`Phase::TakeOff`]),
-    /// tracks it and lands again, with a fresh go-around budget --
-    /// the landing cycle of a vehicle that works from a moving base. Only
-    /// from [`Phase::Landed`]; in any other phase it is an error and
-    /// changes nothing.
-    pub fn take_off(&mut self) -> Result<(), LanderError> {
-        if self.state.phase != Phase::Landed {
-            return Err(LanderError::NotLanded(self.state.phase));
-        }
-        // Not `leave_pad`: with the motors off the filter predicts as
-        // hovering (the pad carries the weight) and learns little there,
-        // and restoring the estimates of before the contact cost three of
-        // 58 landings of the ten-minute landing cycle (measured, with an
-        // earlier form of the rotor-loss reading).
-        self.state.pre_contact_disturbances = None;
-        self.start_climb(self.estimator.vehicle()[POS + 2], 0.0);
-        let s = &mut self.state;
-        s.touchdown_time_s = None;
-        s.contact_since_s = None;
-        s.go_arounds = 0;
-        s.last_abort = None;
-        s.nmpc_failures = 0;
-        // The controller's last plan is from before the landing.
-        self.nmpc.reset();
-        self.enter(Phase::TakeOff);
-        Ok(())
-    }
-
-    /// Puts back the disturbances estimated before this descent's contact,
-    /// if it came within reach of the pad. The filter knows no contact: on
-    /// the pad it takes the pad's push and drag (a platform accelerating
-    /// under the skids) for disturbances, and a vehicle that left the pad
-    /// with them flew against forces that had gone (one fell back onto
-    /// the pad at 0.62 m/s: fault Monte Carlo, seed 529).
-    fn leave_pad(&mut self) {
-        if let Some((d, alpha)) = self.state.pre_contact_disturbances.take() {
-            // Only non-finite values are refused, and these were estimates.
-            let _ = self.estimator.set_disturbances(&d, &alpha);
-        }
-    }
-
-    /// Starts the climb of a take-off, go-around or hold from height `z_m`
-    /// (ENU) and vertical speed `vz_mps` (ENU; relative to the platform
-    /// inside) to the tracking height over the platform, from now.
-    fn start_climb(&mut self, z_m: f64, vz_mps: f64) {
-        let pl = self.estimator.platform();
-        let above_m = z_m - pl.position_m[2];
-        let mut rate_mps = vz_mps - pl.velocity_mps[2];
-        if above_m <= self.config.descent.gear_height_m {
-            // Estimated on (or in) the pad: the filter knows no contact
-            // and takes the pad's push for disturbances, so its sink is
-            // not braked for (a brake from such a sink leapt 0.4 m).
-            rate_mps = rate_mps.max(0.0);
-        }
-        let from = [above_m, rate_mps];
-        self.set_climb(from, self.config.approach.take_off_duration_s);
-    }
-
-    /// The climb (see [`Climb`]) from now, over the platform.
-    fn set_climb(&mut self, from: [f64; 2], duration_s: f64) {
-        let a = self.config.approach;
-        self.state.climb = Climb::new(
-            self.state.last_time_s,
-            from,
-            a.tracking_height_m,
-            duration_s,
-            a.climb_brake_mps2,
-        );
-    }
-
-    /// Starts the approach's vertical profile, the floor under its carrot:
-    /// from the vehicle's height and climb rate over the platform (a hold
-    /// may hand over mid-climb) to the tracking height, never faster than
-    /// the approach speed. The carrot alone, re-anchored on the vehicle
-    /// each tick, followed vehicles that sank while they chased the
-    /// platform down to the ground (two in 1500 fault trials, after a hold
-    /// or a go-around). As the reference itself the profile made one
-    /// sensor-fault landing's QP hit its iteration limit; as a floor it
-    /// leaves an approach from above as it was.
-    fn start_approach_profile(&mut self) {
-        let a = self.config.approach;
-        let x = self.estimator.vehicle();
-        let pl = self.estimator.platform();
-        let from_m = x[POS + 2] - pl.position_m[2];
-        let rising_mps = (x[VEL + 2] - pl.velocity_mps[2]).max(0.0);
-        // A rest-to-rest quintic peaks at 1.875 times its mean speed.
-        let duration_s = (1.875 * (a.tracking_height_m - from_m).abs() / a.approach_speed_mps)
-            .max(a.take_off_duration_s);
-        self.set_climb([from_m, rising_mps], duration_s);
+        self.mode.touchdown_time_s().and(self.planner.plan())
     }
 
     /// Whether the estimated skid clearance over the platform is within
-    /// [`crate::TouchdownConfig::confirm_hysteresis_m`] of where contact
+    /// [`crate::config::TouchdownConfig::confirm_hysteresis_m`] of where contact
     /// is presumed: the vehicle may be on the pad.
     pub(super) fn within_reach_of_pad(&self) -> bool {
         let z = self.estimator.vehicle()[POS + 2];
@@ -326,57 +223,54 @@ impl Lander {
     }
 
     /// One control tick. Bad input is an error and changes nothing.
+    ///
+    /// ```
+    /// use landing::{Lander, LanderConfig, LanderError, LanderInput};
+    /// use nalgebra::{Vector3, Vector4};
+    ///
+    /// let mut lander = Lander::new(LanderConfig::default())?;
+    /// // The first tick must carry the vehicle's pose and the platform.
+    /// let partial = LanderInput { time_s: 0.0, ..LanderInput::default() };
+    /// assert_eq!(lander.tick(&partial), Err(LanderError::NotInitialised));
+    /// let out = lander.tick(&LanderInput {
+    ///     time_s: 0.0,
+    ///     vehicle_position_m: Some(Vector3::new(0.0, 0.0, 1.5)),
+    ///     vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)),
+    ///     platform_position_m: Some(Vector3::zeros()),
+    ///     platform_velocity_mps: None,
+    /// })?;
+    /// assert!(out.command.is_finite());
+    /// // Later ticks take whatever arrived, nothing at all included.
+    /// let out = lander.tick(&LanderInput { time_s: 0.01, ..LanderInput::default() })?;
+    /// assert!(out.command.is_finite());
+    /// # Ok::<(), LanderError>(())
+    /// ```
     pub fn tick(&mut self, input: &LanderInput) -> Result<LanderOutput, LanderError> {
         let now = input.time_s;
-        if !(now.is_finite() && now > self.state.last_time_s) {
+        if !(now.is_finite() && now > self.flight.last_time_s) {
             return Err(LanderError::TimeNotIncreasing {
                 now_s: now,
-                previous_s: self.state.last_time_s,
+                previous_s: self.flight.last_time_s,
             });
         }
         check(input)?;
-        let mut rejected = [false; 4];
-        let mut dt = 0.0;
-        if self.state.initialised {
-            dt = now - self.state.last_time_s;
-            let (mean, end) = self.motor_response(dt);
-            if self.estimator.predict(&mean, dt).is_err() {
-                self.state.estimator_faults += 1;
-            }
-            self.state.produced = end;
-        } else {
-            let (Some(p), Some(q), Some(pp)) = (
-                input.vehicle_position_m,
-                input.vehicle_attitude,
-                input.platform_position_m,
-            ) else {
-                return Err(LanderError::NotInitialised);
-            };
-            self.estimator.reinitialise(&p, &q, &pp)?;
-            self.state.initialised = true;
-            self.state.initialised_s = now;
-            self.state.hold_position_m = p;
-            self.state.noise_baseline = NoiseBaseline::new(&self.estimator.noise());
-        }
-        self.state.last_time_s = now;
+        let dt = self.predict_or_initialise(input)?;
+        self.flight.last_time_s = now;
         // The pad's push on the skids, and its end at lift-off, are torques
         // the filter would take for a fault; so are the settling estimate's
         // first innovations.
-        let airborne = !matches!(
-            self.state.phase,
-            Phase::Settle | Phase::Touchdown | Phase::Landed
-        );
+        let airborne = !(self.mode.motors_stopped() || matches!(self.mode, Mode::Settle));
         let watch = airborne && !self.within_reach_of_pad();
         self.estimator.watch_angular_faults(watch);
-        self.measure(input, &mut rejected);
+        let rejected = self.measure(input);
         let noise = self.estimator.noise();
         let td = &self.config.touchdown;
-        self.state.noise_baseline.update(&noise, dt, td);
+        self.flight.noise_baseline.update(&noise, dt, td);
         self.predict_platform();
-        self.advance_phase(now);
-        let (command, solver, qp_iterations, solve_time_s) = self.control();
+        self.advance(now);
+        let (command, solver) = self.control();
         // Once down, the pad carries the weight: predict as if hovering.
-        self.state.applied = if command.motors_off {
+        self.flight.applied = if command.motors_off {
             self.hover
         } else {
             Input::new(
@@ -386,31 +280,61 @@ impl Lander {
                 command.torque_nm[2],
             )
         };
-        let s = &self.state;
         Ok(LanderOutput {
             command,
-            phase: s.phase,
-            telemetry: Telemetry {
-                vehicle: self.estimator.vehicle(),
-                platform: self.estimator.platform(),
-                platform_sigma: self.estimator.platform_sigma(),
-                relative_sigma_m: self.estimator.relative_position_sigma_m(),
-                noise: self.estimator.noise(),
-                disturbance_mps2: self.estimator.disturbance_mps2(),
-                angular_disturbance_radps2: self.estimator.angular_disturbance_radps2(),
-                reference_position_m: self.ref_states[0].fixed_rows::<3>(POS).into_owned(),
-                reference_velocity_mps: self.ref_states[0].fixed_rows::<3>(VEL).into_owned(),
-                solver,
-                qp_iterations,
-                solve_time_s,
-                touchdown_time_s: s.touchdown_time_s,
-                go_arounds: s.go_arounds,
-                last_abort: s.last_abort,
-                rejected,
-                estimator_faults: s.estimator_faults,
-                angular_faults: self.estimator.angular_faults(),
-            },
+            phase: self.mode.phase(),
+            telemetry: self.telemetry(rejected, solver),
         })
+    }
+
+    /// Predicts the filter over the time since the last tick (returned, s),
+    /// or on the first tick initialises it from the measurements (0 s).
+    fn predict_or_initialise(&mut self, input: &LanderInput) -> Result<f64, LanderError> {
+        if self.flight.initialised {
+            let dt = input.time_s - self.flight.last_time_s;
+            let (mean, end) = self.motor_response(dt);
+            if self.estimator.predict(&mean, dt).is_err() {
+                self.flight.estimator_faults += 1;
+            }
+            self.flight.produced = end;
+            return Ok(dt);
+        }
+        let (Some(p), Some(q), Some(pp)) = (
+            input.vehicle_position_m,
+            input.vehicle_attitude,
+            input.platform_position_m,
+        ) else {
+            return Err(LanderError::NotInitialised);
+        };
+        self.estimator.reinitialise(&p, &q, &pp)?;
+        self.flight.initialised = true;
+        self.flight.initialised_s = input.time_s;
+        self.flight.noise_baseline = NoiseBaseline::new(&self.estimator.noise());
+        Ok(0.0)
+    }
+
+    /// What the lander knows and did this tick.
+    fn telemetry(&self, rejected: Rejected, solver: SolverReport) -> Telemetry {
+        let f = &self.flight;
+        let e = &self.estimator;
+        Telemetry {
+            vehicle: e.vehicle(),
+            platform: e.platform(),
+            platform_sigma: e.platform_sigma(),
+            relative_sigma_m: e.relative_position_sigma_m(),
+            noise: e.noise(),
+            disturbance_mps2: e.disturbance_mps2(),
+            angular_disturbance_radps2: e.angular_disturbance_radps2(),
+            reference_position_m: self.ref_states[0].fixed_rows::<3>(POS).into_owned(),
+            reference_velocity_mps: self.ref_states[0].fixed_rows::<3>(VEL).into_owned(),
+            solver,
+            touchdown_time_s: self.mode.touchdown_time_s(),
+            go_arounds: f.go_arounds,
+            last_abort: f.last_abort,
+            rejected,
+            estimator_faults: f.estimator_faults,
+            angular_faults: e.angular_faults(),
+        }
     }
 
     /// The wrench the rotors produce over the last `dt_s`, through the
@@ -420,41 +344,99 @@ impl Lander {
     /// the descent lands early.
     fn motor_response(&self, dt_s: f64) -> (Input, Input) {
         MotorLag::new(self.quad.params().motor_time_constant_s).mean_and_end(
-            &self.state.produced,
-            &self.state.applied,
+            &self.flight.produced,
+            &self.flight.applied,
             dt_s,
         )
     }
 
-    fn measure(&mut self, input: &LanderInput, rejected: &mut [bool; 4]) {
+    /// Updates the filter with whatever arrived; which the gate rejected.
+    fn measure(&mut self, input: &LanderInput) -> Rejected {
         let now = input.time_s;
         let e = &mut self.estimator;
         let results = [
             input
                 .vehicle_position_m
-                .map(|z| e.update_vehicle_position(&z)),
+                .map(|z| e.update_vehicle_position(&z).map(|r| r.rejected)),
             input
                 .vehicle_attitude
-                .map(|z| e.update_vehicle_attitude(&z)),
+                .map(|z| e.update_vehicle_attitude(&z).map(|r| r.rejected)),
             input
                 .platform_position_m
-                .map(|z| e.update_platform_position(&z)),
+                .map(|z| e.update_platform_position(&z).map(|r| r.rejected)),
             input
                 .platform_velocity_mps
-                .map(|z| e.update_platform_velocity(&z)),
+                .map(|z| e.update_platform_velocity(&z).map(|r| r.rejected)),
         ];
-        for (slot, r) in results.into_iter().enumerate() {
+        let mut gated = [false; 4];
+        for (slot, r) in gated.iter_mut().zip(results) {
             match r {
-                Some(Ok(report)) => rejected[slot] = report.rejected,
-                Some(Err(_)) => self.state.estimator_faults += 1,
+                Some(Ok(rejected)) => *slot = rejected,
+                Some(Err(_)) => self.flight.estimator_faults += 1,
                 None => {}
             }
         }
+        let [
+            vehicle_position,
+            vehicle_attitude,
+            platform_position,
+            platform_velocity,
+        ] = gated;
         if input.vehicle_position_m.is_some() {
-            self.state.vehicle_seen_s = now;
+            self.flight.vehicle_seen_s = now;
         }
         if input.platform_position_m.is_some() {
-            self.state.platform_seen_s = now;
+            self.flight.platform_seen_s = now;
+        }
+        Rejected {
+            vehicle_position,
+            vehicle_attitude,
+            platform_position,
+            platform_velocity,
+        }
+    }
+
+    /// Why the lander must hold when measurements stopped arriving, if they
+    /// did (the vehicle's own first: without it nothing can be flown).
+    fn lost(&self, now: f64) -> Option<AbortReason> {
+        let ab = &self.config.abort;
+        if now - self.flight.vehicle_seen_s > ab.vehicle_timeout_s {
+            Some(AbortReason::VehicleLost)
+        } else if now - self.flight.platform_seen_s > ab.platform_timeout_s {
+            Some(AbortReason::PlatformLost)
+        } else {
+            None
+        }
+    }
+
+    /// Runs the phase's transitions.
+    fn advance(&mut self, now: f64) {
+        let x = self.estimator.vehicle();
+        let lost = self.lost(now);
+        match self.mode {
+            Mode::Settle => {
+                if now - self.flight.initialised_s >= self.config.settle_s {
+                    self.switch_to_approach();
+                }
+            }
+            Mode::Approach { .. } | Mode::GoAround { .. } => self.run_closing_in(&x, lost),
+            Mode::Track(dwell) => self.run_track(now, dwell, &x, lost),
+            Mode::Descend(descent) => self.run_descend(now, descent, &x, lost),
+            Mode::Touchdown {
+                since_s,
+                touchdown_time_s,
+            } => {
+                if now - since_s >= self.config.touchdown.settle_s {
+                    self.mode = Mode::Landed { touchdown_time_s };
+                }
+            }
+            Mode::TakeOff { climb } => self.run_take_off(now, climb, &x, lost),
+            Mode::Hold(hold) => {
+                if !hold.until_resumed && lost.is_none() {
+                    self.switch_to_approach();
+                }
+            }
+            Mode::Landed { .. } | Mode::MotorsOff => {}
         }
     }
 

@@ -1,6 +1,27 @@
 //! Noise bursts judged against each position sensor's own recent noise.
 
+use super::Lander;
 use crate::{NoiseEstimates, TouchdownConfig};
+
+impl Lander {
+    /// Whether a position sensor's adapted noise is above
+    /// [`TouchdownConfig::max_noise_ratio`] times its configured sigma.
+    pub(super) fn noise_too_high(&self) -> bool {
+        let n = self.estimator.noise();
+        let e = self.estimator.config();
+        let ratio = self.config.touchdown.max_noise_ratio;
+        n.vehicle_position_sigma_m.max() > ratio * e.vehicle_position_sigma_m
+            || n.platform_position_sigma_m.max() > ratio * e.platform_position_sigma_m
+    }
+
+    /// Whether a noise burst may be leading the estimates astray: the
+    /// noise too high for the configured sigmas, or risen over a sensor's
+    /// own baseline ([`TouchdownConfig::max_noise_rise`]).
+    pub(super) fn noise_burst(&self) -> bool {
+        let n = self.estimator.noise();
+        self.noise_too_high() || self.flight.noise_baseline.risen(&n, &self.config.touchdown)
+    }
+}
 
 /// The recent position noise of the vehicle and platform sensors (largest
 /// axis of the adapted estimate), m: it follows a fall of the adapted

@@ -1,4 +1,5 @@
-//! The quadrotor of `quad-model` seen through the traits of `nmpc` and `aukf`.
+//! The quadrotor of `quad-model` as `nmpc` sees it: the model, the paper's
+//! weights and constraints, references.
 
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use nmpc::{
@@ -23,7 +24,7 @@ pub struct QuadNmpcModel {
     pub angular_disturbance_radps2: Vector3<f64>,
     /// Read the angular disturbance as one rotor's lost thrust and take it
     /// off the collective, as the estimator does
-    /// ([`crate::EstimatorConfig::rotor_loss_thrust`]). Default false.
+    /// ([`crate::estimator::EstimatorConfig::rotor_loss_thrust`]). Default false.
     pub rotor_loss: bool,
     /// The rotor that loss is read on, as a fraction of its thrust: over
     /// the horizon the loss then follows that rotor's thrust instead of

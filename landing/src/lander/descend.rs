@@ -1,0 +1,293 @@
+//! Descend: fly the fixed-time minimum-jerk descent, replanned every tick,
+//! abandon it when it goes wrong, and confirm the contact.
+
+use mjt::{BoundaryState, MjtError, Plan};
+use nalgebra::Vector3;
+use quad_model::{POS, QUAT, State, VEL, quat};
+
+use super::control::Trim;
+use super::mode::Descent;
+use super::{Lander, Mode};
+use crate::io::AbortReason;
+
+impl Lander {
+    /// One tick of the descent: abort, replan, and touch down.
+    pub(super) fn run_descend(
+        &mut self,
+        now: f64,
+        mut d: Descent,
+        x: &State,
+        lost: Option<AbortReason>,
+    ) {
+        let p = x.fixed_rows::<3>(POS).into_owned();
+        let step = self
+            .descent_abort_reason(x, &d, lost)
+            .map_or_else(|| self.follow_descent(now, &mut d, x), Err);
+        // The descent's data first: leaving it reads what this tick found.
+        self.mode = Mode::Descend(d);
+        match step {
+            Err(reason) => self.abort_descent(reason, p),
+            Ok(true) => {
+                self.mode = Mode::Touchdown {
+                    since_s: now,
+                    touchdown_time_s: d.touchdown_time_s,
+                }
+            }
+            Ok(false) => {}
+        }
+    }
+
+    /// The clearance of the skids over the estimated platform, m.
+    fn clearance_m(&self, x: &State) -> f64 {
+        let pad = self.estimator.platform().position_m[2];
+        x[POS + 2] - pad - self.config.descent.gear_height_m
+    }
+
+    /// What abandons a descent whatever its plan: lost measurements, tilt,
+    /// a failing controller, a noise burst, a new fault.
+    fn descent_abort_reason(
+        &self,
+        x: &State,
+        d: &Descent,
+        lost: Option<AbortReason>,
+    ) -> Option<AbortReason> {
+        let ab = &self.config.abort;
+        let tilt = quat::tilt(&x.fixed_rows::<4>(QUAT).into_owned());
+        let clearance = self.clearance_m(x);
+        let alpha0 = d.alpha_radps2;
+        let alpha_change = (self.estimator.angular_disturbance_radps2() - alpha0).norm();
+        if lost.is_some() {
+            lost
+        } else if tilt > ab.tilt_max_rad {
+            Some(AbortReason::Tilt)
+        } else if self.flight.nmpc_failures >= ab.max_nmpc_failures {
+            Some(AbortReason::ControllerFailures)
+        } else if clearance > ab.noise_check_clearance_m && self.noise_burst() {
+            // A noise burst outruns the adaptation, and meanwhile the
+            // filter follows the noise into the pad early.
+            Some(AbortReason::NoisyMeasurements)
+        } else if clearance > ab.disturbance_check_clearance_m
+            && alpha_change
+                > ab.max_angular_disturbance_change_radps2
+                    + ab.angular_disturbance_change_ratio * alpha0.norm()
+        {
+            Some(AbortReason::DisturbanceChange)
+        } else {
+            None
+        }
+    }
+
+    /// Replans and checks the contact; whether the vehicle is down.
+    fn follow_descent(
+        &mut self,
+        now: f64,
+        d: &mut Descent,
+        x: &State,
+    ) -> Result<bool, AbortReason> {
+        self.replan_descent(now, d, x)?;
+        if d.pre_contact_disturbances.is_none() && self.within_reach_of_pad() {
+            d.pre_contact_disturbances = Some((
+                self.estimator.disturbance_mps2(),
+                self.estimator.angular_disturbance_radps2(),
+            ));
+        }
+        self.confirm_contact(now, d, x)
+    }
+
+    /// Replans from where the previous plan puts the vehicle now relative
+    /// to the platform, carried over to the newest platform estimate, to
+    /// where the platform will be at the fixed touchdown time. The
+    /// platform's prediction is a polynomial of degree <= 2, which adds no
+    /// jerk: the relative part of the plan is unchanged (the tail of a
+    /// minimum-jerk solution is the minimum-jerk solution from its own
+    /// state), so a change of estimate moves the whole descent with the
+    /// platform instead of bending its last instants.
+    fn replan_descent(&mut self, now: f64, d: &mut Descent, x: &State) -> Result<(), AbortReason> {
+        let p = x.fixed_rows::<3>(POS).into_owned();
+        let v = x.fixed_rows::<3>(VEL).into_owned();
+        let ab = self.config.abort;
+        let gear = Vector3::new(0.0, 0.0, self.config.descent.gear_height_m);
+        let t_c = d.touchdown_time_s;
+        let t_f = t_c - self.config.descent.flare_time_s();
+        let Some(previous) = self.planner.plan().copied() else {
+            return Err(AbortReason::InfeasibleDescent);
+        };
+        let here = previous.trajectory.sample(now - previous.start_time_s);
+        let (then, then_s) = d.platform;
+        let old = then.predict(now - then_s);
+        let new = self.estimator.platform();
+        let mut start = BoundaryState {
+            position_m: here.position_m - old.position_m + new.position_m,
+            velocity_mps: here.velocity_mps - old.velocity_mps + new.velocity_mps,
+            acceleration_mps2: here.acceleration_mps2 - old.acceleration_mps2
+                + new.acceleration_mps2,
+        };
+        let target = self.touchdown_target(now, Some(t_c));
+        // Where the vehicle should be: on the plan, or past the plan's end
+        // (in the flare, and pressing on after the prescribed contact) on
+        // the sinking target, which rides on the platform.
+        let expected = if now >= t_f {
+            target(now).position_m + gear
+        } else {
+            start.position_m
+        };
+        // Not once presumed down: the reference presses on into the pad.
+        let presumed_down = d.contact.holding();
+        if !presumed_down && (p - expected).norm() > ab.descent_tracking_error_m {
+            return Err(AbortReason::TrackingError);
+        }
+        // Low over the platform, the vehicle must be over the pad: one that
+        // is not (the platform braked, a gust) goes around before it meets
+        // the pad's edge.
+        let clearance = self.clearance_m(x);
+        let off_centre = (p - new.position_m).xy().norm();
+        if clearance < ab.lateral_gate_clearance_m && off_centre > ab.lateral_gate_m {
+            return Err(AbortReason::NotOverPad);
+        }
+        // Low and far below its plan, a vehicle would meet the pad early at
+        // the plan's speed for a greater height: the plan starts again
+        // from where the vehicle is, vertically, and brakes harder.
+        if !presumed_down
+            && now < t_f
+            && clearance < ab.lateral_gate_clearance_m
+            && expected[2] - p[2] > ab.max_sink_ahead_m
+        {
+            start.position_m[2] = p[2];
+            start.velocity_mps[2] = v[2];
+        }
+        // A replan that fails the check is not taken: the last feasible plan
+        // is held, and the descent is abandoned only once that plan no longer
+        // ends where the platform is predicted to be.
+        let drift = match self.replan(now, &start, &target) {
+            Ok((plan, fresh)) => {
+                let end = plan
+                    .trajectory
+                    .sample(plan.trajectory.duration_s())
+                    .position_m;
+                if fresh {
+                    d.platform = (new, now);
+                }
+                (end - (target(t_f).position_m + gear)).norm()
+            }
+            Err(_) => f64::INFINITY,
+        };
+        // In the flare the reference is the sinking target itself, not the
+        // plan: its end no longer matters.
+        if !(t_f..t_c).contains(&now) && drift > self.config.descent.max_endpoint_drift_m {
+            return Err(AbortReason::InfeasibleDescent);
+        }
+        Ok(())
+    }
+
+    /// Motors on until contact is sure: stopped motors drop a vehicle onto
+    /// the pad hard from a few centimetres, and the estimated clearance is
+    /// uncertain by centimetres. A vehicle that sinks while the estimate
+    /// says down meets the pad during the confirmation, and the pad
+    /// carries it from there. Whether the contact is confirmed.
+    fn confirm_contact(&self, now: f64, d: &mut Descent, x: &State) -> Result<bool, AbortReason> {
+        let td = self.config.touchdown;
+        let p = x.fixed_rows::<3>(POS).into_owned();
+        let v = x.fixed_rows::<3>(VEL).into_owned();
+        let pl = self.estimator.platform();
+        let off_centre = (p - pl.position_m).xy().norm();
+        let rel_speed = (v - pl.velocity_mps).norm();
+        let slack = if d.contact.holding() {
+            td.confirm_hysteresis_m
+        } else {
+            0.0
+        };
+        let on_pad = self.clearance_m(x) <= td.clearance_m + slack && !self.noise_too_high();
+        let confirmed = d.contact.held_for(on_pad, now, td.confirm_s);
+        let confirming_s = if d.contact.holding() {
+            td.confirm_s
+        } else {
+            0.0
+        };
+        if confirmed
+            && off_centre <= td.horizontal_tolerance_m
+            && rel_speed <= td.relative_speed_tolerance_mps
+        {
+            Ok(true)
+        } else if now > d.touchdown_time_s + self.config.abort.touchdown_grace_s + confirming_s {
+            Err(AbortReason::MissedTouchdown)
+        } else {
+            Ok(false)
+        }
+    }
+
+    /// The descent planner's replan to `target`, taken only if it passes
+    /// `mjt`'s feasibility check against the vehicle's limits and the deck.
+    pub(super) fn replan(
+        &mut self,
+        now: f64,
+        start: &BoundaryState,
+        target: &impl Fn(f64) -> BoundaryState,
+    ) -> Result<(&Plan, bool), MjtError> {
+        let deck = self.deck();
+        let limits = self.limits;
+        self.planner.replan_if(now, start, target, |traj| {
+            mjt::check(traj, &limits, deck.as_ref()).is_ok_and(|f| f.verdict.is_feasible())
+        })
+    }
+
+    /// Where the descent must end: the platform at `t_s`, sinking; past
+    /// the prescribed touchdown time `t_c` the reference keeps sinking
+    /// into the pad until contact is detected.
+    pub(super) fn touchdown_target(
+        &self,
+        now: f64,
+        t_c: Option<f64>,
+    ) -> impl Fn(f64) -> BoundaryState + use<> {
+        let pl = self.estimator.platform();
+        let d = self.config.descent;
+        let (sink, press, flare) = (d.sink_rate_mps, d.max_press_m, d.flare_height_m);
+        move |t_s: f64| {
+            let s = pl.predict(t_s - now);
+            // Height above the touchdown point: the flare's until it
+            // starts, then sinking to meet the pad at the prescribed time,
+            // and past it pressing on, but never aiming deeper than the
+            // press depth: the horizon sees past touchdown, and a reference
+            // deep in the pad would pull the vehicle down early.
+            let above = match t_c {
+                Some(t_c) if sink > 0.0 => (sink * (t_c - t_s)).clamp(-press, flare),
+                _ => flare,
+            };
+            let sinking = if above > -press { sink } else { 0.0 };
+            BoundaryState {
+                position_m: s.position_m + Vector3::new(0.0, 0.0, above),
+                velocity_mps: s.velocity_mps - Vector3::new(0.0, 0.0, sinking),
+                acceleration_mps2: s.acceleration_mps2,
+            }
+        }
+    }
+
+    fn deck(&self) -> Option<mjt::DeckProfile> {
+        let pl = self.estimator.platform();
+        mjt::DeckProfile::new(
+            pl.position_m[2],
+            pl.velocity_mps[2],
+            pl.acceleration_mps2[2],
+            0.0,
+            self.config.descent.gear_height_m,
+        )
+        .ok()
+    }
+
+    /// Descend: the plan, then the sinking target.
+    pub(super) fn descend_references(&mut self, d: &Descent, trim: &Trim) {
+        let dt = self.config.control_period_s;
+        let now = self.flight.last_time_s;
+        let target = self.touchdown_target(now, Some(d.touchdown_time_s));
+        for k in 0..self.ref_states.len() {
+            let t = now + k as f64 * dt;
+            let s = self.planner.reference(t, &target).unwrap_or_default();
+            self.set_stage(
+                k,
+                &s.position_m,
+                &s.velocity_mps,
+                &s.acceleration_mps2,
+                trim,
+            );
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! Track: hold the tracking point over the moving platform, dwell, and
+//! start the descent once the errors and the estimates are steady.
+
+use mjt::BoundaryState;
+use quad_model::{POS, State, VEL};
+
+use super::control::Trim;
+use super::mode::{Debounce, Descent, Dwell};
+use super::{Lander, Mode};
+use crate::io::AbortReason;
+
+impl Lander {
+    pub(super) fn switch_to_track(&mut self) {
+        self.mode = Mode::Track(Dwell::default());
+    }
+
+    /// Holds when measurements are lost, closes in again when the platform
+    /// got away, and otherwise runs the dwell.
+    pub(super) fn run_track(
+        &mut self,
+        now: f64,
+        mut dwell: Dwell,
+        x: &State,
+        lost: Option<AbortReason>,
+    ) {
+        let p = x.fixed_rows::<3>(POS).into_owned();
+        if let Some(reason) = lost {
+            return self.hold_at(p, reason);
+        }
+        let (target, target_v) = self.tracking_point(0);
+        let to_target = (target - p).norm();
+        if to_target > 2.0 * self.config.approach.capture_radius_m {
+            // Lost the platform's pace: close in again.
+            return self.switch_to_approach();
+        }
+        let v = x.fixed_rows::<3>(VEL).into_owned();
+        let ready = self.dwell(now, &mut dwell, to_target, (v - target_v).norm());
+        self.mode = Mode::Track(dwell);
+        if ready && !self.try_descend(now, x) {
+            // Keep tracking; the dwell starts again.
+            dwell.steady.reset();
+            self.mode = Mode::Track(dwell);
+        }
+    }
+
+    /// Runs the dwell clock; whether it has run for
+    /// [`crate::config::ApproachConfig::dwell_s`].
+    fn dwell(&self, now: f64, dwell: &mut Dwell, error_m: f64, error_mps: f64) -> bool {
+        let a = self.config.approach;
+        let (ep, ev) = smoothed(dwell, a.dwell_smoothing_s, now, error_m, error_mps);
+        // A descent planned while a fault is still being taken up (the
+        // estimated angular disturbance on its way to a weak rotor's) would
+        // not see the change that should abandon it: the dwell also waits
+        // for that estimate to hold still. Nor does a descent start on
+        // estimates a noise burst may be leading astray.
+        let alpha = self.estimator.angular_disturbance_radps2();
+        let steady = !self.noise_burst()
+            && (!dwell.steady.holding()
+                || (alpha - dwell.alpha_radps2).norm()
+                    <= self.config.abort.max_angular_disturbance_change_radps2);
+        let inside =
+            ep < a.dwell_position_tolerance_m && ev < a.dwell_velocity_tolerance_mps && steady;
+        if inside && !dwell.steady.holding() {
+            dwell.alpha_radps2 = alpha;
+        }
+        dwell.steady.held_for(inside, now, a.dwell_s)
+    }
+
+    /// Plans the descent from the estimate; starts it if the plan passes
+    /// the feasibility check. Whether it started.
+    fn try_descend(&mut self, now: f64, x: &State) -> bool {
+        // Contact at the prescribed time; the minimum-jerk part ends the
+        // flare's time before it.
+        let t_c = now + self.config.descent.duration_s;
+        let t_f = t_c - self.config.descent.flare_time_s();
+        if self.planner.reset(t_f).is_err() {
+            // The dwell goes on, and the next tick tries again.
+            return true;
+        }
+        let start = BoundaryState::new(
+            x.fixed_rows::<3>(POS).into_owned(),
+            x.fixed_rows::<3>(VEL).into_owned(),
+        );
+        let target = self.touchdown_target(now, None);
+        if !self
+            .replan(now, &start, &target)
+            .is_ok_and(|(_, fresh)| fresh)
+        {
+            return false;
+        }
+        self.flight.nmpc_failures = 0;
+        self.mode = Mode::Descend(Descent {
+            touchdown_time_s: t_c,
+            platform: (self.estimator.platform(), now),
+            alpha_radps2: self.estimator.angular_disturbance_radps2(),
+            contact: Debounce::default(),
+            pre_contact_disturbances: None,
+        });
+        true
+    }
+
+    /// Track: the tracking point over the platform's prediction.
+    pub(super) fn track_references(&mut self, trim: &Trim) {
+        for k in 0..self.ref_states.len() {
+            let (target, target_v) = self.tracking_point(k);
+            let accel = self.prediction[k].acceleration_mps2;
+            self.set_stage(k, &target, &target_v, &accel, trim);
+        }
+    }
+}
+
+/// The track errors (position m, velocity m/s) through a first-order
+/// low-pass of `tau_s` ([`crate::config::ApproachConfig::dwell_smoothing_s`]): the
+/// estimates jitter by centimetres, and an unsmoothed test would restart
+/// the dwell on every spike.
+fn smoothed(dwell: &mut Dwell, tau_s: f64, now: f64, ep: f64, ev: f64) -> (f64, f64) {
+    let smoothed = match dwell.errors {
+        Some((t, sp, sv)) if tau_s > 0.0 => {
+            let blend = 1.0 - (-(now - t) / tau_s).exp();
+            (sp + (ep - sp) * blend, sv + (ev - sv) * blend)
+        }
+        _ => (ep, ev),
+    };
+    dwell.errors = Some((now, smoothed.0, smoothed.1));
+    smoothed
+}
