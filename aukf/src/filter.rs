@@ -158,6 +158,38 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
     }
 
     /// Propagates the estimate over `dt_s` with input `u`.
+    ///
+    /// ```
+    /// use aukf::{Adaptation, Filter, FilterConfig, Gate, MeasurementModel, Method,
+    ///            ProcessModel, Sensor, SigmaParams};
+    /// use nalgebra::{SMatrix, SVector, Vector2};
+    ///
+    /// struct Cv; // 1-D position and velocity
+    /// impl ProcessModel<2, 2, 0> for Cv {
+    ///     fn propagate(&self, x: &Vector2<f64>, _u: &SVector<f64, 0>, dt: f64) -> Vector2<f64> {
+    ///         Vector2::new(x[0] + dt * x[1], x[1])
+    ///     }
+    /// }
+    /// struct Pos; // position only
+    /// impl MeasurementModel<2, 2, 1, 1> for Pos {
+    ///     fn measure(&self, x: &Vector2<f64>) -> SVector<f64, 1> {
+    ///         SVector::from([x[0]])
+    ///     }
+    /// }
+    /// let config = FilterConfig {
+    ///     method: Method::Unscented(SigmaParams::default()),
+    ///     adaptation: Adaptation::None,
+    ///     process_noise: SMatrix::identity() * 1e-6,
+    /// };
+    /// let mut ukf = Filter::new(Cv, config, Vector2::new(0.0, 1.0), SMatrix::identity() * 0.01)?;
+    /// ukf.predict(&SVector::zeros(), 0.5)?;
+    /// assert!((ukf.state()[0] - 0.5).abs() < 1e-12);
+    /// let mut sensor = Sensor::new(Pos, SMatrix::identity() * 1e-4, Gate::None)?;
+    /// let report = ukf.update(&mut sensor, &SVector::from([0.52]))?;
+    /// assert!(!report.rejected);
+    /// assert!((ukf.state()[0] - 0.52).abs() < 0.005);
+    /// # Ok::<(), aukf::FilterError>(())
+    /// ```
     pub fn predict(&mut self, u: &SVector<f64, U>, dt_s: f64) -> Result<(), FilterError> {
         check_step(u, dt_s)?;
         let bias = self.map_bias();
@@ -241,7 +273,8 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
 
     /// Corrects the estimate with one measurement of `sensor`.
     ///
-    /// A measurement the gate rejects changes nothing and is reported.
+    /// A measurement the gate rejects changes nothing and is reported (see
+    /// the example of [`Filter::predict`]).
     pub fn update<M, const Z: usize, const R: usize>(
         &mut self,
         sensor: &mut Sensor<M, Z, R>,

@@ -67,23 +67,7 @@
 //!
 //! # Departures from the paper
 //!
-//! - Sigma-point weights `w_i = 1 / (2 (n + lambda))`, which sum to one; the
-//!   paper prints `1 / (2 (n + kappa))` (paper-notes, erratum 2).
-//! - No `P - K (Pyy + eps I) K'` "regularisation" (it mixes sizes and
-//!   subtracts); covariances are symmetrised and, where a Cholesky
-//!   factorisation fails, repaired by a bounded jitter ladder
-//!   ([`JITTER_LADDER`]) or refused with an error (erratum 4).
-//! - Quaternions through boxplus / boxminus, not additive sigma points
-//!   (erratum 5); the mean on a manifold is one Gauss-Newton step from the
-//!   central point, and the spread about it is taken as the points' offsets
-//!   from the central point minus that step (both exact for vector states;
-//!   on a manifold they differ from an iterated mean at second order in the
-//!   mean shift). Each point then costs one `⊟`, and each symmetric pair one
-//!   [`ProcessModel::boxplus_pair`].
-//! - Sigma points are redrawn from the predicted mean and covariance before
-//!   an update, so that the update sees the process noise.
-//! - The default noise estimator is the fading-memory one (erratum 8); the
-//!   paper's is kept as [`Adaptation::PaperMap`].
+//! Listed, with the reasons, in `docs/departures.md` of the repository.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 

@@ -16,7 +16,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use examples::cli;
+use clap::Parser;
 use examples::stats::{max, mean, quantile};
 use examples::svg::{Chart, Series};
 use landing::{LanderConfig, Phase};
@@ -25,15 +25,29 @@ use quad_model::Quadrotor;
 
 const OUT: &str = "out/dynamic_landing";
 
+/// The paper's simulated landing.
+#[derive(Debug, Parser)]
+struct Args {
+    /// The flight's seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Fly the paper's filter (`LanderConfig::default()`) instead of `robust()`.
+    #[arg(long)]
+    paper: bool,
+    /// Fly seeds 1 to N and print one line per landing (no plots).
+    #[arg(long, value_name = "N")]
+    seeds: Option<u64>,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let seed = cli::parsed("--seed")?.unwrap_or(1);
-    let paper = cli::flag("--paper");
+    let args = Args::parse();
+    let (seed, paper) = (args.seed, args.paper);
     let config = if paper {
         LanderConfig::default()
     } else {
         LanderConfig::robust()
     };
-    if let Some(n) = cli::parsed("--seeds")? {
+    if let Some(n) = args.seeds {
         return many(n, &config);
     }
     let quad = Quadrotor::new(config.vehicle.clone())?;

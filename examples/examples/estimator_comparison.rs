@@ -21,16 +21,15 @@
 //!
 //! Run: `cargo run --release --example estimator_comparison -- [--seeds 10] [--json PATH]`
 
-use std::fmt::Write as _;
-
 use aukf::{Adaptation, Method, SigmaParams};
-use examples::cli;
+use clap::Parser;
 use examples::svg::{Chart, Series};
 use landing::LanderConfig;
 use landing::estimator::{Estimator, EstimatorConfig};
 use landing_sim::{LogRow, NoiseSigma, Scenario, Simulation};
 use nalgebra::Vector3;
 use quad_model::{Input, Quadrotor};
+use serde_json::{Map, Value, json};
 
 /// Ticks before this are the filters' convergence, not their accuracy, s.
 const SKIP_S: f64 = 2.0;
@@ -135,12 +134,23 @@ fn replay(
     }
 }
 
+/// The paper's filter and its variants replayed on recorded flights.
+#[derive(Debug, Parser)]
+struct Args {
+    /// Flights per scenario.
+    #[arg(long, default_value_t = 10)]
+    seeds: u64,
+    /// Write the RMSE table as JSON to this path.
+    #[arg(long, value_name = "PATH")]
+    json: Option<std::path::PathBuf>,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let seeds: u64 = cli::parsed("--seeds")?.unwrap_or(10);
-    let json_path = cli::value("--json")?;
+    let args = Args::parse();
+    let seeds = args.seeds;
     let quad = Quadrotor::new(LanderConfig::default().vehicle)?;
-    let mut json = String::from("{\n  \"scenarios\": {\n");
-    for (si, name) in ["paper", "changing_noise"].iter().enumerate() {
+    let mut scenarios = Map::new();
+    for name in ["paper", "changing_noise"] {
         let mut scores = vec![Score::default(); FILTERS.len()];
         let mut traces: Vec<Vec<(f64, f64)>> = vec![Vec::new(); FILTERS.len()];
         for seed in 1..=seeds {
@@ -156,21 +166,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         print_table(name, seeds, &rmse, &scores);
         plot(name, &traces)?;
-        let _ = writeln!(json, "    \"{name}\": {{");
-        for (i, r) in rmse.iter().enumerate() {
-            let value = match r {
-                Some(r) => format!("{{\"rmse_mps\": [{:.6}, {:.6}, {:.6}]}}", r.x, r.y, r.z),
-                None => "{\"rmse_mps\": null, \"diverged\": true}".into(),
-            };
-            let comma = if i + 1 < FILTERS.len() { "," } else { "" };
-            let _ = writeln!(json, "      \"{}\": {value}{comma}", FILTERS[i]);
-        }
-        let _ = writeln!(json, "    }}{}", if si == 0 { "," } else { "" });
+        let filters: Map<String, Value> = FILTERS
+            .iter()
+            .zip(&rmse)
+            .map(|(f, r)| {
+                let value = match r {
+                    Some(r) => json!({ "rmse_mps": [r.x, r.y, r.z] }),
+                    None => json!({ "rmse_mps": null, "diverged": true }),
+                };
+                (f.to_string(), value)
+            })
+            .collect();
+        scenarios.insert(name.to_string(), Value::Object(filters));
     }
-    json.push_str("  }\n}\n");
-    if let Some(path) = json_path {
-        std::fs::write(&path, json)?;
-        println!("wrote {path}");
+    if let Some(path) = args.json {
+        let report = json!({ "scenarios": scenarios });
+        std::fs::write(&path, serde_json::to_string_pretty(&report)?)?;
+        println!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -24,7 +24,7 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use examples::cli;
+use clap::Parser;
 use landing::frames::attitude_target;
 use landing::{LanderConfig, Phase};
 use landing_sim::{LogRow, Scenario, Simulation};
@@ -45,10 +45,22 @@ const TARGET_COMPONENT: u8 = 1;
 /// Heartbeat period, s (MAVLink's 1 Hz convention).
 const HEARTBEAT_PERIOD_S: f64 = 1.0;
 
+/// The lander's commands as PX4 offboard setpoints over MAVLink 2.
+#[derive(Debug, Parser)]
+struct Args {
+    /// Where to send, HOST:PORT (PX4 SITL's offboard link by default).
+    #[arg(long, default_value = "127.0.0.1:14580")]
+    target: String,
+    /// The simulated flight's seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Send as fast as the lander computes, not paced to the wall clock.
+    #[arg(long)]
+    fast: bool,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let target = cli::value("--target")?.unwrap_or_else(|| "127.0.0.1:14580".into());
-    let seed: u64 = cli::parsed("--seed")?.unwrap_or(1);
-    let fast = cli::flag("--fast");
+    let Args { target, seed, fast } = Args::parse();
 
     let mut link = mavlink::connect::<MavMessage>(&format!("udpout:{target}"))?;
     link.set_protocol_version(MavlinkVersion::V2);

@@ -1,13 +1,20 @@
-//! A minimal SVG chart: line series and scatter points on linear axes.
+//! Line and scatter charts as SVG, drawn by `plotters` (its SVG backend
+//! needs no system fonts: text goes into the file as text). What is ours:
+//! the axis ranges (5 % margins, a zero baseline for values that are never
+//! negative, equal scales for maps), dashes after the first labelled series
+//! so that coinciding ones all show, and a series without a label drawn as
+//! the one before it (the other half of a pair of limits).
 
-use std::fmt::Write as _;
 use std::path::Path;
+
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
 
 /// One named series of (x, y) points.
 pub struct Series {
     /// Legend label.
     pub label: String,
-    /// CSS colour.
+    /// Colour, by its CSS name (see [`rgb`]).
     pub color: &'static str,
     /// Points in data units.
     pub points: Vec<(f64, f64)>,
@@ -51,9 +58,37 @@ pub struct Chart {
     pub equal_axes: bool,
 }
 
-const W: f64 = 720.0;
-const H: f64 = 440.0;
-const MARGIN: f64 = 60.0;
+/// Width and height of a chart, px.
+const SIZE: (u32, u32) = (720, 440);
+
+/// Dash patterns (dash, gap, px), one per labelled series in turn;
+/// `None` is solid.
+const DASHES: [Option<(u32, u32)>; 4] = [None, Some((7, 4)), Some((2, 3)), Some((12, 4))];
+
+/// The CSS colours the examples use; anything else is drawn gray.
+pub fn rgb(name: &str) -> RGBColor {
+    match name {
+        "black" => RGBColor(0, 0, 0),
+        "steelblue" => RGBColor(70, 130, 180),
+        "lightsteelblue" => RGBColor(176, 196, 222),
+        "navy" => RGBColor(0, 0, 128),
+        "crimson" => RGBColor(220, 20, 60),
+        "lightpink" => RGBColor(255, 182, 193),
+        "seagreen" => RGBColor(46, 139, 87),
+        "palegreen" => RGBColor(152, 251, 152),
+        "darkorange" => RGBColor(255, 140, 0),
+        "purple" => RGBColor(128, 0, 128),
+        _ => RGBColor(128, 128, 128),
+    }
+}
+
+/// `[lo, hi]` with a margin of 5 %, but not across zero: an error that is
+/// never negative reads best from a zero baseline.
+fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    let d = (hi - lo).max(1e-9) * 0.05;
+    let low = if lo >= 0.0 { (lo - d).max(0.0) } else { lo - d };
+    (low, hi + d)
+}
 
 impl Chart {
     /// A new empty chart.
@@ -67,170 +102,71 @@ impl Chart {
         }
     }
 
-    /// Renders the chart as an SVG document.
-    pub fn render(&self) -> String {
-        let pts = self.series.iter().flat_map(|s| s.points.iter());
+    /// The axis ranges `(x, y)` the chart is drawn on.
+    pub fn ranges(&self) -> ((f64, f64), (f64, f64)) {
+        let finite = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|(x, y)| x.is_finite() && y.is_finite());
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for &(x, y) in pts.filter(|(x, y)| x.is_finite() && y.is_finite()) {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
+        for &(x, y) in finite {
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
         }
         if x0 > x1 {
             (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
         }
-        // A margin of 5 %, but not across zero: an error that is never
-        // negative reads best from a zero baseline.
-        let pad = |a: f64, b: f64| {
-            let d = (b - a).max(1e-9) * 0.05;
-            let low = if a >= 0.0 { (a - d).max(0.0) } else { a - d };
-            (low, b + d)
-        };
-        (x0, x1) = pad(x0, x1);
-        (y0, y1) = pad(y0, y1);
-        let (pw, ph) = (W - 2.0 * MARGIN, H - 2.0 * MARGIN);
-        if self.equal_axes {
-            let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
-            let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-            (x0, x1) = (cx - 0.5 * scale * pw, cx + 0.5 * scale * pw);
-            (y0, y1) = (cy - 0.5 * scale * ph, cy + 0.5 * scale * ph);
+        let (x, y) = (padded(x0, x1), padded(y0, y1));
+        if !self.equal_axes {
+            return (x, y);
         }
-        let sx = |x: f64| MARGIN + (x - x0) / (x1 - x0) * pw;
-        let sy = |y: f64| H - MARGIN - (y - y0) / (y1 - y0) * ph;
-        let mut out = String::new();
-        let _ = writeln!(
-            out,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" font-family="sans-serif" font-size="12">"#
-        );
-        let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
-        let _ = writeln!(
-            out,
-            r#"<rect x="{MARGIN}" y="{MARGIN}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
-        );
-        for xv in ticks(x0, x1) {
-            let px = sx(xv);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{px:.1}" y1="{MARGIN}" x2="{px:.1}" y2="{:.1}" stroke="#ddd"/><text x="{px:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
-                H - MARGIN,
-                H - MARGIN + 16.0,
-                tick(xv, x1 - x0)
-            );
-        }
-        for yv in ticks(y0, y1) {
-            let py = sy(yv);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{MARGIN}" y1="{py:.1}" x2="{:.1}" y2="{py:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-                W - MARGIN,
-                MARGIN - 6.0,
-                py + 4.0,
-                tick(yv, y1 - y0)
-            );
-        }
-        // The legend on a light backing, so that data under it shows
-        // through without hiding the labels.
-        let widest = self
-            .series
-            .iter()
-            .map(|s| s.label.chars().count())
-            .max()
-            .unwrap_or(0);
-        let legend_w = 28.0 + 6.5 * widest as f64;
-        let legend_x = W - MARGIN - legend_w - 4.0;
-        let _ = writeln!(
-            out,
-            r#"<rect x="{legend_x:.1}" y="{:.1}" width="{legend_w:.1}" height="{:.1}" fill="white" fill-opacity="0.8"/>"#,
-            MARGIN + 2.0,
-            16.0 * self.series.iter().filter(|s| !s.label.is_empty()).count() as f64 + 4.0
-        );
-        // A series without a label continues the one before it (the
-        // other half of a pair of limits): same dashes, no legend row.
-        let (mut row, mut style) = (0usize, 0usize);
-        for (k, s) in self.series.iter().enumerate() {
-            if k > 0 && !s.label.is_empty() {
-                style += 1;
-            }
-            let finite = s
-                .points
-                .iter()
-                .filter(|(x, y)| x.is_finite() && y.is_finite());
-            if s.scatter {
-                for &(x, y) in finite {
-                    let _ = writeln!(
-                        out,
-                        r#"<circle cx="{:.1}" cy="{:.1}" r="3" fill="{}" fill-opacity="0.7"/>"#,
-                        sx(x),
-                        sy(y),
-                        s.color
-                    );
+        // The plot area's aspect, less the label areas.
+        let (pw, ph) = (f64::from(SIZE.0) - 110.0, f64::from(SIZE.1) - 110.0);
+        let scale = ((x.1 - x.0) / pw).max((y.1 - y.0) / ph);
+        let (cx, cy) = (0.5 * (x.0 + x.1), 0.5 * (y.0 + y.1));
+        (
+            (cx - 0.5 * scale * pw, cx + 0.5 * scale * pw),
+            (cy - 0.5 * scale * ph, cy + 0.5 * scale * ph),
+        )
+    }
+
+    /// Renders the chart as an SVG document.
+    pub fn render(&self) -> Result<String, Box<dyn std::error::Error>> {
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+            root.fill(&WHITE)?;
+            let ((x0, x1), (y0, y1)) = self.ranges();
+            let mut chart = ChartBuilder::on(&root)
+                .caption(&self.title, ("sans-serif", 17))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(x0..x1, y0..y1)?;
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE)
+                .x_labels(6)
+                .y_labels(6)
+                .x_desc(&self.x_label)
+                .y_desc(&self.y_label)
+                .draw()?;
+            let mut style = 0;
+            for (k, s) in self.series.iter().enumerate() {
+                if k > 0 && !s.label.is_empty() {
+                    style += 1;
                 }
-            } else {
-                let path: Vec<String> = finite
-                    .map(|&(x, y)| format!("{:.1},{:.1}", sx(x), sy(y)))
-                    .collect();
-                // Dashed after the first, so that series that coincide
-                // all show.
-                let _ = writeln!(
-                    out,
-                    r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="1.6" stroke-dasharray="{}"/>"#,
-                    path.join(" "),
-                    s.color,
-                    DASHES[style % DASHES.len()]
-                );
+                draw(&mut chart, s, DASHES[style % DASHES.len()])?;
             }
-            if s.label.is_empty() {
-                continue;
-            }
-            let ly = MARGIN + 14.0 + 16.0 * row as f64;
-            row += 1;
-            let (mx, my) = (legend_x + 6.0, ly - 4.0);
-            let _ = if s.scatter {
-                writeln!(
-                    out,
-                    r#"<circle cx="{:.1}" cy="{my:.1}" r="3" fill="{}"/>"#,
-                    mx + 7.0,
-                    s.color
-                )
-            } else {
-                writeln!(
-                    out,
-                    r#"<line x1="{mx:.1}" y1="{my:.1}" x2="{:.1}" y2="{my:.1}" stroke="{}" stroke-width="2.5" stroke-dasharray="{}"/>"#,
-                    mx + 14.0,
-                    s.color,
-                    DASHES[style % DASHES.len()]
-                )
-            };
-            let _ = writeln!(
-                out,
-                r#"<text x="{:.1}" y="{ly:.1}">{}</text>"#,
-                legend_x + 24.0,
-                escape(&s.label)
-            );
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(RGBColor(200, 200, 200))
+                .draw()?;
+            root.present()?;
         }
-        let _ = writeln!(
-            out,
-            r#"<text x="{:.1}" y="24" text-anchor="middle" font-size="15">{}</text>"#,
-            W / 2.0,
-            escape(&self.title)
-        );
-        let _ = writeln!(
-            out,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
-            W / 2.0,
-            H - 14.0,
-            escape(&self.x_label)
-        );
-        let _ = writeln!(
-            out,
-            r#"<text x="16" y="{:.1}" text-anchor="middle" transform="rotate(-90 16 {:.1})">{}</text>"#,
-            H / 2.0,
-            H / 2.0,
-            escape(&self.y_label)
-        );
-        out.push_str("</svg>\n");
-        out
+        Ok(svg)
     }
 
     /// Writes the chart to `path`, creating its directory.
@@ -239,50 +175,54 @@ impl Chart {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)?;
         }
-        std::fs::write(path, self.render())
+        let svg = self
+            .render()
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        std::fs::write(path, svg)
     }
 }
 
-/// Line dash patterns, one per labelled series in turn ("none": solid).
-const DASHES: [&str; 4] = ["none", "7 4", "2 3", "10 3 2 3"];
+type Plot<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
 
-/// Round tick values (steps of 1, 2 or 5 times a power of ten, about five
-/// of them) inside `[lo, hi]`.
-fn ticks(lo: f64, hi: f64) -> impl Iterator<Item = f64> {
-    let step = tick_step(hi - lo);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(move |i| i as f64 * step)
-}
-
-fn tick_step(range: f64) -> f64 {
-    let raw = range.max(1e-12) / 5.0;
-    let power = 10f64.powf(raw.log10().floor());
-    let m = raw / power;
-    power
-        * if m < 1.5 {
-            1.0
-        } else if m < 3.5 {
-            2.0
-        } else if m < 7.5 {
-            5.0
-        } else {
-            10.0
-        }
-}
-
-/// A tick label with as many decimals as the step needs.
-fn tick(v: f64, range: f64) -> String {
-    let decimals = (-tick_step(range).log10().floor()).max(0.0) as usize;
-    // -0 prints as "-0.0".
-    let v = if v.abs() < 1e-12 { 0.0 } else { v };
-    format!("{v:.decimals$}")
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+/// One series, solid or dashed, with its legend entry if it has a label.
+fn draw<'a, 'b: 'a>(
+    chart: &mut Plot<'a, 'b>,
+    s: &Series,
+    dash: Option<(u32, u32)>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let color = rgb(s.color);
+    let points = s
+        .points
+        .iter()
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite());
+    let line = color.stroke_width(2);
+    let anno = if s.scatter {
+        chart.draw_series(points.map(|p| Circle::new(p, 3, color.mix(0.7).filled())))?
+    } else if let Some((dash, gap)) = dash {
+        chart.draw_series(DashedLineSeries::new(points, dash, gap, line))?
+    } else {
+        chart.draw_series(LineSeries::new(points, line))?
+    };
+    if !s.label.is_empty() {
+        let scatter = s.scatter;
+        anno.label(s.label.as_str())
+            .legend(move |(x, y)| -> DynElement<'static, _, _> {
+                let ends = vec![(x, y), (x + 18, y)];
+                match dash {
+                    _ if scatter => Circle::new((x + 7, y), 3, color.filled()).into_dyn(),
+                    Some((d, g)) => {
+                        DashedPathElement::new(ends, d, g, color.stroke_width(2)).into_dyn()
+                    }
+                    None => PathElement::new(ends, color.stroke_width(2)).into_dyn(),
+                }
+            });
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -290,26 +230,34 @@ mod tests {
     use super::*;
 
     #[test]
-    fn ticks_are_round_and_inside_the_range() {
-        let t: Vec<f64> = ticks(-0.516, 0.516).collect();
-        assert_eq!(t.len(), 5);
-        for (v, want) in t.iter().zip([-0.4, -0.2, 0.0, 0.2, 0.4]) {
-            approx::assert_abs_diff_eq!(*v, want, epsilon = 1e-12);
-        }
-        let t: Vec<f64> = ticks(1.62, 10.07).collect();
-        assert_eq!(t, [2.0, 4.0, 6.0, 8.0, 10.0]);
-        assert_eq!(tick(0.2, 1.032), "0.2");
-        assert_eq!(tick(-1e-17, 1.032), "0.0");
-        assert_eq!(tick(400.0, 2000.0), "400");
-    }
-
-    #[test]
-    fn a_never_negative_series_starts_at_zero() {
+    fn a_never_negative_series_starts_at_zero_and_a_signed_one_does_not() {
         let mut c = Chart::new("t", "x", "y");
         c.series
             .push(Series::line("a", "red", vec![(0.0, 0.002), (1.0, 0.1)]));
-        let svg = c.render();
-        assert!(svg.contains(">0.00</text>"), "{svg}");
-        assert!(!svg.contains(">-0."), "{svg}");
+        let ((x0, _), (y0, y1)) = c.ranges();
+        assert_eq!((x0, y0), (0.0, 0.0));
+        assert!((y1 - (0.1 + 0.05 * 0.098)).abs() < 1e-12);
+        c.series.push(Series::line("b", "red", vec![(0.0, -0.1)]));
+        assert!(c.ranges().1.0 < -0.1);
+        let svg = c.render().unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains(">\na\n</text>"),
+            "{svg}"
+        );
+    }
+
+    #[test]
+    fn equal_axes_give_both_axes_one_scale() {
+        let mut c = Chart::new("t", "x", "y");
+        c.equal_axes = true;
+        c.series.push(Series::scatter(
+            "p",
+            "steelblue",
+            vec![(-0.25, -0.1), (0.25, 0.1)],
+        ));
+        let ((x0, x1), (y0, y1)) = c.ranges();
+        let (pw, ph) = (f64::from(SIZE.0) - 110.0, f64::from(SIZE.1) - 110.0);
+        assert!(((x1 - x0) / pw - (y1 - y0) / ph).abs() < 1e-12);
+        assert!(x0 <= -0.25 && x1 >= 0.25 && y0 <= -0.1 && y1 >= 0.1);
     }
 }

@@ -10,12 +10,8 @@ pub use crate::thrust::ThrustMap;
 use crate::{EstimatorConfig, LanderError, paper_state_weight};
 
 /// The lander's NMPC weights: the paper's ([`paper_state_weight`]) with the
-/// body-rate weight lowered from 4e3 to 4e2.
-///
-/// With the paper's rate weight the vehicle is slow to redirect its thrust
-/// and trails a turning platform during the descent: over 10 seeded
-/// paper-like landings the mean touchdown distance was 0.095 m with it and
-/// 0.067 m with 4e2 (4e1 made the approach oscillate).
+/// body-rate weight lowered from 4e3 to 4e2, with which the vehicle
+/// redirects its thrust fast enough to follow a turning platform.
 pub fn landing_state_weight() -> SMatrix<f64, 12, 12> {
     let mut w = paper_state_weight();
     for i in 9..12 {
@@ -106,7 +102,7 @@ impl LanderConfig {
     /// trails a 0.8 m/s, 2 m circle by about 0.25 m and never settles to
     /// descend, and a 2 m/s wind on an airframe with drag leaves an offset
     /// that keeps the dwell from completing; this configuration lands in
-    /// both (`landing/tests/landing_sim.rs`). With the disturbance
+    /// both (`landing/sim/tests/landing_sim.rs`). With the disturbance
     /// estimated, the thrust while contact is presumed is capped under
     /// hover ([`TouchdownConfig::confirm_thrust_ratio`] 0.9), so that a
     /// vehicle the estimate puts a few centimetres too low sinks onto the
@@ -159,25 +155,22 @@ pub struct ApproachConfig {
     /// Position error to the tracking point under which the dwell clock
     /// runs, m. Default 0.15.
     pub dwell_position_tolerance_m: f64,
-    /// Velocity error to the platform under which the dwell clock runs, m/s. Default 0.15.
+    /// Velocity error to the platform under which the dwell clock runs, m/s.
+    /// Default 0.2.
     pub dwell_velocity_tolerance_mps: f64,
     /// How long both errors must stay inside before the descent starts, s. Default 1.5.
     pub dwell_s: f64,
-    /// Time constant of the low-pass the dwell test applies to both errors, s. Default 0.3.
+    /// Time constant of the low-pass the dwell test applies to both errors, s.
+    /// Default 0.5 (0 filters nothing).
     pub dwell_smoothing_s: f64,
     /// Duration of the climb from the pad to the tracking point after
-    /// [`crate::Lander::take_off`], s. Default 1.5: a rest-to-rest quintic
-    /// over about 0.9 m peaks at 2.3 m/s^2, a clear lift-off (a vehicle on
-    /// a pad does not leave it at hover thrust).
+    /// [`crate::Lander::take_off`], s. Default 1.5 (a rest-to-rest quintic
+    /// over about 0.9 m peaks at 2.3 m/s^2: a clear lift-off).
     pub take_off_duration_s: f64,
-    /// A climb that starts on a sink towards the pad (a go-around or a
-    /// hold low in the descent) first brakes to rest at this deceleration,
-    /// m/s^2, then climbs. Default 5 (half a g; the paper's vehicle has 10
-    /// m/s^2 above hover): from the descent's 1.2 m/s it stops in 0.15 m.
-    /// Without the brake the climb started at rest at the vehicle's
-    /// height, and only the feedback, held back by the input weight,
-    /// stopped the sink: a go-around 0.2 m over the pad at 0.9 m/s met it
-    /// at 0.54 m/s (fault Monte Carlo, seed 257).
+    /// Deceleration at which a climb that starts sinking towards the pad (a
+    /// go-around or hold low in the descent) first brakes to rest, m/s^2.
+    /// Default 5: from the descent's 1.2 m/s it stops in 0.15 m, where the
+    /// feedback alone, held back by the input weight, stops too late.
     pub climb_brake_mps2: f64,
 }
 
@@ -216,22 +209,15 @@ pub struct DescentConfig {
     /// Default 0.2.
     pub sink_rate_mps: f64,
     /// Past the prescribed touchdown the reference keeps sinking into the
-    /// pad until contact is detected, but no deeper than this, m. Default
-    /// 0.15: deeper than the few centimetres by which the pad height and the
-    /// vehicle height are uncertain under 0.1 m measurement noise, plus the
-    /// few by which a vehicle with drag its model lacks trails the sinking
-    /// reference, so that contact happens. (0.06 left 19 of 200 full-range
-    /// Monte Carlo trials going around from the pad, measured.)
+    /// pad until contact is confirmed, but no deeper than this, m. Default
+    /// 0.15: deeper than the pad's and the vehicle's estimated heights are
+    /// uncertain by, so that contact happens.
     pub max_press_m: f64,
     /// The flare: the minimum-jerk descent ends this high above the pad, m,
-    /// and the last part is a constant sink at [`Self::sink_rate_mps`] that
-    /// meets the pad at the prescribed time. A pad whose height is
-    /// estimated a few centimetres high is then met at the sink rate, not
-    /// at the quintic's speed. At most half the descent's duration.
-    /// Default 0.05 (the paper's descent has none: 0): without it a vehicle
-    /// meets a pad estimated 2-3 cm high while still braking, with the
-    /// thrust over its weight, and bounces off (measured in
-    /// `tests/landing_sim.rs`, the circle and the fast line).
+    /// and a constant sink at [`Self::sink_rate_mps`] meets the pad at the
+    /// prescribed time, so that a pad estimated a little high is met at the
+    /// sink rate rather than the quintic's braking. At most half the
+    /// descent's duration. Default 0.05 (the paper's descent has none: 0).
     pub flare_height_m: f64,
     /// Largest tilt the descent may ask for, rad (feasibility check). Default 30 deg.
     pub tilt_max_rad: f64,
@@ -290,63 +276,42 @@ pub struct TouchdownConfig {
     /// presumed for [`Self::confirm_s`].
     pub clearance_m: f64,
     /// How long contact must stay presumed before the motors stop, s.
-    /// Default 0.4. The estimated clearance is uncertain by centimetres,
-    /// and a vehicle whose motors stop 2 cm up meets the pad at over
-    /// 0.6 m/s: a vehicle still sinking at the sink rate covers 8 cm in
-    /// this time and is on the pad, which carries it, before its motors
-    /// stop.
+    /// Default 0.4: a vehicle still sinking at the sink rate covers 8 cm in
+    /// that time, more than the estimated clearance is uncertain by, and is on
+    /// the pad before its motors stop.
     pub confirm_s: f64,
     /// How far the estimated clearance may rise back over
     /// [`Self::clearance_m`] without ending the presumed contact, m.
     /// Default 0.03 (the estimate's jitter on the pad).
     pub confirm_hysteresis_m: f64,
     /// Cap on the thrust while contact is presumed, as a fraction of the
-    /// hover thrust against the estimated disturbance. Default 1.0: a
-    /// vehicle that is down is not lifted off the pad again by a braking
-    /// command (the pad stops it, the estimate lags). Under 1, a vehicle
-    /// that is not down, because the estimate put it a few centimetres
-    /// low, sinks and is on the pad before its motors stop: at 1.0 one
-    /// hovering 4-5 cm up looks down for as long as one on the pad, and its
-    /// motors stopped there (0.6-0.8 m/s at contact, measured in the fault
-    /// Monte Carlo). That needs an estimator that explains the pad's
-    /// push ([`crate::estimator::EstimatorConfig::estimate_disturbance`]); without it
-    /// the estimate takes the capped thrust for a fall and never confirms.
-    /// [`LanderConfig::robust`] uses 0.9 (about 1 m/s^2 of sink).
+    /// hover thrust against the estimated disturbance, in (0, 1]. Default 1.0:
+    /// a vehicle that is down is not lifted off again. Under 1 a vehicle that
+    /// the estimate puts a few centimetres low sinks onto the pad before its
+    /// motors stop; that needs the pad's push explained by
+    /// [`crate::estimator::EstimatorConfig::estimate_disturbance`].
+    /// [`LanderConfig::robust`] uses 0.9.
     pub confirm_thrust_ratio: f64,
     /// Largest ratio of an adapted position-noise estimate (vehicle or
     /// platform sensor, any axis) to its configured sigma under which a
-    /// descent may start, goes on
-    /// ([`crate::AbortReason::NoisyMeasurements`] above it) and contact
-    /// may be presumed. Default 1.5. A noise burst outruns the noise
-    /// adaptation for a second or so, and meanwhile the filter, too sure
-    /// of itself, follows the noise: an estimate put a vehicle hovering 14
-    /// cm up on the pad, and its motors stopped (1.56 m/s at contact), and
-    /// one 10 cm high met the pad 0.4 s early at 0.52 m/s (measured in the
-    /// fault Monte Carlo). Configure each sensor's sigma at least at its
-    /// real noise: on a sensor steadily noisier than this ratio times its
-    /// sigma the lander tracks and never descends.
+    /// descent may start, goes on ([`crate::AbortReason::NoisyMeasurements`]
+    /// above it) and contact may be presumed: a noise burst outruns the
+    /// adaptation, and meanwhile the filter follows the noise. Default 1.5.
+    /// Configure each sensor's sigma at least at its real noise.
     pub max_noise_ratio: f64,
-    /// Largest ratio of an adapted position-noise estimate (vehicle or
-    /// platform sensor, largest axis) to that sensor's own recent noise
-    /// (its baseline, see [`Self::noise_baseline_s`]) under which a
-    /// descent may start and goes on ([`crate::AbortReason::NoisyMeasurements`]
-    /// above it). Default 2. [`Self::max_noise_ratio`] judges against the
-    /// configured sigma, and misses a burst on a sensor much quieter than
-    /// that: a descent began inside a burst from 0.012 m to 0.06 m on a
-    /// sensor configured at 0.1 m, its estimate 6 cm low and 0.25 m/s too
-    /// fast downwards, and met the pad at 0.54 m/s (fault Monte Carlo,
-    /// seed 2248). Not used to presume contact, which stays as measured:
-    /// on the pad the pad's push shows in the innovations, and a vehicle
-    /// there must still be able to confirm. Must be over 1;
+    /// Largest ratio of an adapted position-noise estimate (largest axis) to
+    /// that sensor's own recent noise ([`Self::noise_baseline_s`]) under which
+    /// a descent may start and goes on: it sees a burst on a sensor much
+    /// quieter than its configured sigma. Not used to presume contact (on the
+    /// pad the pad's push shows in the innovations). Default 2; over 1;
     /// `f64::INFINITY` switches it off.
     pub max_noise_rise: f64,
-    /// Time constant with which a sensor's noise baseline follows a rise
-    /// of its adapted noise, s; it follows a fall at once. Default 20: a
-    /// 2 s burst lifts it by a fifth, and a sensor that stays noisier is
-    /// accepted after a few time constants.
+    /// Time constant with which a sensor's noise baseline follows a rise of
+    /// its adapted noise, s; it follows a fall at once. Default 20: a 2 s
+    /// burst lifts it by a fifth, a lasting rise is accepted in a minute.
     pub noise_baseline_s: f64,
-    /// Smallest noise baseline, m. Default 0.01: a rise from under it
-    /// (a burst on a millimetre-quiet sensor) leads no estimate astray.
+    /// Smallest noise baseline, m. Default 0.01: a rise from under it (a
+    /// burst on a millimetre-quiet sensor) leads no estimate astray.
     pub noise_baseline_floor_m: f64,
     /// Largest horizontal distance from the pad centre for touchdown, m.
     /// Default 0.2 (inside the 0.5 m x 0.5 m pad with margin).
@@ -397,63 +362,41 @@ pub struct AbortConfig {
     /// the final sink by a few centimetres is still sinking onto the pad.
     pub touchdown_grace_s: f64,
     /// Change of the estimated unmodelled angular acceleration since the
-    /// descent began beyond which it is abandoned, rad/s^2. Default 2.0:
-    /// a rotor losing a fifth of its thrust is 7-10 rad/s^2 on the paper's
-    /// vehicle, and the estimate's own jitter stays under 0.5. A descent
-    /// that met such a fault fell 10-15 cm below its plan and met the pad
-    /// at 0.6-0.9 m/s (measured in the fault Monte Carlo); a go-around
-    /// learns the fault and descends again. Only with
-    /// [`crate::estimator::EstimatorConfig::estimate_disturbance`].
+    /// descent began beyond which it is abandoned, rad/s^2: a rotor losing
+    /// thrust, which the descent was not planned for; a go-around learns it
+    /// and descends again. Default 2.0 (a fifth of one rotor's thrust is
+    /// 7-10 rad/s^2 on the paper's vehicle, the estimate's jitter under 0.5).
+    /// Only with [`crate::estimator::EstimatorConfig::estimate_disturbance`].
     pub max_angular_disturbance_change_radps2: f64,
     /// ... plus this fraction of the angular disturbance the descent began
-    /// with. Default 0.5: a rotor's lost thrust is a torque that grows
-    /// and shrinks with the thrust the descent asks for (0.8 to 1.25 times
-    /// the weight), so a fault already taken up moves by a quarter or more.
+    /// with: a rotor's lost thrust grows and shrinks with the thrust the
+    /// descent asks for. Default 0.5.
     pub angular_disturbance_change_ratio: f64,
-    /// ... checked only while the estimated skid clearance is above this,
-    /// m. Default 0.1: the pad's push on the skids is a torque too (the
-    /// change reached 4-11 rad/s^2 at contact in fault-free descents, and
-    /// never 1 above 5 cm: measured, 117 descents).
+    /// ... checked only while the estimated skid clearance is above this, m.
+    /// Default 0.1: the pad's push on the skids is a torque too.
     pub disturbance_check_clearance_m: f64,
-    /// Estimated skid clearance above which a descent goes around when a
-    /// position sensor's adapted noise is over
-    /// [`TouchdownConfig::max_noise_ratio`] times its sigma, or over
-    /// [`TouchdownConfig::max_noise_rise`] times its own baseline
-    /// ([`crate::AbortReason::NoisyMeasurements`]), m. Default 0.1: below,
-    /// the vehicle may be on the pad, where the filter, which knows no
-    /// contact, takes the pad's push for disturbances; a go-around from
-    /// the pad on such an estimate leapt 0.4 m and fell back onto the pad
-    /// at 0.55 m/s (fault Monte Carlo, seed 529). There the touchdown
-    /// waits instead (no contact is presumed under the noise), bounded by
-    /// [`Self::touchdown_grace_s`].
+    /// Estimated skid clearance above which a noise burst
+    /// ([`TouchdownConfig::max_noise_ratio`], [`TouchdownConfig::max_noise_rise`])
+    /// sends a descent around, m. Default 0.1: below, the vehicle may be on
+    /// the pad, and the touchdown waits instead (no contact is presumed under
+    /// the noise), bounded by [`Self::touchdown_grace_s`].
     pub noise_check_clearance_m: f64,
     /// Estimated skid clearance under which a descending vehicle further
     /// than [`Self::lateral_gate_m`] from the pad's centre goes around, m.
-    /// Default 0.3: a platform braking hard under the descent left vehicles
-    /// going around at the last moment and meeting the pad's edge on the
-    /// way (measured in the fault Monte Carlo).
+    /// Default 0.3 (high enough to go around before the pad's edge).
     pub lateral_gate_clearance_m: f64,
     /// ... the distance, m. Default 0.25: the edge of the 0.5 m pad, past
-    /// the 0.2 m the touchdown accepts. At 0.3 (inside the pad's corners
-    /// only) vehicles the estimate put 0.25 m off centre, 5 cm short of
-    /// the truth, met the pad's edge, and one drifting off a braking
-    /// platform went around too late (measured in the fault Monte Carlo);
-    /// at 0.25 two of the 60 descents of the ten-minute landing cycle go
-    /// around.
+    /// the 0.2 m the touchdown accepts.
     pub lateral_gate_m: f64,
     /// Under the same clearance, a vehicle more than this below its descent
-    /// plan has the plan restarted from its own height and vertical speed,
-    /// m. Default 0.06: 8-10 cm ahead of the plan there, vehicles met the
-    /// pad at 0.5-0.6 m/s (measured in the fault Monte Carlo).
+    /// plan has the plan restarted from its own height and vertical speed
+    /// (and brakes harder), m. Default 0.06.
     pub max_sink_ahead_m: f64,
     /// Go-arounds allowed before the lander gives up and holds, default 3.
     pub max_go_arounds: u32,
-    /// Horizontal deceleration with which a hold brakes from the
-    /// vehicle's velocity to its hold point, m/s^2. Default 1 (about 6
-    /// degrees of tilt): held where it was, a vehicle that had been
-    /// flying with a platform at 2.8 m/s tilted hard to stop and, with a
-    /// weak rotor, lost its height into the ground (fault Monte Carlo,
-    /// seed 1680).
+    /// Horizontal deceleration with which a hold brakes from the vehicle's
+    /// velocity to its hold point, m/s^2. Default 1 (about 6 degrees of
+    /// tilt, where stopping at once would tilt hard).
     pub hold_deceleration_mps2: f64,
 }
 

@@ -56,15 +56,7 @@
 //!
 //! # Departures from the paper
 //!
-//! - The paper bounds thrust by the triangle inequality `m (alpha_a + g)`;
-//!   here thrust, tilt and the body-rate bound are exact extrema, so the
-//!   margins are tighter and a verdict never rests on sampling.
-//! - Body rate: the roll/pitch rate a trajectory demands is exactly
-//!   `|d/dt (a_g / ||a_g||)|`; its maximum is bounded by `||j|| / ||a_g||`.
-//!   When that bound exceeds the limit and no point of the exact rate does,
-//!   the verdict says [`Verdict::Indeterminate`] rather than guessing.
-//! - The paper's torque bound is kept as an option ([`TorqueModel`]): its
-//!   constants depend on the attitude controller and the paper gives none.
+//! Listed, with the reasons, in `docs/departures.md` of the repository.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 

@@ -58,6 +58,30 @@ pub struct Plan {
 
 /// Replans a minimum-jerk descent every tick so that it ends on the
 /// platform's predicted state at a fixed, absolute touchdown time.
+///
+/// ```
+/// use mjt::{BoundaryState, FixedTimePlanner, PlannerConfig};
+/// use nalgebra::Vector3;
+///
+/// // Touchdown at t = 1.5 s, the skids 0.1 m under the reference point.
+/// let config = PlannerConfig {
+///     touchdown_offset_m: Vector3::new(0.0, 0.0, 0.1),
+///     freeze_time_s: 0.05,
+///     match_acceleration: true,
+/// };
+/// let mut planner = FixedTimePlanner::new(config, 1.5)?;
+/// // A pad driving along +x at 0.3 m/s, predicted by a closure.
+/// let pad = |t: f64| BoundaryState::new(Vector3::new(0.3 * t, 0.0, 0.0), Vector3::new(0.3, 0.0, 0.0));
+/// let vehicle = BoundaryState::new(Vector3::new(0.0, 0.0, 1.1), Vector3::new(0.3, 0.0, 0.0));
+/// for k in 0..10 {
+///     // Every tick, from where the vehicle is, to the same instant.
+///     let now = 0.1 * k as f64;
+///     planner.replan(now, &vehicle, &pad)?;
+/// }
+/// let end = planner.reference(1.5, &pad).unwrap();
+/// assert!((end.position_m - Vector3::new(0.45, 0.0, 0.1)).norm() < 1e-9);
+/// # Ok::<(), mjt::MjtError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct FixedTimePlanner {
     config: PlannerConfig,

@@ -276,6 +276,50 @@ where
     /// QP. Bad input is an error and changes nothing; a solver failure or a
     /// non-finite intermediate is not an error: the shifted previous plan
     /// (or the fallback input) is applied and the status says so.
+    ///
+    /// ```
+    /// use nalgebra::{SMatrix, Vector1, Vector2};
+    /// use nmpc::{Backend, Condensing, DiscreteModel, InputConstraint, Nmpc, NmpcConfig,
+    ///            Reference, SoftConstraint, SolverSettings, SqpMode, TickStatus};
+    ///
+    /// struct DoubleIntegrator;
+    /// impl DiscreteModel<2, 2, 1> for DoubleIntegrator {
+    ///     fn step(&self, x: &Vector2<f64>, u: &Vector1<f64>) -> Vector2<f64> {
+    ///         Vector2::new(x[0] + 0.1 * x[1], x[1] + 0.1 * u[0])
+    ///     }
+    ///     fn linearize(&self, x: &Vector2<f64>, u: &Vector1<f64>)
+    ///         -> (Vector2<f64>, SMatrix<f64, 2, 2>, SMatrix<f64, 2, 1>) {
+    ///         (self.step(x, u), SMatrix::<f64, 2, 2>::new(1.0, 0.1, 0.0, 1.0),
+    ///          SMatrix::<f64, 2, 1>::new(0.0, 0.1))
+    ///     }
+    /// }
+    /// let config = NmpcConfig {
+    ///     horizon: 10,
+    ///     state_weight: SMatrix::identity(),
+    ///     input_weight: SMatrix::identity() * 0.1,
+    ///     terminal_weight: SMatrix::identity() * 10.0,
+    ///     input_min: Vector1::new(-1.0),
+    ///     input_max: Vector1::new(1.0),
+    ///     input_constraint: InputConstraint::<0, 1>::none(),
+    ///     soft_constraint: SoftConstraint::<0, 2>::none(),
+    ///     backend: Backend::default(),
+    ///     condensing: Condensing::default(),
+    ///     sqp: SqpMode::RealTime,
+    ///     solver: SolverSettings { time_limit_s: 1.0, ..SolverSettings::default() },
+    /// };
+    /// let mut mpc = Nmpc::new(DoubleIntegrator, config, Vector2::zeros(), Vector1::zeros())?;
+    /// let (states, inputs) = (vec![Vector2::zeros(); 11], vec![Vector1::zeros(); 10]);
+    /// let reference = Reference { states: &states, inputs: &inputs };
+    /// // Closed loop from 2 m out: each tick's first input is applied.
+    /// let mut x = Vector2::new(2.0, 0.0);
+    /// for _ in 0..100 {
+    ///     let out = mpc.tick(&x, &reference)?;
+    ///     assert!(matches!(out.status, TickStatus::Solved | TickStatus::SolvedInaccurate));
+    ///     x = DoubleIntegrator.step(&x, &out.input);
+    /// }
+    /// assert!(x.norm() < 0.05);
+    /// # Ok::<(), nmpc::NmpcError>(())
+    /// ```
     pub fn tick(
         &mut self,
         x0: &SVector<f64, NX>,

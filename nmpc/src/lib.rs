@@ -1,4 +1,6 @@
-//! Real-time nonlinear MPC on the Clarabel QP solver, with condensing.
+//! Real-time nonlinear MPC: SQP real-time iterations on a structure-exploiting
+//! Riccati interior-point QP backend (the default), or on Clarabel with
+//! condensing as the reference.
 //!
 //! The controller of *Fixed-Time Dynamic Landing of Quadrotors using Adaptive
 //! Unscented Kalman Filtering and Nonlinear Model Predictive Control*
@@ -58,10 +60,7 @@
 //!
 //! # Departures from the paper
 //!
-//! - All four inputs are weighted, on their deviation from an input
-//!   reference (hover), not the three the paper lists (paper-notes, erratum 6).
-//! - Gauss-Newton SQP with the attitude error in the tangent space, instead
-//!   of acados' quaternion-difference cost on four components.
+//! Listed, with the reasons, in `docs/departures.md` of the repository.
 #![deny(missing_docs)]
 
 mod config;

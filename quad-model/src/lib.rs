@@ -46,11 +46,7 @@
 //!
 //! # Departures from the paper
 //!
-//! - G is built from rotor positions and spin directions, not copied: the
-//!   printed matrix has rank 3 (paper-notes, erratum 1).
-//! - The dynamics may include linear drag, zero in the paper preset.
-//! - The discrete step renormalises the quaternion, and its Jacobians include
-//!   that renormalisation.
+//! Listed, with the reasons, in `docs/departures.md` of the repository.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(docsrs, feature(doc_cfg))]

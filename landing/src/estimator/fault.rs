@@ -18,21 +18,18 @@
 // Fields a file leaves out take their defaults.
 #[cfg_attr(feature = "serde", serde(default))]
 pub struct AngularFaultDetection {
-    /// Smoothed attitude NIS over which a fault is declared. Default 8
-    /// (the mean is 3): in the ten-minute landing cycle, free of faults, it
-    /// re-opened a dozen times in 600 s, none of which changed a landing;
-    /// a rotor told a quarter more thrust than it makes crosses it 0.13 s
-    /// after the fault (`tests/estimator.rs`).
+    /// Smoothed attitude NIS over which a fault is declared, over 3 (its
+    /// mean). Default 8: rare without a fault, crossed 0.13 s after a rotor
+    /// starts making a quarter less thrust than it is told
+    /// (`landing/sim/tests/estimator.rs`).
     pub nis_threshold: f64,
     /// Weight of each new sample in the low-pass, in (0, 1]. Default 0.2
     /// (a memory of about five samples, 50 ms at 100 Hz).
     pub nis_weight: f64,
-    /// Standard deviation the angular disturbance is re-opened to,
-    /// rad/s^2. Default 3: a rotor losing a fifth of its thrust is 7-10
-    /// rad/s^2 on the paper's vehicle. At the random walk's 1 rad/s^2 per
-    /// sqrt(s) the estimate took 0.2 s to reach 2 rad/s^2, and a vehicle
-    /// whose rotor weakened 0.4 s before touchdown met the pad at 0.52
-    /// m/s (fault Monte Carlo, seed 918; it lands with the re-opening).
+    /// Standard deviation the angular disturbance is re-opened to, rad/s^2.
+    /// Default 3: a rotor losing a fifth of its thrust is 7-10 rad/s^2 on the
+    /// paper's vehicle, which the random walk alone takes a fifth of a second
+    /// to reach.
     pub reopen_sigma_radps2: f64,
 }
 

@@ -59,33 +59,27 @@ pub struct EstimatorConfig {
     /// paper's filter); on in [`crate::LanderConfig::robust`].
     pub estimate_disturbance: bool,
     /// Random-walk rate of the unmodelled acceleration, m/s^2 per sqrt(s).
-    /// Default 0.15: a rotor losing a fifth of its thrust takes 0.5 m/s^2
-    /// off the climb, which 0.05 took seconds to follow while the velocity
-    /// estimate trailed the vehicle's sink by 0.2-0.3 m/s (measured in the
-    /// fault Monte Carlo); much faster puts position noise into the command.
+    /// Default 0.15: fast enough to follow a rotor losing a fifth of its
+    /// thrust (0.5 m/s^2) within a second; much faster puts position noise
+    /// into the command.
     pub disturbance_drift_sigma: f64,
     /// Initial uncertainty of the unmodelled acceleration, m/s^2. Default 0.5.
     pub initial_disturbance_sigma_mps2: f64,
     /// Random-walk rate of the unmodelled angular acceleration, rad/s^2 per
-    /// sqrt(s). Default 1.0: a rotor losing a fifth of its thrust (about
-    /// 7-10 rad/s^2 on the paper's vehicle) left the attitude estimate
-    /// 0.1 rad behind for more than a second at 0.2, and a descent that
-    /// meets the fault went around with an estimate that missed its sink.
+    /// sqrt(s). Default 1.0: follows a rotor losing a fifth of its thrust
+    /// (7-10 rad/s^2 on the paper's vehicle) before the attitude estimate
+    /// falls far behind.
     pub angular_disturbance_drift_sigma: f64,
-    /// Read the angular disturbance as one rotor's lost thrust, and take
-    /// that thrust off the collective in the filter's model and the
-    /// controller's (a rotor that loses thrust loses both at once). Only
-    /// with [`Self::estimate_disturbance`]. Default true: the torque is
-    /// seen within a tenth of a second through the attitude, the lost
-    /// thrust alone under 0.1 m position noise only after a second (a
-    /// rotor that weakened 0.4 s before touchdown sank the vehicle onto
-    /// the pad at 0.54 m/s, fault Monte Carlo seed 918). Under 2 rad/s^2
-    /// nothing is read (the estimate's jitter; read, it and the pad's push
-    /// cost a go-around in the ten-minute landing cycle), and the reading
-    /// fades in above. Turn it off when steady torques of other causes (an
-    /// off-centre payload) are large: the linear disturbance then carries
-    /// their misread thrust. Over its horizon the controller lets the loss
-    /// follow that rotor's thrust, as a fraction of it ([`crate::WeakRotor`]).
+    /// Read the angular disturbance as one rotor's lost thrust
+    /// ([`quad_model::Quadrotor::rotor_loss`]), and take that thrust off the
+    /// collective in the filter's model and the controller's: the torque is
+    /// seen within a tenth of a second through the attitude, the lost thrust
+    /// alone under position noise only after a second. Only with
+    /// [`Self::estimate_disturbance`]. Default true. Nothing is read under
+    /// [`quad_model::ROTOR_LOSS_DEAD_BAND_RADPS2`]. Turn it off when steady
+    /// torques of other causes (an off-centre payload) are large. Over its
+    /// horizon the controller lets the loss follow that rotor's thrust
+    /// ([`quad_model::WeakRotor`]).
     pub rotor_loss_thrust: bool,
     /// Initial uncertainty of the unmodelled angular acceleration, rad/s^2. Default 0.2.
     pub initial_angular_disturbance_sigma_radps2: f64,
@@ -116,11 +110,10 @@ pub struct EstimatorConfig {
     /// that has stopped believing its sensors
     /// ([`aukf::Sensor::with_noise_ceiling`]).
     pub max_position_noise_inflation: f64,
-    /// The same for the attitude sensor. Default 4 (sigma x 2): an
-    /// attitude from an IMU hardly gets noisier, and when the model stops
-    /// matching the vehicle (a rotor losing thrust) an unbounded estimate
-    /// follows the growing residuals until the filter ignores the attitude
-    /// and the vehicle turns over (measured in the fault Monte Carlo).
+    /// The same for the attitude sensor. Default 4 (sigma x 2): an attitude
+    /// from an IMU hardly gets noisier, and when the model stops matching the
+    /// vehicle (a rotor losing thrust) an unbounded estimate would follow the
+    /// growing residuals until the filter ignores the attitude.
     pub max_attitude_noise_inflation: f64,
     /// Unmodelled vehicle acceleration (motor lag, wind, drag), m/s^2. Default 0.3.
     pub vehicle_acceleration_sigma_mps2: f64,
@@ -145,18 +138,15 @@ pub struct EstimatorConfig {
     pub gate_probability: Option<f64>,
     /// Consecutive rejections of one sensor after which its gate opens
     /// until a measurement passes it again ([`aukf::Sensor::with_gate_reopening`]).
-    /// Default 5 (50 ms at 100 Hz): a gate that rejects every attitude
-    /// after a rotor lost thrust keeps the estimate level while the
-    /// vehicle rolls over (measured in the fault Monte Carlo). 0 never
-    /// reopens.
+    /// Default 5 (50 ms at 100 Hz): a gate that rejected every attitude after
+    /// a sudden torque would keep the estimate level while the vehicle rolls.
+    /// 0 never reopens.
     pub gate_reopen_after: u32,
-    /// Delay from sampling to delivery of the measurements, s (all three
-    /// sensors; PX4's `EKF2_EV_DELAY` is the same figure). Default 0. The
-    /// filter then runs that far in the past, where the measurements
-    /// belong, and the estimate it hands out is predicted to the present
-    /// through the inputs applied since: a controller acting on an estimate
-    /// 50 ms old rocks the vehicle (measured in the fault Monte Carlo). At
-    /// most [`MAX_MEASUREMENT_DELAY_S`].
+    /// Delay from sampling to delivery of the measurements, s (all sensors;
+    /// PX4's `EKF2_EV_DELAY` is the same figure). Default 0. The filter runs
+    /// that far in the past, where the measurements belong, and the estimate
+    /// it hands out is predicted to the present through the inputs applied
+    /// since. At most [`MAX_MEASUREMENT_DELAY_S`].
     pub measurement_delay_s: f64,
 }
 
@@ -283,6 +273,26 @@ macro_rules! with_joint {
 /// (vehicle position, vehicle attitude, platform position, and the
 /// platform's own velocity where it sends it), each updated only when it
 /// has a sample.
+///
+/// ```
+/// use landing::estimator::{Estimator, EstimatorConfig};
+/// use nalgebra::{Vector3, Vector4};
+/// use quad_model::{QuadParams, Quadrotor};
+///
+/// let quad = Quadrotor::new(QuadParams::paper())?;
+/// let level = Vector4::new(1.0, 0.0, 0.0, 0.0);
+/// let (vehicle, pad) = (Vector3::new(0.0, 0.0, 1.0), Vector3::new(2.0, 0.0, 0.0));
+/// let mut e = Estimator::new(&quad, &EstimatorConfig::default(), &vehicle, &level, &pad)?;
+/// // The pad drives along +x at 0.5 m/s; the vehicle hovers.
+/// for k in 1..=300 {
+///     e.predict(&quad.hover_input(), 0.01)?;
+///     e.update_vehicle_position(&vehicle)?;
+///     e.update_vehicle_attitude(&level)?;
+///     e.update_platform_position(&(pad + Vector3::new(0.005 * k as f64, 0.0, 0.0)))?;
+/// }
+/// assert!((e.platform().velocity_mps[0] - 0.5).abs() < 0.05);
+/// # Ok::<(), landing::LanderError>(())
+/// ```
 pub struct Estimator {
     inner: Inner,
     config: EstimatorConfig,

@@ -5,12 +5,11 @@ use mjt::Quintic;
 
 /// A vehicle sinking onto the pad when it starts to climb (a go-around
 /// low in the descent) first brakes to rest at a constant deceleration,
-/// then climbs from rest to the tracking height on a quintic. (A quintic
-/// brake starts at zero acceleration: the reference's thrust fell back to
-/// hover from the descent's braking, and the vehicle sank on.) Without the brake the climb starts at rest at the
-/// vehicle's height, and only the feedback, weighed against the input
-/// weight, stops the sink: a go-around at 0.2 m sinking at 0.9 m/s met
-/// the pad at 0.54 m/s (fault Monte Carlo, seed 257).
+/// then climbs from rest to the tracking height on a quintic. The brake is
+/// constant, not a quintic's, which starts at zero acceleration and would
+/// let the reference's thrust fall back to hover while the vehicle sinks
+/// on; without a brake only the feedback, weighed against the input
+/// weight, would stop the sink.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Climb {
     /// When it started, s.

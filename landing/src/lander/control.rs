@@ -117,11 +117,10 @@ impl Lander {
 
     /// The weak rotor the estimated angular disturbance says there is, at
     /// the input the rotors produce now (with
-    /// [`crate::estimator::EstimatorConfig::rotor_loss_thrust`]). Not within reach of
-    /// the pad: there the angular disturbance holds the pad's push on the
-    /// skids too, and read as a loss that grows with the thrust it tilted
-    /// vehicles over 10 degrees at contact (2 of 200 trials in the paper's
-    /// conditions).
+    /// [`crate::estimator::EstimatorConfig::rotor_loss_thrust`]). Not
+    /// within reach of the pad: there the angular disturbance holds the
+    /// pad's push on the skids too, which read as a loss that grows with
+    /// the thrust would tilt the vehicle at contact.
     fn weak_rotor(&self) -> Option<WeakRotor> {
         let e = self.estimator.config();
         if !(e.rotor_loss_thrust && e.estimate_disturbance) || self.within_reach_of_pad() {

@@ -1,0 +1,224 @@
+//! Writes `docs/results.md`, and the short table between the
+//! `<!-- results -->` markers of the root README, from the Monte Carlo
+//! campaigns' JSON reports: the full range (200 trials), the paper's
+//! conditions (200) and the fault campaign (500), each flown without the
+//! wall-clock deadline so that the figures are the same on any machine.
+//!
+//! Run: `cargo run --release --example results` (flies the campaigns, writes
+//! their reports to `out/results/`, then the documents), or
+//! `cargo run --release --example results -- --from DIR` to write the
+//! documents from reports already in DIR (`full.json`, `paper.json`,
+//! `faults.json`, as `monte_carlo --json` writes them).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::Parser;
+use examples::campaign::{self, Campaign, Report};
+
+/// The campaigns: file stem, title, what `monte_carlo` flags fly it.
+const CAMPAIGNS: [(&str, &str, &str); 3] = [
+    ("full", "Full range", "--trials 200"),
+    (
+        "paper",
+        "The paper's conditions",
+        "--trials 200 --scenario paper",
+    ),
+    ("faults", "Faults", "--trials 500 --faults"),
+];
+const README_BEGIN: &str =
+    "<!-- results:begin (written by `cargo run --release --example results`) -->";
+const README_END: &str = "<!-- results:end -->";
+
+/// Write the results documents from the campaigns' reports.
+#[derive(Debug, Parser)]
+struct Args {
+    /// Read the reports from this directory instead of flying the campaigns.
+    #[arg(long, value_name = "DIR")]
+    from: Option<PathBuf>,
+    /// Where the documents go (the workspace root).
+    #[arg(long, value_name = "DIR", default_value = ".")]
+    root: PathBuf,
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let reports = match &args.from {
+        Some(dir) => read(dir)?,
+        None => fly(Path::new("out/results"))?,
+    };
+    let results = args.root.join("docs/results.md");
+    std::fs::write(&results, document(&reports))?;
+    println!("wrote {}", results.display());
+    let readme = args.root.join("README.md");
+    let text = std::fs::read_to_string(&readme)?;
+    std::fs::write(&readme, with_summary(&text, &reports)?)?;
+    println!("wrote the summary table of {}", readme.display());
+    Ok(())
+}
+
+/// Flies every campaign without a deadline, keeping each report in `dir`.
+fn fly(dir: &Path) -> Result<Vec<Report>, Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(dir)?;
+    let mut reports = Vec::new();
+    for (stem, title, _) in CAMPAIGNS {
+        eprintln!("{title}");
+        let c = Campaign {
+            trials: if stem == "faults" { 500 } else { 200 },
+            seed: 1,
+            paper: stem == "paper",
+            faults: stem == "faults",
+            platform_velocity_sigma_mps: None,
+            no_deadline: true,
+        };
+        let report = Report::of(campaign::fly(&c));
+        std::fs::write(
+            dir.join(format!("{stem}.json")),
+            serde_json::to_string_pretty(&report)?,
+        )?;
+        reports.push(report);
+    }
+    Ok(reports)
+}
+
+fn read(dir: &Path) -> Result<Vec<Report>, Box<dyn std::error::Error>> {
+    CAMPAIGNS
+        .iter()
+        .map(|(stem, ..)| {
+            let path = dir.join(format!("{stem}.json"));
+            let text =
+                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            Ok(serde_json::from_str(&text)?)
+        })
+        .collect()
+}
+
+fn num(x: Option<f64>, digits: usize) -> String {
+    x.map_or("-".into(), |v| format!("{v:.digits$}"))
+}
+
+/// The README's table: one row per campaign.
+fn summary(reports: &[Report]) -> String {
+    let mut s = String::from(
+        "| campaign | landed | unsafe | touchdown error, mean / max | contact speed, max | NMPC tick, median / p99 |\n|---|---|---|---|---|---|\n",
+    );
+    for ((_, title, _), r) in CAMPAIGNS.iter().zip(reports) {
+        let _ = writeln!(
+            s,
+            "| {title} ({} trials) | {:.1} % | {} | {} / {} m | {} m/s | {} / {} ms |",
+            r.trials,
+            100.0 * r.success_rate,
+            r.unsafe_,
+            num(r.touchdown_error_m.mean, 3),
+            num(r.touchdown_error_m.max, 3),
+            num(r.touchdown_rel_speed_mps.max, 2),
+            num(r.nmpc_solve_ms.median, 2),
+            num(r.nmpc_solve_ms.p99, 2),
+        );
+    }
+    s
+}
+
+fn with_summary(readme: &str, reports: &[Report]) -> Result<String, String> {
+    let (Some(a), Some(b)) = (readme.find(README_BEGIN), readme.find(README_END)) else {
+        return Err(format!(
+            "README.md lacks the markers {README_BEGIN} ... {README_END}"
+        ));
+    };
+    let a = a + README_BEGIN.len();
+    Ok(format!(
+        "{}\n{}{}",
+        &readme[..a],
+        summary(reports),
+        &readme[b..]
+    ))
+}
+
+fn document(reports: &[Report]) -> String {
+    let mut s = String::from(
+        "# Results\n\nWritten by `cargo run --release --example results` from the Monte Carlo\n\
+         campaigns' JSON reports; do not edit by hand. Every trial flies\n\
+         `LanderConfig::robust()` in `landing-sim`, told its sensor latency, without\n\
+         the NMPC's wall-clock deadline (`--no-deadline`), so that the outcomes are\n\
+         the same on any machine; the NMPC tick times are this machine's.\n\n",
+    );
+    s += "A trial succeeds when the vehicle comes down on the pad under 1 m/s relative\n\
+          and 10 degrees of tilt and ends landed. With faults a trial is landed,\n\
+          aborted safely, or unsafe: any contact off the pad, over 0.5 m/s vertically\n\
+          or over 30 degrees.\n\n";
+    s += &summary(reports);
+    for ((_, title, flags), r) in CAMPAIGNS.iter().zip(reports) {
+        section(&mut s, title, flags, r);
+    }
+    s
+}
+
+fn section(s: &mut String, title: &str, flags: &str, r: &Report) {
+    let _ = write!(
+        s,
+        "\n## {title}\n\n`cargo run --release --example monte_carlo -- {flags} --no-deadline`\n\n"
+    );
+    let e = r.touchdown_error_m;
+    let v = r.touchdown_rel_speed_mps;
+    let t = r.touchdown_time_error_s;
+    let n = r.nmpc_solve_ms;
+    let rows = [
+        ("trials", r.trials.to_string()),
+        (
+            "landed",
+            format!("{} ({:.1} %)", r.successes, 100.0 * r.success_rate),
+        ),
+        ("aborted", r.aborts.to_string()),
+        ("unsafe", r.unsafe_.to_string()),
+        ("go-arounds", r.go_arounds.to_string()),
+        (
+            "touchdown error, mean / p95 / max",
+            format!(
+                "{} / {} / {} m",
+                num(e.mean, 4),
+                num(e.p95, 4),
+                num(e.max, 4)
+            ),
+        ),
+        (
+            "relative speed at contact, mean / max",
+            format!("{} / {} m/s", num(v.mean, 3), num(v.max, 3)),
+        ),
+        (
+            "tilt at contact, max",
+            format!("{} deg", num(r.touchdown_tilt_deg.max, 2)),
+        ),
+        (
+            "touchdown time error, mean / max abs",
+            format!("{} / {} s", num(t.mean_abs, 3), num(t.max_abs, 3)),
+        ),
+        (
+            "NMPC tick, median / p99 / max",
+            format!(
+                "{} / {} / {} ms",
+                num(n.median, 3),
+                num(n.p99, 3),
+                num(n.max, 3)
+            ),
+        ),
+    ];
+    s.push_str("| figure | value |\n|---|---|\n");
+    for (k, v) in rows {
+        let _ = writeln!(s, "| {k} | {v} |");
+    }
+    let others: Vec<_> = r.records.iter().filter(|t| !t.landed()).collect();
+    if others.is_empty() {
+        return;
+    }
+    s.push_str("\n| seed | outcome | scenario | faults |\n|---|---|---|---|\n");
+    for t in others {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            t.seed,
+            t.outcome,
+            t.scenario,
+            t.faults.join(", ")
+        );
+    }
+}
