@@ -639,36 +639,7 @@ where
             disturbance: c.estimate_disturbance,
         };
         let (x0, p0) = Self::initial(c, &layout, vehicle0, platform_position_m);
-        let o = layout.platform_tangent();
-        let platform_blocks = (D - o) / 3;
-        let mut q = SMatrix::<f64, D, D>::zeros();
-        let dt = c.nominal_dt_s;
-        // Vehicle: piecewise-constant acceleration on (p, v) and angular
-        // acceleration on (theta, w).
-        for (base_pos, base_rate, sigma) in [
-            (0, 6, c.vehicle_acceleration_sigma_mps2),
-            (3, 9, c.vehicle_angular_acceleration_sigma_radps2),
-        ] {
-            add_kinematic_noise(&mut q, &[base_pos, base_rate], [sigma; 3], dt);
-        }
-        // Platform: the same on its chain p <- v (<- a).
-        let chain: Vec<usize> = (0..platform_blocks).map(|b| o + 3 * b).collect();
-        let (h, v) = (
-            c.platform_manoeuvre_sigma,
-            c.platform_vertical_manoeuvre_sigma,
-        );
-        add_kinematic_noise(&mut q, &chain, [h, h, v], dt);
-        if layout.disturbance {
-            let d = JointLayout::DISTURBANCE_TANGENT;
-            for i in 0..3 {
-                q[(d + i, d + i)] += c.disturbance_drift_sigma.powi(2) * dt;
-                q[(d + 3 + i, d + 3 + i)] += c.angular_disturbance_drift_sigma.powi(2) * dt;
-            }
-        }
-        // A floor keeps Q definite where the kinematic form is rank-deficient.
-        for i in 0..D {
-            q[(i, i)] += 1e-12;
-        }
+        let q = Self::process_noise(c, &layout);
         let filter = Filter::new(
             JointModel {
                 quad: quad.clone(),
@@ -703,8 +674,7 @@ where
             .with_noise_ceiling(c.max_position_noise_inflation)?
             .with_gate_reopening(c.gate_reopen_after),
             // Not adapted: a manoeuvre shows in the velocity innovations
-            // first, and an adapted noise takes it for noise (0.23 m/s
-            // behind 0.3 s into a 2 m/s^2 step, against 0.12 held fixed).
+            // first, and an adapted noise would take it for noise.
             platform_velocity: Sensor::new(
                 PlatformVelocity { layout },
                 r(c.platform_velocity_sigma_mps),
@@ -713,6 +683,43 @@ where
             .with_adaptation(false)
             .with_gate_reopening(c.gate_reopen_after),
         })
+    }
+
+    /// The process noise for the nominal step: piecewise-constant white
+    /// acceleration on the vehicle, the platform's kinematic chain, and the
+    /// disturbances' random walks.
+    fn process_noise(c: &EstimatorConfig, layout: &JointLayout) -> SMatrix<f64, D, D> {
+        let o = layout.platform_tangent();
+        let platform_blocks = (D - o) / 3;
+        let mut q = SMatrix::<f64, D, D>::zeros();
+        let dt = c.nominal_dt_s;
+        // Vehicle: piecewise-constant acceleration on (p, v) and angular
+        // acceleration on (theta, w).
+        for (base_pos, base_rate, sigma) in [
+            (0, 6, c.vehicle_acceleration_sigma_mps2),
+            (3, 9, c.vehicle_angular_acceleration_sigma_radps2),
+        ] {
+            add_kinematic_noise(&mut q, &[base_pos, base_rate], [sigma; 3], dt);
+        }
+        // Platform: the same on its chain p <- v (<- a).
+        let chain: Vec<usize> = (0..platform_blocks).map(|b| o + 3 * b).collect();
+        let (h, v) = (
+            c.platform_manoeuvre_sigma,
+            c.platform_vertical_manoeuvre_sigma,
+        );
+        add_kinematic_noise(&mut q, &chain, [h, h, v], dt);
+        if layout.disturbance {
+            let d = JointLayout::DISTURBANCE_TANGENT;
+            for i in 0..3 {
+                q[(d + i, d + i)] += c.disturbance_drift_sigma.powi(2) * dt;
+                q[(d + 3 + i, d + 3 + i)] += c.angular_disturbance_drift_sigma.powi(2) * dt;
+            }
+        }
+        // A floor keeps Q definite where the kinematic form is rank-deficient.
+        for i in 0..D {
+            q[(i, i)] += 1e-12;
+        }
+        q
     }
 
     fn predict(&mut self, u: &Input, dt_s: f64) -> Result<(), FilterError> {
@@ -844,7 +851,7 @@ impl EstimatorConfig {
     /// Checks every field; the error names the first that is wrong (as a
     /// path from [`crate::LanderConfig`], `estimator.` first).
     pub fn validate(&self) -> Result<(), LanderError> {
-        use crate::config::{NOT_NEGATIVE, POSITIVE, not_negative, positive, require};
+        use crate::config::{POSITIVE, positive, require};
         let c = self;
         require!("estimator.", c.nominal_dt_s, positive, POSITIVE);
         require!("estimator.", c.vehicle_position_sigma_m, positive, POSITIVE);
@@ -890,6 +897,13 @@ impl EstimatorConfig {
             positive,
             POSITIVE
         );
+        c.validate_process()
+    }
+
+    /// The process-noise figures and what follows them.
+    fn validate_process(&self) -> Result<(), LanderError> {
+        use crate::config::{NOT_NEGATIVE, not_negative, require};
+        let c = self;
         require!(
             "estimator.",
             c.disturbance_drift_sigma,

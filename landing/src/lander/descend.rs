@@ -109,19 +109,7 @@ impl Lander {
         let gear = Vector3::new(0.0, 0.0, self.config.descent.gear_height_m);
         let t_c = d.touchdown_time_s;
         let t_f = t_c - self.config.descent.flare_time_s();
-        let Some(previous) = self.planner.plan().copied() else {
-            return Err(AbortReason::InfeasibleDescent);
-        };
-        let here = previous.trajectory.sample(now - previous.start_time_s);
-        let (then, then_s) = d.platform;
-        let old = then.predict(now - then_s);
-        let new = self.estimator.platform();
-        let mut start = BoundaryState {
-            position_m: here.position_m - old.position_m + new.position_m,
-            velocity_mps: here.velocity_mps - old.velocity_mps + new.velocity_mps,
-            acceleration_mps2: here.acceleration_mps2 - old.acceleration_mps2
-                + new.acceleration_mps2,
-        };
+        let mut start = self.carried_start(now, d)?;
         let target = self.touchdown_target(now, Some(t_c));
         // Where the vehicle should be: on the plan, or past the plan's end
         // (in the flare, and pressing on after the prescribed contact) on
@@ -140,7 +128,7 @@ impl Lander {
         // is not (the platform braked, a gust) goes around before it meets
         // the pad's edge.
         let clearance = self.clearance_m(x);
-        let off_centre = (p - new.position_m).xy().norm();
+        let off_centre = (p - self.estimator.platform().position_m).xy().norm();
         if clearance < ab.lateral_gate_clearance_m && off_centre > ab.lateral_gate_m {
             return Err(AbortReason::NotOverPad);
         }
@@ -155,10 +143,43 @@ impl Lander {
             start.position_m[2] = p[2];
             start.velocity_mps[2] = v[2];
         }
-        // A replan that fails the check is not taken: the last feasible plan
-        // is held, and the descent is abandoned only once that plan no longer
-        // ends where the platform is predicted to be.
-        let drift = match self.replan(now, &start, &target) {
+        self.take_replan(now, d, &start, &target)
+    }
+
+    /// Where the previous plan puts the vehicle now, relative to the
+    /// platform it was made with, carried over to the newest estimate.
+    fn carried_start(&self, now: f64, d: &Descent) -> Result<BoundaryState, AbortReason> {
+        let Some(previous) = self.planner.plan() else {
+            return Err(AbortReason::InfeasibleDescent);
+        };
+        let here = previous.trajectory.sample(now - previous.start_time_s);
+        let (then, then_s) = d.platform;
+        let old = then.predict(now - then_s);
+        let new = self.estimator.platform();
+        Ok(BoundaryState {
+            position_m: here.position_m - old.position_m + new.position_m,
+            velocity_mps: here.velocity_mps - old.velocity_mps + new.velocity_mps,
+            acceleration_mps2: here.acceleration_mps2 - old.acceleration_mps2
+                + new.acceleration_mps2,
+        })
+    }
+
+    /// A replan that fails the check is not taken: the last feasible plan
+    /// is held, and the descent is abandoned only once that plan no longer
+    /// ends where the platform is predicted to be (but in the flare, where
+    /// the reference is the sinking target itself, not the plan).
+    fn take_replan(
+        &mut self,
+        now: f64,
+        d: &mut Descent,
+        start: &BoundaryState,
+        target: &impl Fn(f64) -> BoundaryState,
+    ) -> Result<(), AbortReason> {
+        let gear = Vector3::new(0.0, 0.0, self.config.descent.gear_height_m);
+        let t_c = d.touchdown_time_s;
+        let t_f = t_c - self.config.descent.flare_time_s();
+        let new = self.estimator.platform();
+        let drift = match self.replan(now, start, target) {
             Ok((plan, fresh)) => {
                 let end = plan
                     .trajectory
@@ -171,8 +192,6 @@ impl Lander {
             }
             Err(_) => f64::INFINITY,
         };
-        // In the flare the reference is the sinking target itself, not the
-        // plan: its end no longer matters.
         if !(t_f..t_c).contains(&now) && drift > self.config.descent.max_endpoint_drift_m {
             return Err(AbortReason::InfeasibleDescent);
         }

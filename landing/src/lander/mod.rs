@@ -116,37 +116,15 @@ impl Lander {
             &Vector4::new(1.0, 0.0, 0.0, 0.0),
             &Vector3::zeros(),
         )?;
-        let mut nmpc_config = paper_nmpc_config(&quad, config.horizon, config.condensing);
-        nmpc_config.backend = config.backend;
-        nmpc_config.state_weight = config.state_weight;
-        nmpc_config.terminal_weight = config.terminal_weight;
-        nmpc_config.input_weight = config.input_weight;
-        nmpc_config.solver.time_limit_s = config.solver_time_limit_s;
-        let mut model = QuadNmpcModel::new(quad.clone(), config.control_period_s);
-        // Without the disturbance estimates there is no loss to read, and
-        // the QP keeps the sparser pattern of a model without it.
-        model.rotor_loss =
-            config.estimator.rotor_loss_thrust && config.estimator.estimate_disturbance;
-        let nmpc = Nmpc::new(model, nmpc_config, level, hover)?;
-        let planner = FixedTimePlanner::new(
-            PlannerConfig {
-                touchdown_offset_m: Vector3::new(0.0, 0.0, config.descent.gear_height_m),
-                freeze_time_s: config.descent.freeze_time_s,
-                match_acceleration: true,
-            },
-            0.0,
-        )
-        .map_err(|_| LanderError::InvalidConfig {
-            name: "descent",
-            reason: "the planner refused the gear height or freeze time",
-        })?;
+        let nmpc = controller(&quad, &config)?;
+        let planner = descent_planner(&config)?;
         let limits = descent_limits(&quad, &config);
         limits.validate().map_err(|_| LanderError::InvalidConfig {
             name: "descent",
             reason: "the descent's vehicle limits leave nothing feasible",
         })?;
         let n = config.horizon;
-        let noise_baseline = NoiseBaseline::new(&estimator.noise());
+        let flight = Flight::new(hover, NoiseBaseline::new(&estimator.noise()));
         Ok(Self {
             quad,
             estimator,
@@ -158,20 +136,7 @@ impl Lander {
             ref_inputs: vec![hover; n],
             prediction: vec![PlatformEstimate::default(); n + 1],
             mode: Mode::Settle,
-            flight: Flight {
-                initialised: false,
-                initialised_s: 0.0,
-                last_time_s: f64::NEG_INFINITY,
-                applied: hover,
-                produced: hover,
-                vehicle_seen_s: 0.0,
-                platform_seen_s: 0.0,
-                go_arounds: 0,
-                last_abort: None,
-                nmpc_failures: 0,
-                estimator_faults: 0,
-                noise_baseline,
-            },
+            flight,
             config,
         })
     }
@@ -456,6 +421,56 @@ impl Lander {
             p.velocity_mps,
         )
     }
+}
+
+impl Flight {
+    /// Before the first measurements, the rotors at `hover`.
+    fn new(hover: Input, noise_baseline: NoiseBaseline) -> Self {
+        Self {
+            initialised: false,
+            initialised_s: 0.0,
+            last_time_s: f64::NEG_INFINITY,
+            applied: hover,
+            produced: hover,
+            vehicle_seen_s: 0.0,
+            platform_seen_s: 0.0,
+            go_arounds: 0,
+            last_abort: None,
+            nmpc_failures: 0,
+            estimator_faults: 0,
+            noise_baseline,
+        }
+    }
+}
+
+/// The NMPC on `quad` as `config` asks for it, at hover.
+fn controller(quad: &Quadrotor, config: &LanderConfig) -> Result<Controller, LanderError> {
+    let mut nmpc_config = paper_nmpc_config(quad, config.horizon, config.condensing);
+    nmpc_config.backend = config.backend;
+    nmpc_config.state_weight = config.state_weight;
+    nmpc_config.terminal_weight = config.terminal_weight;
+    nmpc_config.input_weight = config.input_weight;
+    nmpc_config.solver.time_limit_s = config.solver_time_limit_s;
+    let mut model = QuadNmpcModel::new(quad.clone(), config.control_period_s);
+    // Without the disturbance estimates there is no loss to read, and
+    // the QP keeps the sparser pattern of a model without it.
+    model.rotor_loss = config.estimator.rotor_loss_thrust && config.estimator.estimate_disturbance;
+    let level = Quadrotor::hover_state(&Vector3::zeros());
+    Ok(Nmpc::new(model, nmpc_config, level, quad.hover_input())?)
+}
+
+/// The fixed-time planner of the descent.
+fn descent_planner(config: &LanderConfig) -> Result<FixedTimePlanner, LanderError> {
+    let d = &config.descent;
+    let planner_config = PlannerConfig {
+        touchdown_offset_m: Vector3::new(0.0, 0.0, d.gear_height_m),
+        freeze_time_s: d.freeze_time_s,
+        match_acceleration: true,
+    };
+    FixedTimePlanner::new(planner_config, 0.0).map_err(|_| LanderError::InvalidConfig {
+        name: "descent",
+        reason: "the planner refused the gear height or freeze time",
+    })
 }
 
 /// What the descent may ask of the vehicle.
