@@ -29,7 +29,6 @@
 
 use clap::{Parser, ValueEnum};
 use examples::campaign::{Campaign, Report, Trial};
-use examples::svg::{Chart, Series};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Ranges {
@@ -153,47 +152,13 @@ fn print(r: &Report) {
 }
 
 fn plot(trials: &[Trial], paper: bool) -> std::io::Result<()> {
-    let half = 0.25;
-    let mut chart = Chart::new(
-        &format!(
-            "Touchdown points on the 0.5 m x 0.5 m pad ({} trials, {} scenario)",
-            trials.len(),
-            if paper { "paper" } else { "full" }
-        ),
-        "pad x (forward) [m]",
-        "pad y (left) [m]",
-    );
-    chart.equal_axes = true;
-    chart.series.push(Series::line(
-        "pad edge",
-        "gray",
-        vec![
-            (-half, -half),
-            (half, -half),
-            (half, half),
-            (-half, half),
-            (-half, -half),
-        ],
-    ));
-    let points = |ok: bool| {
-        trials
-            .iter()
-            .filter(|t| (t.outcome == "success") == ok)
-            .filter_map(|t| t.offset_m)
-            .collect::<Vec<_>>()
-    };
-    chart
-        .series
-        .push(Series::scatter("success", "steelblue", points(true)));
-    chart
-        .series
-        .push(Series::scatter("other contact", "crimson", points(false)));
-    let name = if paper {
-        "touchdowns_paper.svg"
+    let (campaign, name) = if paper {
+        ("paper scenario", "touchdowns_paper.svg")
     } else {
-        "touchdowns.svg"
+        ("full scenario", "touchdowns.svg")
     };
-    chart.save(format!("out/monte_carlo/{name}"))?;
+    examples::campaign::touchdown_chart(trials, campaign)
+        .save(format!("out/monte_carlo/{name}"))?;
     println!("wrote out/monte_carlo/{name}");
     Ok(())
 }

@@ -47,6 +47,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(dir) => read(dir)?,
         None => fly(Path::new("out/results"))?,
     };
+    for ((stem, title, _), r) in CAMPAIGNS.iter().zip(&reports) {
+        let path = args.root.join(format!("docs/touchdowns_{stem}.svg"));
+        campaign::touchdown_chart(&r.records, &title.to_lowercase()).save(&path)?;
+        println!("wrote {}", path.display());
+    }
     let results = args.root.join("docs/results.md");
     std::fs::write(&results, document(&reports))?;
     println!("wrote {}", results.display());
@@ -147,16 +152,17 @@ fn document(reports: &[Report]) -> String {
           aborted safely, or unsafe: any contact off the pad, over 0.5 m/s vertically\n\
           or over 30 degrees.\n\n";
     s += &summary(reports);
-    for ((_, title, flags), r) in CAMPAIGNS.iter().zip(reports) {
-        section(&mut s, title, flags, r);
+    for (campaign, r) in CAMPAIGNS.iter().zip(reports) {
+        section(&mut s, *campaign, r);
     }
     s
 }
 
-fn section(s: &mut String, title: &str, flags: &str, r: &Report) {
+fn section(s: &mut String, (stem, title, flags): (&str, &str, &str), r: &Report) {
     let _ = write!(
         s,
-        "\n## {title}\n\n`cargo run --release --example monte_carlo -- {flags} --no-deadline`\n\n"
+        "\n## {title}\n\n`cargo run --release --example monte_carlo -- {flags} --no-deadline`\n\n\
+         ![Touchdown points, {title}](touchdowns_{stem}.svg)\n\n"
     );
     let e = r.touchdown_error_m;
     let v = r.touchdown_rel_speed_mps;

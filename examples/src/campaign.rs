@@ -9,6 +9,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::stats::{max, mean, quantile};
+use crate::svg::{Chart, Series};
 
 /// Largest relative speed at contact of a success, m/s: a firm landing on skids.
 pub const MAX_SPEED_MPS: f64 = 1.0;
@@ -64,7 +65,7 @@ pub struct Trial {
     /// The faults injected.
     pub faults: Vec<String>,
     /// Contact point on the pad (forward, left), m.
-    #[serde(skip)]
+    #[serde(default)]
     pub offset_m: Option<(f64, f64)>,
     /// Every NMPC tick's time, ms.
     #[serde(skip)]
@@ -370,4 +371,37 @@ impl Report {
         }
         outcomes
     }
+}
+
+/// The contact points of `trials` on the 0.5 m x 0.5 m pad: landed ones
+/// and every other contact.
+pub fn touchdown_chart(trials: &[Trial], campaign: &str) -> Chart {
+    let half = 0.25;
+    let mut chart = Chart::new(
+        &format!(
+            "Touchdown points on the 0.5 m x 0.5 m pad ({} trials, {campaign})",
+            trials.len()
+        ),
+        "pad x (forward) [m]",
+        "pad y (left) [m]",
+    );
+    chart.equal_axes = true;
+    let edge = [(-half, -half), (half, -half), (half, half), (-half, half)];
+    let mut edge = edge.to_vec();
+    edge.push(edge[0]);
+    chart.series.push(Series::line("pad edge", "gray", edge));
+    let points = |landed: bool| {
+        trials
+            .iter()
+            .filter(|t| t.landed() == landed)
+            .filter_map(|t| t.offset_m)
+            .collect::<Vec<_>>()
+    };
+    chart
+        .series
+        .push(Series::scatter("landed", "steelblue", points(true)));
+    chart
+        .series
+        .push(Series::scatter("other contact", "crimson", points(false)));
+    chart
 }

@@ -63,7 +63,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 10] = [
+    let cases: [(&str, Breaker); 14] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -84,10 +84,25 @@ fn bad_configuration_is_refused_by_name() {
         ("abort.max_sink_ahead_m", |c| {
             c.abort.max_sink_ahead_m = f64::INFINITY
         }),
+        ("settle_s", |c| c.settle_s = -1.0),
+        ("estimator.vehicle_position_sigma_m", |c| {
+            c.estimator.vehicle_position_sigma_m = 0.0
+        }),
+        ("estimator.measurement_delay_s", |c| {
+            c.estimator.measurement_delay_s = 0.6
+        }),
+        ("estimator.platform_vertical_manoeuvre_sigma", |c| {
+            c.estimator.platform_vertical_manoeuvre_sigma = f64::NAN
+        }),
     ];
     for (field, break_it) in cases {
         let mut c = config();
         break_it(&mut c);
+        // The same answer before a lander is built, and from building one.
+        match c.validate() {
+            Err(LanderError::InvalidConfig { name, .. }) => assert_eq!(name, field),
+            other => panic!("{field}: validate gave {other:?}"),
+        }
         match Lander::new(c) {
             Err(LanderError::InvalidConfig { name, .. }) => assert_eq!(name, field),
             other => panic!(
