@@ -45,10 +45,11 @@ fn filter_config(i: usize) -> EstimatorConfig {
         2 => (ukf, Adaptation::None),
         _ => (Method::Extended, Adaptation::None),
     };
-    EstimatorConfig {
-        method,
-        adaptation,
-        ..base
+    {
+        let mut c = base;
+        c.method = method;
+        c.adaptation = adaptation;
+        c
     }
 }
 

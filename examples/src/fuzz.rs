@@ -72,9 +72,10 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
 
 /// The lander the harness drives: short horizon, real-time QP budget.
 pub fn harness_lander() -> Lander {
-    Lander::new(LanderConfig {
-        horizon: 10,
-        ..LanderConfig::default()
+    Lander::new({
+        let mut c = LanderConfig::default();
+        c.horizon = 10;
+        c
     })
     .expect("the default configuration is valid")
 }

@@ -25,6 +25,7 @@ pub fn landing_state_weight() -> SMatrix<f64, 12, 12> {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 // Fields a file leaves out take their defaults.
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct LanderConfig {
     /// The vehicle. Default [`QuadParams::paper`].
     pub vehicle: QuadParams,
@@ -139,6 +140,7 @@ impl LanderConfig {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 // Fields a file leaves out take their defaults.
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct ApproachConfig {
     /// Height of the tracking point above the pad surface, m. Default 1.0
     /// (the paper gives none).
@@ -196,6 +198,7 @@ impl Default for ApproachConfig {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 // Fields a file leaves out take their defaults.
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct DescentConfig {
     /// Descent duration T_f from its start to the prescribed touchdown, s.
     /// Default 1.5 (the paper's).
@@ -270,6 +273,7 @@ impl Default for DescentConfig {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 // Fields a file leaves out take their defaults.
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct TouchdownConfig {
     /// Estimated skid clearance above the pad at or under which contact is
     /// presumed, m. Default 0. The motors stop only once it has been
@@ -345,6 +349,7 @@ impl Default for TouchdownConfig {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 // Fields a file leaves out take their defaults.
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct AbortConfig {
     /// No platform measurement for this long counts as platform lost, s. Default 0.5.
     pub platform_timeout_s: f64,

@@ -59,9 +59,10 @@ fn a_file_with_bad_values_is_refused_by_the_lander_not_by_serde() {
 
 #[test]
 fn each_tick_output_serialises_for_logging() {
-    let mut lander = Lander::new(LanderConfig {
-        horizon: 20,
-        ..LanderConfig::default()
+    let mut lander = Lander::new({
+        let mut c = LanderConfig::default();
+        c.horizon = 20;
+        c
     })
     .unwrap();
     let out = lander

@@ -7,10 +7,11 @@ use quad_model::quat;
 
 /// A short horizon keeps these tests fast; the logic under test does not depend on it.
 fn config() -> LanderConfig {
-    LanderConfig {
-        horizon: 20,
-        solver_time_limit_s: 1.0,
-        ..LanderConfig::default()
+    {
+        let mut c = LanderConfig::default();
+        c.horizon = 20;
+        c.solver_time_limit_s = 1.0;
+        c
     }
 }
 

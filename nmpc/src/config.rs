@@ -14,6 +14,7 @@ use crate::NmpcError;
 /// default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub enum Condensing {
     /// Sparse multiple shooting: every state and input is a variable.
     None,
@@ -33,6 +34,7 @@ impl Default for Condensing {
 /// Which QP solver a tick uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub enum Backend {
     /// Interior point with Riccati recursion, warm-started (default): it
     /// works on the stage structure directly, so condensing does not apply.
@@ -45,6 +47,7 @@ pub enum Backend {
 /// How many SQP iterations a tick runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub enum SqpMode {
     /// One QP per tick, warm from the shifted previous solution (real-time iteration).
     RealTime,

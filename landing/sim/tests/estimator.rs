@@ -157,10 +157,11 @@ fn recovers_the_platform_velocity() {
             PlatformModel::ConstantVelocity,
             PlatformModel::ConstantAcceleration,
         ] {
-            let config = EstimatorConfig {
-                method,
-                platform_model: model,
-                ..EstimatorConfig::default()
+            let config = {
+                let mut c = EstimatorConfig::default();
+                c.method = method;
+                c.platform_model = model;
+                c
             };
             let (e, _) = run(&config, 8.0, nalgebra::Vector4::zeros());
             let v = e.platform().velocity_mps;
@@ -183,14 +184,15 @@ fn finds_the_unmodelled_acceleration() {
     // follow a failing rotor within a fraction of a second, the steady
     // errors over 30 seeds are 0.08 m/s^2 and 0.2 rad/s^2 in the median,
     // 0.13 and 0.42 at most: measured.)
-    let config = EstimatorConfig {
-        estimate_disturbance: true,
-        adaptation: Adaptation::None,
-        disturbance_drift_sigma: 0.05,
-        angular_disturbance_drift_sigma: 0.2,
+    let config = {
+        let mut c = EstimatorConfig::default();
+        c.estimate_disturbance = true;
+        c.adaptation = Adaptation::None;
+        c.disturbance_drift_sigma = 0.05;
+        c.angular_disturbance_drift_sigma = 0.2;
         // The told torque has no lost thrust with it.
-        rotor_loss_thrust: false,
-        ..EstimatorConfig::default()
+        c.rotor_loss_thrust = false;
+        c
     };
     let tau = quad().params().inertia_kgm2 * ALPHA_LOST;
     let (e, push) = run(
@@ -228,11 +230,12 @@ fn finds_the_unmodelled_acceleration() {
 fn reads_a_weak_rotor_from_its_torque() {
     let q = quad();
     let (told_extra, lost_n) = weak_rotor(0);
-    let config = |rotor_loss_thrust| EstimatorConfig {
-        estimate_disturbance: true,
-        adaptation: Adaptation::None,
-        rotor_loss_thrust,
-        ..EstimatorConfig::default()
+    let config = |rotor_loss_thrust| {
+        let mut c = EstimatorConfig::default();
+        c.estimate_disturbance = true;
+        c.adaptation = Adaptation::None;
+        c.rotor_loss_thrust = rotor_loss_thrust;
+        c
     };
     let (e, push) = run(&config(true), 10.0, told_extra);
     // The torque is estimated to a few per cent (0.2 rad/s^2 of about 9
@@ -270,10 +273,11 @@ fn a_sudden_torque_is_taken_up_at_once() {
     let (told_extra, _) = weak_rotor(1);
     let fault_s = 3.0;
     let take_up = |detection| {
-        let config = EstimatorConfig {
-            estimate_disturbance: true,
-            angular_fault_detection: detection,
-            ..EstimatorConfig::default()
+        let config = {
+            let mut c = EstimatorConfig::default();
+            c.estimate_disturbance = true;
+            c.angular_fault_detection = detection;
+            c
         };
         let mut faults_before = None;
         let mut reached_s = None;
@@ -322,9 +326,10 @@ fn compensates_the_measurement_delay() {
     };
     let mut mean_lag = [0.0; 2];
     for (slot, delay_s) in [(0, 0.05), (1, 0.0)] {
-        let config = EstimatorConfig {
-            measurement_delay_s: delay_s,
-            ..EstimatorConfig::default()
+        let config = {
+            let mut c = EstimatorConfig::default();
+            c.measurement_delay_s = delay_s;
+            c
         };
         let mut rng = Rng::new(3);
         let pad = Vector3::new(4.0, 6.0, 0.1);
@@ -366,12 +371,13 @@ fn compensates_the_measurement_delay() {
 fn velocity_error_after_a_step(velocity_sigma: Option<f64>) -> f64 {
     let q = quad();
     let mut rng = Rng::new(11);
-    let config = EstimatorConfig {
-        platform_model: PlatformModel::ConstantAcceleration,
-        platform_manoeuvre_sigma: 2.0,
-        platform_position_sigma_m: 0.086,
-        platform_velocity_sigma_mps: velocity_sigma.unwrap_or(0.1),
-        ..EstimatorConfig::default()
+    let config = {
+        let mut c = EstimatorConfig::default();
+        c.platform_model = PlatformModel::ConstantAcceleration;
+        c.platform_manoeuvre_sigma = 2.0;
+        c.platform_position_sigma_m = 0.086;
+        c.platform_velocity_sigma_mps = velocity_sigma.unwrap_or(0.1);
+        c
     };
     let hover = Vector3::new(0.0, 0.0, 2.0);
     let pad0 = Vector3::new(0.0, 0.0, 0.1);

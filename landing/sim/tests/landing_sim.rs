@@ -18,9 +18,10 @@ const MAX_TILT_DEG: f64 = 10.0;
 /// lifted: test builds are unoptimised and share the machine, and a timing
 /// fallback would test the machine, not the lander.
 fn config() -> LanderConfig {
-    LanderConfig {
-        solver_time_limit_s: 1.0,
-        ..LanderConfig::default()
+    {
+        let mut c = LanderConfig::default();
+        c.solver_time_limit_s = 1.0;
+        c
     }
 }
 
@@ -33,9 +34,10 @@ fn fly(scenario: Scenario) -> SimResult {
 /// 2 m circle by about 0.25 m (the prediction runs straight while the
 /// platform turns) and never settles enough to descend.
 fn robust() -> LanderConfig {
-    LanderConfig {
-        solver_time_limit_s: 1.0,
-        ..LanderConfig::robust()
+    {
+        let mut c = LanderConfig::robust();
+        c.solver_time_limit_s = 1.0;
+        c
     }
 }
 

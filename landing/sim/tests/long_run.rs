@@ -14,13 +14,14 @@ const ON_PAD_S: f64 = 2.0;
 
 #[test]
 fn ten_minutes_of_landing_cycles() {
-    let config = LanderConfig {
+    let config = {
+        let mut c = LanderConfig::robust();
         // Short horizon and a generous QP budget: what is tested here is
         // that nothing degrades over many cycles, not the real-time margin
         // (unoptimised test builds are several times slower).
-        horizon: 30,
-        solver_time_limit_s: 1.0,
-        ..LanderConfig::robust()
+        c.horizon = 30;
+        c.solver_time_limit_s = 1.0;
+        c
     };
     let scenario = Scenario {
         max_time_s: DURATION_S,

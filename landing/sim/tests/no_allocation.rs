@@ -52,9 +52,10 @@ fn lander_ticks_allocate_nothing() {
     // measurement stream (every sensor, the platform's velocity too), then
     // replay it into a fresh lander under the counter (the simulator
     // itself may allocate), taking off where the flight did.
-    let mut config = LanderConfig {
-        horizon: 20,
-        ..LanderConfig::default()
+    let mut config = {
+        let mut c = LanderConfig::default();
+        c.horizon = 20;
+        c
     };
     config.estimator.platform_velocity_sigma_mps = 0.05;
     let mut scenario = Scenario {

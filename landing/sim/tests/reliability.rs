@@ -28,10 +28,11 @@ fn wild() -> impl Strategy<Value = f64> {
 }
 
 fn small() -> LanderConfig {
-    LanderConfig {
-        horizon: 10,
-        solver_time_limit_s: 1.0,
-        ..LanderConfig::default()
+    {
+        let mut c = LanderConfig::default();
+        c.horizon = 10;
+        c.solver_time_limit_s = 1.0;
+        c
     }
 }
 
@@ -64,7 +65,11 @@ proptest! {
         c.state_weight[(0, 0)] = v[19];
         let _ = Lander::new(c);
         let q = Quadrotor::new(QuadParams::paper()).unwrap();
-        let e = EstimatorConfig { initial_velocity_sigma_mps: v[20], ..EstimatorConfig::default() };
+        let e = {
+let mut c = EstimatorConfig::default();
+c.initial_velocity_sigma_mps = v[20];
+c
+};
         let _ = landing::estimator::Estimator::new(&q, &e, &Vector3::new(v[21], v[22], v[23]), &Vector4::new(v[20], v[21], v[22], v[23]), &Vector3::repeat(v[0]));
         let _ = ThrustMap::from_hover_throttle(v[1], v[2]);
         let mut s = Scenario::paper_like(1);
@@ -106,9 +111,10 @@ proptest! {
 #[test]
 fn seeded_random_sequences_through_a_whole_landing() {
     let mut rng = landing_sim::Rng::new(2024);
-    let config = LanderConfig {
-        horizon: 30,
-        ..small()
+    let config = {
+        let mut c = small();
+        c.horizon = 30;
+        c
     };
     let flight = Simulation::new(
         config.clone(),
@@ -159,10 +165,11 @@ fn seeded_random_sequences_through_a_whole_landing() {
 /// failures rather than flown blind.
 #[test]
 fn a_missed_deadline_falls_back_to_a_finite_command() {
-    let config = LanderConfig {
-        horizon: 10,
-        solver_time_limit_s: 1e-9,
-        ..LanderConfig::default()
+    let config = {
+        let mut c = LanderConfig::default();
+        c.horizon = 10;
+        c.solver_time_limit_s = 1e-9;
+        c
     };
     let mut lander = Lander::new(config).unwrap();
     let mut fallbacks = 0;

@@ -17,6 +17,7 @@
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 // Fields a file leaves out take their defaults.
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct AngularFaultDetection {
     /// Smoothed attitude NIS over which a fault is declared, over 3 (its
     /// mean). Default 8: rare without a fault, crossed 0.13 s after a rotor

@@ -25,6 +25,7 @@ use model::{angular_disturbance, disturbance, platform, platform_step, vehicle};
 /// How the platform is assumed to move between measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub enum PlatformModel {
     /// Constant velocity, driven by white acceleration (the paper's; 18-dim
     /// joint covariance). The default.
@@ -42,6 +43,7 @@ pub enum PlatformModel {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 // Fields a file leaves out take their defaults.
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct EstimatorConfig {
     /// Unscented (default: [`SigmaParams::default`]) or extended. The paper
     /// uses [`SigmaParams::paper`], whose central weight is strongly
@@ -197,6 +199,7 @@ const INITIAL_RATE_SIGMA_RADPS: f64 = 0.1;
 /// The platform as the estimator sees it now.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub struct PlatformEstimate {
     /// Position of the pad centre, ENU, m.
     pub position_m: Vector3<f64>,
@@ -225,6 +228,7 @@ impl PlatformEstimate {
 /// Measurement-noise estimates (standard deviations per axis) for telemetry.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub struct NoiseEstimates {
     /// Vehicle position, m.
     pub vehicle_position_sigma_m: Vector3<f64>,
