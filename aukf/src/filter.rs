@@ -184,7 +184,7 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
     /// let mut ukf = Filter::new(Cv, config, Vector2::new(0.0, 1.0), SMatrix::identity() * 0.01)?;
     /// ukf.predict(&SVector::zeros(), 0.5)?;
     /// assert!((ukf.state()[0] - 0.5).abs() < 1e-12);
-    /// let mut sensor = Sensor::new(Pos, SMatrix::identity() * 1e-4, Gate::None)?;
+    /// let mut sensor = Sensor::new(Pos, SMatrix::identity() * 1e-4, Gate::Off)?;
     /// let report = ukf.update(&mut sensor, &SVector::from([0.52]))?;
     /// assert!(!report.rejected);
     /// assert!((ukf.state()[0] - 0.52).abs() < 0.005);
