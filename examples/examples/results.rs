@@ -145,7 +145,9 @@ fn document(reports: &[Report]) -> String {
          campaigns' JSON reports; do not edit by hand. Every trial flies\n\
          `LanderConfig::robust()` in `landing-sim`, told its sensor latency, without\n\
          the NMPC's wall-clock deadline (`--no-deadline`), so that the outcomes are\n\
-         the same on any machine; the NMPC tick times are this machine's.\n\n",
+         the same on any machine. The NMPC tick times are wall-clock times on the\n\
+         machine that flew them, one trial per core at once, under whatever else\n\
+         it ran: the criterion benchmarks measure speed.\n\n",
     );
     s += "A trial succeeds when the vehicle comes down on the pad under 1 m/s relative\n\
           and 10 degrees of tilt and ends landed. With faults a trial is landed,\n\

@@ -143,11 +143,14 @@ impl Chart {
                 .x_label_area_size(40)
                 .y_label_area_size(60)
                 .build_cartesian_2d(x0..x1, y0..y1)?;
+            let (fx, fy) = (tick_label(x1 - x0), tick_label(y1 - y0));
             chart
                 .configure_mesh()
                 .light_line_style(WHITE)
                 .x_labels(6)
                 .y_labels(6)
+                .x_label_formatter(&fx)
+                .y_label_formatter(&fy)
                 .x_desc(&self.x_label)
                 .y_desc(&self.y_label)
                 .draw()?;
@@ -179,6 +182,17 @@ impl Chart {
             .render()
             .map_err(|e| std::io::Error::other(e.to_string()))?;
         std::fs::write(path, svg)
+    }
+}
+
+/// Tick labels with the decimals a range of `range` needs (about six
+/// ticks), and no "-0".
+fn tick_label(range: f64) -> impl Fn(&f64) -> String {
+    let step = range.max(1e-12) / 4.0;
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    move |v: &f64| {
+        let v = if v.abs() < 0.5 * step { 0.0 } else { *v };
+        format!("{v:.decimals$}")
     }
 }
 
@@ -244,6 +258,15 @@ mod tests {
             svg.starts_with("<svg") && svg.contains(">\na\n</text>"),
             "{svg}"
         );
+    }
+
+    #[test]
+    fn tick_labels_have_the_decimals_their_range_needs_and_no_minus_zero() {
+        let f = tick_label(0.5);
+        assert_eq!(f(&-1e-17), "0.0");
+        assert_eq!(f(&0.25), "0.2"); // one decimal for steps of about 0.08
+        assert_eq!(tick_label(2000.0)(&400.0), "400");
+        assert_eq!(tick_label(0.05)(&0.012), "0.01");
     }
 
     #[test]
