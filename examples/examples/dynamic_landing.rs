@@ -275,6 +275,16 @@ fn by_phase(r: &SimResult, label: &str, f: impl Fn(&LogRow) -> (f64, f64)) -> Ve
 }
 
 fn plot(r: &SimResult, quad: &Quadrotor, dir: &Path) -> std::io::Result<()> {
+    top_view(r, dir)?;
+    side_view(r, dir)?;
+    velocity(r, dir)?;
+    limits(r, quad, dir)?;
+    descent(r, dir)?;
+    estimation_errors(r, dir)
+}
+
+/// The vehicle's path by phase over the platform's, from above.
+fn top_view(r: &SimResult, dir: &Path) -> std::io::Result<()> {
     let pad = |f: fn(&LogRow) -> (f64, f64)| r.log.iter().map(f).collect::<Vec<_>>();
     let touch: Vec<(f64, f64)> = r
         .contact
@@ -306,7 +316,12 @@ fn plot(r: &SimResult, quad: &Quadrotor, dir: &Path) -> std::io::Result<()> {
     top.series
         .push(Series::scatter("touchdown", "black", touch));
     top.save(dir.join("top_view.svg"))?;
+    Ok(())
+}
 
+/// Height over time: pad, reference, vehicle by phase.
+fn side_view(r: &SimResult, dir: &Path) -> std::io::Result<()> {
+    let pad = |f: fn(&LogRow) -> (f64, f64)| r.log.iter().map(f).collect::<Vec<_>>();
     let mut side = Chart::new("Side view: height over time", "time [s]", "z [m]");
     side.series.push(Series::line(
         "pad surface (true)",
@@ -321,7 +336,12 @@ fn plot(r: &SimResult, quad: &Quadrotor, dir: &Path) -> std::io::Result<()> {
     side.series
         .extend(by_phase(r, "vehicle", |x| (x.time_s, x.vehicle[2])));
     side.save(dir.join("side_view.svg"))?;
+    Ok(())
+}
 
+/// The vehicle's velocity and the platform's, estimated and true.
+fn velocity(r: &SimResult, dir: &Path) -> std::io::Result<()> {
+    let pad = |f: fn(&LogRow) -> (f64, f64)| r.log.iter().map(f).collect::<Vec<_>>();
     let mut vel = Chart::new(
         "Vehicle velocity and the platform's estimated velocity",
         "time [s]",
@@ -358,7 +378,12 @@ fn plot(r: &SimResult, quad: &Quadrotor, dir: &Path) -> std::io::Result<()> {
         pad(|x| (x.time_s, x.platform.velocity_mps.y)),
     ));
     vel.save(dir.join("velocity.svg"))?;
+    Ok(())
+}
 
+/// Thrust and torques against their limits.
+fn limits(r: &SimResult, quad: &Quadrotor, dir: &Path) -> std::io::Result<()> {
+    let pad = |f: fn(&LogRow) -> (f64, f64)| r.log.iter().map(f).collect::<Vec<_>>();
     let (f_lo, f_hi) = quad.allocation().collective_thrust_range_n();
     let span = |v: f64| vec![(0.0, v), (r.log.last().map_or(1.0, |x| x.time_s), v)];
     let mut thrust = Chart::new("Collective thrust and its limits", "time [s]", "thrust [N]");
@@ -400,7 +425,11 @@ fn plot(r: &SimResult, quad: &Quadrotor, dir: &Path) -> std::io::Result<()> {
         .push(Series::line("+- authority", "gray", span(tau_max)));
     torque.series.push(Series::line("", "gray", span(-tau_max)));
     torque.save(dir.join("torque.svg"))?;
+    Ok(())
+}
 
+/// The descent's reference against the flown path, relative to the true pad.
+fn descent(r: &SimResult, dir: &Path) -> std::io::Result<()> {
     // The descent: the reference the NMPC was given against the flown path,
     // relative to the true pad so the landing itself is visible.
     let descent: Vec<&LogRow> = r
@@ -432,7 +461,11 @@ fn plot(r: &SimResult, quad: &Quadrotor, dir: &Path) -> std::io::Result<()> {
         ));
     }
     mjt.save(dir.join("descent.svg"))?;
+    Ok(())
+}
 
+/// Estimation errors while the motors run.
+fn estimation_errors(r: &SimResult, dir: &Path) -> std::io::Result<()> {
     let flying: Vec<&LogRow> = r
         .log
         .iter()

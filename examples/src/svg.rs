@@ -73,10 +73,13 @@ pub fn rgb(name: &str) -> RGBColor {
         "lightsteelblue" => RGBColor(176, 196, 222),
         "navy" => RGBColor(0, 0, 128),
         "crimson" => RGBColor(220, 20, 60),
+        "red" => RGBColor(255, 0, 0),
         "lightpink" => RGBColor(255, 182, 193),
         "seagreen" => RGBColor(46, 139, 87),
         "palegreen" => RGBColor(152, 251, 152),
         "darkorange" => RGBColor(255, 140, 0),
+        "goldenrod" => RGBColor(218, 165, 32),
+        "darkred" => RGBColor(139, 0, 0),
         "purple" => RGBColor(128, 0, 128),
         _ => RGBColor(128, 128, 128),
     }
