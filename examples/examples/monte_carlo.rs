@@ -107,48 +107,7 @@ fn print(r: &Report) {
             t.seed, t.outcome, t.scenario, t.faults
         );
     }
-    let f = |x: Option<f64>, digits: usize| x.map_or("-".into(), |v| format!("{v:.digits$}"));
-    println!("\n| figure | value |\n|---|---|");
-    println!("| trials | {} |", r.trials);
-    println!(
-        "| success rate | {:.1} % ({} of {}) |",
-        100.0 * r.success_rate,
-        r.successes,
-        r.trials
-    );
-    println!("| aborts | {} |", r.aborts);
-    println!("| unsafe | {} |", r.unsafe_);
-    println!("| go-arounds | {} |", r.go_arounds);
-    let e = r.touchdown_error_m;
-    println!(
-        "| touchdown error, mean / p95 / max | {} / {} / {} m |",
-        f(e.mean, 4),
-        f(e.p95, 4),
-        f(e.max, 4)
-    );
-    let v = r.touchdown_rel_speed_mps;
-    println!(
-        "| relative speed at contact, mean / max | {} / {} m/s |",
-        f(v.mean, 3),
-        f(v.max, 3)
-    );
-    println!(
-        "| tilt at contact, max | {} deg |",
-        f(r.touchdown_tilt_deg.max, 2)
-    );
-    let t = r.touchdown_time_error_s;
-    println!(
-        "| touchdown time error, mean / max abs | {} / {} s |",
-        f(t.mean_abs, 3),
-        f(t.max_abs, 3)
-    );
-    let s = r.nmpc_solve_ms;
-    println!(
-        "| NMPC tick time, median / p99 / max | {} / {} / {} ms |",
-        f(s.median, 3),
-        f(s.p99, 3),
-        f(s.max, 3)
-    );
+    print!("\n{}", r.figure_table());
 }
 
 fn plot(trials: &[Trial], paper: bool) -> std::io::Result<()> {

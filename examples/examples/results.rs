@@ -98,9 +98,7 @@ fn read(dir: &Path) -> Result<Vec<Report>, Box<dyn std::error::Error>> {
         .collect()
 }
 
-fn num(x: Option<f64>, digits: usize) -> String {
-    x.map_or("-".into(), |v| format!("{v:.digits$}"))
-}
+use examples::campaign::num;
 
 /// The README's table: one row per campaign.
 fn summary(reports: &[Report]) -> String {
@@ -166,54 +164,7 @@ fn section(s: &mut String, (stem, title, flags): (&str, &str, &str), r: &Report)
         "\n## {title}\n\n`cargo run --release --example monte_carlo -- {flags} --no-deadline`\n\n\
          ![Touchdown points, {title}](touchdowns_{stem}.svg)\n\n"
     );
-    let e = r.touchdown_error_m;
-    let v = r.touchdown_rel_speed_mps;
-    let t = r.touchdown_time_error_s;
-    let n = r.nmpc_solve_ms;
-    let rows = [
-        ("trials", r.trials.to_string()),
-        (
-            "landed",
-            format!("{} ({:.1} %)", r.successes, 100.0 * r.success_rate),
-        ),
-        ("aborted", r.aborts.to_string()),
-        ("unsafe", r.unsafe_.to_string()),
-        ("go-arounds", r.go_arounds.to_string()),
-        (
-            "touchdown error, mean / p95 / max",
-            format!(
-                "{} / {} / {} m",
-                num(e.mean, 4),
-                num(e.p95, 4),
-                num(e.max, 4)
-            ),
-        ),
-        (
-            "relative speed at contact, mean / max",
-            format!("{} / {} m/s", num(v.mean, 3), num(v.max, 3)),
-        ),
-        (
-            "tilt at contact, max",
-            format!("{} deg", num(r.touchdown_tilt_deg.max, 2)),
-        ),
-        (
-            "touchdown time error, mean / max abs",
-            format!("{} / {} s", num(t.mean_abs, 3), num(t.max_abs, 3)),
-        ),
-        (
-            "NMPC tick, median / p99 / max",
-            format!(
-                "{} / {} / {} ms",
-                num(n.median, 3),
-                num(n.p99, 3),
-                num(n.max, 3)
-            ),
-        ),
-    ];
-    s.push_str("| figure | value |\n|---|---|\n");
-    for (k, v) in rows {
-        let _ = writeln!(s, "| {k} | {v} |");
-    }
+    s.push_str(&r.figure_table());
     let others: Vec<_> = r.records.iter().filter(|t| !t.landed()).collect();
     if others.is_empty() {
         return;

@@ -360,6 +360,55 @@ impl Report {
         }
     }
 
+    /// The summary as a Markdown table of figures.
+    pub fn figure_table(&self) -> String {
+        let (e, v) = (self.touchdown_error_m, self.touchdown_rel_speed_mps);
+        let (t, n) = (self.touchdown_time_error_s, self.nmpc_solve_ms);
+        let landed = format!("{} ({:.1} %)", self.successes, 100.0 * self.success_rate);
+        let rows = [
+            ("trials", self.trials.to_string()),
+            ("landed", landed),
+            ("aborted", self.aborts.to_string()),
+            ("unsafe", self.unsafe_.to_string()),
+            ("go-arounds", self.go_arounds.to_string()),
+            (
+                "touchdown error, mean / p95 / max",
+                format!(
+                    "{} / {} / {} m",
+                    num(e.mean, 4),
+                    num(e.p95, 4),
+                    num(e.max, 4)
+                ),
+            ),
+            (
+                "relative speed at contact, mean / max",
+                format!("{} / {} m/s", num(v.mean, 3), num(v.max, 3)),
+            ),
+            (
+                "tilt at contact, max",
+                format!("{} deg", num(self.touchdown_tilt_deg.max, 2)),
+            ),
+            (
+                "touchdown time error, mean / max abs",
+                format!("{} / {} s", num(t.mean_abs, 3), num(t.max_abs, 3)),
+            ),
+            (
+                "NMPC tick, median / p99 / max",
+                format!(
+                    "{} / {} / {} ms",
+                    num(n.median, 3),
+                    num(n.p99, 3),
+                    num(n.max, 3)
+                ),
+            ),
+        ];
+        let mut s = String::from("| figure | value |\n|---|---|\n");
+        for (k, v) in rows {
+            s += &format!("| {k} | {v} |\n");
+        }
+        s
+    }
+
     /// Each outcome with its count, in order of first appearance.
     pub fn outcomes(&self) -> Vec<(&str, usize)> {
         let mut outcomes: Vec<(&str, usize)> = Vec::new();
@@ -404,4 +453,9 @@ pub fn touchdown_chart(trials: &[Trial], campaign: &str) -> Chart {
         .series
         .push(Series::scatter("other contact", "crimson", points(false)));
     chart
+}
+
+/// `x` with `digits` decimals, `-` when there is none.
+pub fn num(x: Option<f64>, digits: usize) -> String {
+    x.map_or("-".into(), |v| format!("{v:.digits$}"))
 }
