@@ -14,18 +14,30 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use examples::campaign::{self, Campaign, Report};
+use examples::campaign::{Campaign, Report, num};
 
-/// The campaigns: file stem, title, what `monte_carlo` flags fly it.
-const CAMPAIGNS: [(&str, &str, &str); 3] = [
-    ("full", "Full range", "--trials 200"),
+/// The campaigns: file stem, title, and what flies it (without the
+/// deadline, so that the outcomes are the same on any machine).
+const CAMPAIGNS: [(&str, &str, Campaign); 3] = [
+    ("full", "Full range", campaign(200, false, false)),
     (
         "paper",
         "The paper's conditions",
-        "--trials 200 --scenario paper",
+        campaign(200, true, false),
     ),
-    ("faults", "Faults", "--trials 500 --faults"),
+    ("faults", "Faults", campaign(500, false, true)),
 ];
+
+const fn campaign(trials: usize, paper: bool, faults: bool) -> Campaign {
+    Campaign {
+        trials,
+        seed: 1,
+        paper,
+        faults,
+        platform_velocity_sigma_mps: None,
+        no_deadline: true,
+    }
+}
 const README_BEGIN: &str =
     "<!-- results:begin (written by `cargo run --release --example results`) -->";
 const README_END: &str = "<!-- results:end -->";
@@ -49,7 +61,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     for ((stem, title, _), r) in CAMPAIGNS.iter().zip(&reports) {
         let path = args.root.join(format!("docs/touchdowns_{stem}.svg"));
-        campaign::touchdown_chart(&r.records, &title.to_lowercase()).save(&path)?;
+        examples::campaign::touchdown_chart(&r.records, &title.to_lowercase()).save(&path)?;
         println!("wrote {}", path.display());
     }
     let results = args.root.join("docs/results.md");
@@ -66,17 +78,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 fn fly(dir: &Path) -> Result<Vec<Report>, Box<dyn std::error::Error>> {
     std::fs::create_dir_all(dir)?;
     let mut reports = Vec::new();
-    for (stem, title, _) in CAMPAIGNS {
+    for (stem, title, c) in CAMPAIGNS {
         eprintln!("{title}");
-        let c = Campaign {
-            trials: if stem == "faults" { 500 } else { 200 },
-            seed: 1,
-            paper: stem == "paper",
-            faults: stem == "faults",
-            platform_velocity_sigma_mps: None,
-            no_deadline: true,
-        };
-        let report = Report::of(campaign::fly(&c));
+        let report = Report::of(examples::campaign::fly(&c));
         std::fs::write(
             dir.join(format!("{stem}.json")),
             serde_json::to_string_pretty(&report)?,
@@ -97,8 +101,6 @@ fn read(dir: &Path) -> Result<Vec<Report>, Box<dyn std::error::Error>> {
         })
         .collect()
 }
-
-use examples::campaign::num;
 
 /// The README's table: one row per campaign.
 fn summary(reports: &[Report]) -> String {
@@ -158,10 +160,11 @@ fn document(reports: &[Report]) -> String {
     s
 }
 
-fn section(s: &mut String, (stem, title, flags): (&str, &str, &str), r: &Report) {
+fn section(s: &mut String, (stem, title, c): (&str, &str, Campaign), r: &Report) {
+    let flags = c.flags();
     let _ = write!(
         s,
-        "\n## {title}\n\n`cargo run --release --example monte_carlo -- {flags} --no-deadline`\n\n\
+        "\n## {title}\n\n`cargo run --release --example monte_carlo -- {flags}`\n\n\
          ![Touchdown points, {title}](touchdowns_{stem}.svg)\n\n"
     );
     s.push_str(&r.figure_table());

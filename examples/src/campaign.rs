@@ -40,6 +40,29 @@ pub struct Campaign {
     pub no_deadline: bool,
 }
 
+impl Campaign {
+    /// The `monte_carlo` flags that fly this campaign.
+    pub fn flags(&self) -> String {
+        let mut f = format!("--trials {}", self.trials);
+        if self.seed != 1 {
+            f += &format!(" --seed {}", self.seed);
+        }
+        if self.paper {
+            f += " --scenario paper";
+        }
+        if self.faults {
+            f += " --faults";
+        }
+        if let Some(sigma) = self.platform_velocity_sigma_mps {
+            f += &format!(" --platform-velocity {sigma}");
+        }
+        if self.no_deadline {
+            f += " --no-deadline";
+        }
+        f
+    }
+}
+
 /// One trial's outcome and figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Trial {
@@ -320,7 +343,10 @@ impl Report {
             .iter()
             .filter_map(|t| t.time_error_s.map(f64::abs))
             .collect();
-        let mut solve_ms: Vec<f64> = trials.iter().flat_map(|t| t.solve_ms.clone()).collect();
+        let mut solve_ms: Vec<f64> = trials
+            .iter()
+            .flat_map(|t| t.solve_ms.iter().copied())
+            .collect();
         solve_ms.sort_by(f64::total_cmp);
         let count = |o: &[&str]| {
             trials

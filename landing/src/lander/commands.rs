@@ -110,7 +110,7 @@ mod tests {
     use crate::{LanderConfig, Phase};
 
     #[test]
-    fn commands_out_of_their_phases_are_refused_and_change_nothing() {
+    fn commands_are_refused_before_the_first_measurements() {
         let mut lander = Lander::new(LanderConfig::default()).unwrap();
         // Not initialised: nothing to hold on.
         assert!(matches!(

@@ -37,12 +37,6 @@ impl Lander {
         }
     }
 
-    /// The clearance of the skids over the estimated platform, m.
-    fn clearance_m(&self, x: &State) -> f64 {
-        let pad = self.estimator.platform().position_m[2];
-        x[POS + 2] - pad - self.config.descent.gear_height_m
-    }
-
     /// What abandons a descent whatever its plan: lost measurements, tilt,
     /// a failing controller, a noise burst, a new fault.
     fn descent_abort_reason(

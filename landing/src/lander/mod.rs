@@ -181,10 +181,15 @@ impl Lander {
     /// [`crate::config::TouchdownConfig::confirm_hysteresis_m`] of where contact
     /// is presumed: the vehicle may be on the pad.
     pub(super) fn within_reach_of_pad(&self) -> bool {
-        let z = self.estimator.vehicle()[POS + 2];
-        let pad = self.estimator.platform().position_m[2];
         let td = self.config.touchdown;
-        z - pad - self.config.descent.gear_height_m <= td.clearance_m + td.confirm_hysteresis_m
+        self.clearance_m(&self.estimator.vehicle()) <= td.clearance_m + td.confirm_hysteresis_m
+    }
+
+    /// The clearance of the skids of a vehicle at `x` over the estimated
+    /// platform, m.
+    pub(super) fn clearance_m(&self, x: &State) -> f64 {
+        let pad = self.estimator.platform().position_m[2];
+        x[POS + 2] - pad - self.config.descent.gear_height_m
     }
 
     /// One control tick. Bad input is an error and changes nothing.
