@@ -4,7 +4,7 @@
 //! (`EstimatorConfig::measurement_delay_s`).
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
-//! [--scenario full|paper] [--faults] [--platform-velocity SIGMA] [--no-deadline] [--json PATH]`
+//! [--scenario full|paper] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--json PATH]`
 //!
 //! `--no-deadline` lifts the NMPC's wall-clock time limit (to `NO_DEADLINE_S`),
 //! so that the outcomes do not depend on the machine's load: two builds are
@@ -60,6 +60,10 @@ struct Args {
     /// on the machine's load).
     #[arg(long = "no-deadline")]
     no_deadline: bool,
+    /// The NMPC's QP time limit, ms (a tighter one stands for a slower computer).
+    #[arg(long = "qp-time-limit-ms", value_name = "MS", conflicts_with = "no_deadline",
+          value_parser = positive_ms)]
+    qp_time_limit_ms: Option<f64>,
     /// Write the report as JSON to this path.
     #[arg(long, value_name = "PATH")]
     json: Option<std::path::PathBuf>,
@@ -69,6 +73,13 @@ fn positive_sigma(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
         _ => Err(format!("{s} is not a positive sigma, m/s")),
+    }
+}
+
+fn positive_ms(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s} is not a positive time, ms")),
     }
 }
 
@@ -82,6 +93,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         faults: a.faults,
         platform_velocity_sigma_mps: a.platform_velocity,
         no_deadline: a.no_deadline,
+        qp_time_limit_s: a.qp_time_limit_ms.map(|ms| ms * 1e-3),
     };
     eprintln!(
         "{} trials, scenario {}, {} threads",

@@ -36,6 +36,7 @@ const fn campaign(trials: usize, paper: bool, faults: bool) -> Campaign {
         faults,
         platform_velocity_sigma_mps: None,
         no_deadline: true,
+        qp_time_limit_s: None,
     }
 }
 const README_BEGIN: &str =

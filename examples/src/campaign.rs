@@ -38,6 +38,9 @@ pub struct Campaign {
     /// Lift the NMPC's wall-clock limit, so that outcomes do not depend on
     /// the machine's load.
     pub no_deadline: bool,
+    /// The NMPC's QP time limit, s, instead of the default: a tighter one
+    /// stands for a slower computer.
+    pub qp_time_limit_s: Option<f64>,
 }
 
 impl Campaign {
@@ -58,6 +61,9 @@ impl Campaign {
         }
         if self.no_deadline {
             f += " --no-deadline";
+        }
+        if let Some(limit) = self.qp_time_limit_s {
+            f += &format!(" --qp-time-limit-ms {}", limit * 1e3);
         }
         f
     }
@@ -216,6 +222,9 @@ pub fn fly_one(c: &Campaign, seed: u64) -> Trial {
     let mut config = LanderConfig::robust();
     if c.no_deadline {
         config.solver_time_limit_s = NO_DEADLINE_S;
+    }
+    if let Some(limit) = c.qp_time_limit_s {
+        config.solver_time_limit_s = limit;
     }
     if let Some(sigma) = c.platform_velocity_sigma_mps {
         scenario.platform_velocity = Some(scenario.platform_velocity_sensor(sigma));

@@ -3,7 +3,7 @@
 //! [`crate::Lander::new`] calls it first.
 
 use nalgebra::SMatrix;
-use nmpc::{Backend, Condensing};
+use nmpc::{Backend, Condensing, LoadShedding};
 use quad_model::QuadParams;
 
 pub use crate::thrust::ThrustMap;
@@ -38,8 +38,19 @@ pub struct LanderConfig {
     pub backend: Backend,
     /// Condensing for the Clarabel backend. Default [`Condensing::Partial`]`(4)`.
     pub condensing: Condensing,
-    /// NMPC QP time limit per tick, s. Default 0.008 (inside the 10 ms period).
+    /// NMPC QP time limit, s: a QP still running then is abandoned and the
+    /// tick falls back to the controller's LQR. Default 0.008 (inside the
+    /// 10 ms period).
     pub solver_time_limit_s: f64,
+    /// NMPC time limit of a whole tick (linearisation and every SQP
+    /// iteration), s. Default 0.008.
+    pub tick_time_limit_s: f64,
+    /// Shorter NMPC horizons while ticks run late, longer again when they
+    /// do not. With the defaults a tick may take half the smaller time
+    /// limit (4 ms): N = 80 takes 0.6 ms on the 2-core machine of the
+    /// README's figures, and halving down to 20 stages keeps a computer
+    /// about 25 times slower inside it. Default [`LoadShedding::default`].
+    pub load_shedding: LoadShedding,
     /// NMPC stage weight on the error state `[dp, dtheta, dv, dw]`.
     /// Default [`landing_state_weight`].
     pub state_weight: SMatrix<f64, 12, 12>,
@@ -79,6 +90,8 @@ impl Default for LanderConfig {
             backend: Backend::Riccati,
             condensing: Condensing::Partial(4),
             solver_time_limit_s: 0.008,
+            tick_time_limit_s: 0.008,
+            load_shedding: LoadShedding::default(),
             state_weight: landing_state_weight(),
             terminal_weight: landing_state_weight(),
             input_weight: SMatrix::identity() * 100.0,
@@ -456,6 +469,7 @@ fn validate(c: &LanderConfig) -> Result<(), LanderError> {
     require!("", c.control_period_s, positive, POSITIVE);
     require!("", c.horizon, |n| n >= 2, "needs at least 2 stages");
     require!("", c.solver_time_limit_s, positive, POSITIVE);
+    require!("", c.tick_time_limit_s, positive, POSITIVE);
     require!("", c.settle_s, not_negative, NOT_NEGATIVE);
     c.estimator.validate()?;
     validate_approach(c)?;

@@ -3,12 +3,14 @@
 
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use nmpc::{
-    Condensing, DiscreteModel, InputConstraint, NmpcConfig, SoftConstraint, SolverSettings, SqpMode,
+    Condensing, DiscreteModel, InputConstraint, LoadShedding, NmpcConfig, SoftConstraint,
+    SolverSettings, SqpSettings,
 };
 use quad_model::{Disturbance, Input, Quadrotor, State, Tangent, WeakRotor};
 
 /// The vehicle as an NMPC model: one RK4 step of `dt_s`, exact error-state
-/// Jacobians, the attitude error a body-frame rotation vector, and
+/// Jacobians, the attitude error a body-frame rotation vector (with the
+/// exact derivative of that error, so that a converged SQP is optimal), and
 /// optional known disturbance accelerations, linear and angular (the
 /// estimator's; offset-free tracking in steady wind or with a weak rotor).
 #[derive(Debug, Clone)]
@@ -127,6 +129,20 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
         quad_model::boxplus(x, dx)
     }
 
+    /// The attitude error `log(r^-1 ⊗ q)` is the only coordinate that is not
+    /// a difference.
+    const ERROR_JACOBIAN_BLOCK: Option<(usize, usize)> = Some((3, 3));
+
+    /// Identity, but on the attitude: the inverse right Jacobian of SO(3)
+    /// at the attitude error (`quad_model::quat::right_jacobian_inverse`).
+    fn error_jacobian(&self, _x: &State, _r: &State, error: &Tangent) -> SMatrix<f64, 12, 12> {
+        let mut j = SMatrix::<f64, 12, 12>::identity();
+        let phi: Vector3<f64> = error.fixed_rows::<3>(3).into_owned();
+        j.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&quad_model::quat::right_jacobian_inverse(&phi));
+        j
+    }
+
     fn boxminus(&self, a: &State, b: &State) -> Tangent {
         quad_model::boxminus(a, b)
     }
@@ -181,7 +197,8 @@ pub fn paper_nmpc_config(
         soft_constraint: SoftConstraint::none(),
         backend: nmpc::Backend::default(),
         condensing,
-        sqp: SqpMode::RealTime,
+        sqp: SqpSettings::default(),
+        shedding: LoadShedding::default(),
         solver: SolverSettings::default(),
     }
 }

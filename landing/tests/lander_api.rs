@@ -18,6 +18,7 @@ fn config() -> LanderConfig {
         let mut c = LanderConfig::default();
         c.horizon = 20;
         c.solver_time_limit_s = 1.0;
+        c.tick_time_limit_s = 1.0;
         c
     }
 }

@@ -7,44 +7,61 @@ use nmpc::{Backend, Condensing, Nmpc, Reference, SqpMode, TickStatus};
 use proptest::prelude::*;
 use quad_model::{Plant, PlantConfig, QUAT, QuadParams, Quadrotor, RATE, State, VEL, quat};
 
-fn controller(n: usize, backend: Backend) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0> {
+/// The Riccati backend at its default tolerances; Clarabel, the reference,
+/// as tight as it goes, with iterative refinement: its criteria are relative
+/// to the data's norms (gradients near 1e4 here), and at a gap tolerance of
+/// 1e-12 its inputs were measured 1.8e-7 of their range off the answer it
+/// gives at 1e-14, where it agrees with the Riccati backend to 5e-9. `cold`
+/// is the first tick's SQP.
+fn controller(n: usize, backend: Backend, cold: SqpMode) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0> {
     let quad = Quadrotor::new(QuadParams::paper()).unwrap();
     let mut config = paper_nmpc_config(&quad, n, Condensing::None);
     config.backend = backend;
-    // Both as tight as they go: at 1e-10, Clarabel was measured 2e-5 off its
-    // own 1e-12 answer on these QPs, which are ill-conditioned in yaw.
-    config.solver.tolerance = 1e-12;
+    if backend == Backend::Clarabel {
+        config.solver.primal_tolerance = 1e-12;
+        config.solver.complementarity_tolerance = 1e-14;
+        config.solver.iterative_refinement = true;
+    }
+    config.sqp.cold = cold;
     // Tests are not optimised to release level: no real-time deadline here.
     config.solver.time_limit_s = 10.0;
+    config.sqp.tick_time_limit_s = 10.0;
     let hover = quad.hover_input();
-    let mut c = Nmpc::new(
+    Nmpc::new(
         QuadNmpcModel::new(quad, 0.01),
         config,
         Quadrotor::hover_state(&Vector3::zeros()),
         hover,
     )
-    .unwrap();
-    // One QP from the same cold plan: the comparison is of QP solutions.
-    c.set_first_tick_sqp(SqpMode::RealTime);
-    c
+    .unwrap()
 }
 
-/// QP costs agree to 1e-9 relative (measured: ~1e-12), inputs to 1e-5 of
-/// each input's range (46 N of thrust, 7.8 N m of roll/pitch, 0.7 N m of yaw
-/// torque; measured worst: 1.2e-6). The QPs are nearly flat in some torque
-/// directions: inputs that differ by 1e-6 of their range cost the same to
-/// 1e-12, and Clarabel itself, at 1e-10 against 1e-12, moves them by 2e-5 N m.
-fn agree(
+/// How far the Riccati backend's plan `b` is from Clarabel's `a`: the
+/// largest input difference as a fraction of that input's range (46 N of
+/// thrust, 7.8 N m of roll/pitch, 0.7 N m of yaw torque), the relative
+/// difference of the QP costs, and the largest distance from its bound of
+/// a rotor row that Clarabel has on it (within 1e-9 N), N.
+fn distance(
     a: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
     b: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
-) -> bool {
+) -> (f64, f64, f64) {
     let cfg = a.config();
     let range = cfg.input_max - cfg.input_min;
-    let inputs_agree = a
-        .predicted_inputs()
-        .iter()
-        .zip(b.predicted_inputs())
-        .all(|(ua, ub)| (0..4).all(|i| (ua[i] - ub[i]).abs() <= 1e-5 * range[i]));
+    let mut inputs: f64 = 0.0;
+    let mut off_bound: f64 = 0.0;
+    let quad = &a.model().quad;
+    let (lo, hi) = quad.allocation().rotor_thrust_limits_n();
+    for (ua, ub) in a.predicted_inputs().iter().zip(b.predicted_inputs()) {
+        inputs = (0..4).fold(inputs, |m, i| m.max((ua[i] - ub[i]).abs() / range[i]));
+        let (ta, tb) = (quad.allocation().thrusts(ua), quad.allocation().thrusts(ub));
+        for r in 0..4 {
+            for bound in [lo, hi] {
+                if (ta[r] - bound).abs() <= 1e-9 {
+                    off_bound = off_bound.max((tb[r] - bound).abs());
+                }
+            }
+        }
+    }
     let cost = |c: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>| {
         // Both planned from the same cold start: the QP data are identical
         // and its solution is the plan's step from the reference inputs.
@@ -55,7 +72,18 @@ fn agree(
         c.last_qp().cost(&dx, &du)
     };
     let (ja, jb) = (cost(a), cost(b));
-    inputs_agree && (ja - jb).abs() <= 1e-9 * ja.abs().max(1.0)
+    (inputs, (ja - jb).abs() / ja.abs().max(1.0), off_bound)
+}
+
+/// At its default settings the Riccati backend matches the reference: inputs
+/// to 1e-7 of their range, costs to 1e-9 relative, active rotor rows on
+/// their bounds to 1e-9 N.
+fn agree(
+    a: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
+    b: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
+) -> bool {
+    let (inputs, cost, off_bound) = distance(a, b);
+    inputs <= 1e-7 && cost <= 1e-9 && off_bound <= 1e-9
 }
 
 fn rotor_active(c: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>) -> usize {
@@ -91,13 +119,13 @@ proptest! {
         let hover = Quadrotor::new(QuadParams::paper()).unwrap().hover_input();
         let inputs = vec![hover; n];
         let r = Reference { states: &states, inputs: &inputs };
-        let mut a = controller(n, Backend::Clarabel);
-        let mut b = controller(n, Backend::Riccati);
+        let mut a = controller(n, Backend::Clarabel, SqpMode::RealTime);
+        let mut b = controller(n, Backend::Riccati, SqpMode::RealTime);
         let oa = a.tick(&x0, &r).unwrap();
         let ob = b.tick(&x0, &r).unwrap();
         prop_assert_eq!(oa.status, TickStatus::Solved);
         prop_assert!(matches!(ob.status, TickStatus::Solved | TickStatus::SolvedInaccurate), "{:?}", ob.status);
-        prop_assert!(agree(&a, &b), "{:?} vs {:?}", a.predicted_inputs()[0], b.predicted_inputs()[0]);
+        prop_assert!(agree(&a, &b), "(inputs, cost, rows off bound) {:?}", distance(&a, &b));
     }
 }
 
@@ -117,8 +145,8 @@ fn rotor_limits_bind_in_the_comparison() {
         states: &states,
         inputs: &inputs,
     };
-    let mut a = controller(n, Backend::Clarabel);
-    let mut b = controller(n, Backend::Riccati);
+    let mut a = controller(n, Backend::Clarabel, SqpMode::RealTime);
+    let mut b = controller(n, Backend::Riccati, SqpMode::RealTime);
     a.tick(&x0, &r).unwrap();
     b.tick(&x0, &r).unwrap();
     assert!(
@@ -140,11 +168,11 @@ fn closed_loops_with_either_backend_are_indistinguishable() {
     let quad = Quadrotor::new(QuadParams::paper()).unwrap();
     let hover = quad.hover_input();
     let run = |backend| {
-        let mut c = controller(n, backend);
-        c.set_first_tick_sqp(SqpMode::Converge {
+        let cold = SqpMode::Converge {
             max_iterations: 10,
             tol: 1e-8,
-        });
+        };
+        let mut c = controller(n, backend, cold);
         let mut plant = Plant::new(
             quad.clone(),
             Quadrotor::hover_state(&Vector3::zeros()),

@@ -14,6 +14,7 @@ fn nmpc_recovers_hover_from_a_one_metre_offset() {
     let mut config = paper_nmpc_config(&quad, 80, Condensing::Partial(4));
     // Tests are not optimised to release level: no real-time deadline here.
     config.solver.time_limit_s = 1.0;
+    config.sqp.tick_time_limit_s = 1.0;
     let hover = quad.hover_input();
     let level = Quadrotor::hover_state(&Vector3::new(0.0, 0.0, 1.0));
     let mut nmpc = Nmpc::new(QuadNmpcModel::new(quad.clone(), 0.01), config, level, hover).unwrap();

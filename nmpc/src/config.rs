@@ -61,14 +61,93 @@ pub enum SqpMode {
     },
 }
 
-/// QP solver settings (Clarabel).
+/// SQP iterations and the tick's time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SqpSettings {
+    /// Iterations of a tick warm from the previous plan. Default
+    /// [`SqpMode::RealTime`].
+    pub warm: SqpMode,
+    /// Iterations of a cold solve: [`crate::Nmpc::warm_up`] (no time limit),
+    /// or a tick without a plan (within the tick's limit). Default: converge,
+    /// at most 20 iterations, to `max |du| < 1e-6`.
+    pub cold: SqpMode,
+    /// Wall-clock limit of a whole tick, s: no SQP iteration starts past it,
+    /// and each QP gets what is left of it (at most
+    /// [`SolverSettings::time_limit_s`]). Default 8 ms (a 100 Hz loop keeps
+    /// 2 ms for everything else).
+    pub tick_time_limit_s: f64,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        Self {
+            warm: SqpMode::RealTime,
+            cold: SqpMode::Converge {
+                max_iterations: 20,
+                tol: 1e-6,
+            },
+            tick_time_limit_s: 8e-3,
+        }
+    }
+}
+
+/// Shedding work when ticks run late (Riccati backend): the horizon is
+/// halved while ticks take more than `shed_fraction` of the budget, down to
+/// `min_horizon`, and doubled back (up to the configured N) once the time
+/// measured per stage says the longer horizon takes less than
+/// `restore_fraction` of it. A tick's time grows linearly with the horizon;
+/// the budget is the smaller of [`SqpSettings::tick_time_limit_s`] and
+/// [`SolverSettings::time_limit_s`] (one QP a tick in real-time iteration).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LoadShedding {
+    /// Shed at all. Default true.
+    pub enabled: bool,
+    /// Shortest horizon, stages (capped at N). Default 20.
+    pub min_horizon: usize,
+    /// Tick time, as a fraction of the budget, above which the horizon is
+    /// halved. Default 0.5.
+    pub shed_fraction: f64,
+    /// Predicted tick time at the doubled horizon, same fraction, below
+    /// which it is restored. Default 0.3.
+    pub restore_fraction: f64,
+}
+
+impl Default for LoadShedding {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            min_horizon: 20,
+            shed_fraction: 0.5,
+            restore_fraction: 0.3,
+        }
+    }
+}
+
+/// QP solver settings.
+///
+/// The Riccati backend stops when all three residuals are within their
+/// tolerances, in the problem's own units: the dynamics and every bound
+/// violated by at most `primal_tolerance` (m, m/s, N, N m, ...), the
+/// gradient of the Lagrangian at most `dual_tolerance` (cost units per unit
+/// of each variable), and every row's product of slack and multiplier at
+/// most `complementarity_tolerance` (cost units): a row whose multiplier is
+/// `lambda` lies within `complementarity_tolerance / lambda` of its bound.
+/// Clarabel takes `primal_tolerance` as its feasibility and
+/// `complementarity_tolerance` as its absolute and relative gap tolerance
+/// (its own, scaled criteria).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SolverSettings {
     /// Interior-point iteration cap. Default 50.
     pub max_iterations: u32,
-    /// Absolute and relative gap and feasibility tolerance. Default 1e-7.
-    pub tolerance: f64,
+    /// Largest violation of the dynamics or of a bound. Default 1e-9.
+    pub primal_tolerance: f64,
+    /// Largest entry of the Lagrangian's gradient. Default 1e-6.
+    pub dual_tolerance: f64,
+    /// Largest slack-multiplier product of any row. Default 1e-10.
+    pub complementarity_tolerance: f64,
     /// Wall-clock limit for one QP, s; past it the tick falls back. Default 8 ms
     /// (a 100 Hz loop keeps 2 ms for everything else).
     pub time_limit_s: f64,
@@ -81,10 +160,32 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             max_iterations: 50,
-            tolerance: 1e-7,
+            primal_tolerance: 1e-9,
+            dual_tolerance: 1e-6,
+            complementarity_tolerance: 1e-10,
             time_limit_s: 8e-3,
             iterative_refinement: false,
         }
+    }
+}
+
+impl SolverSettings {
+    /// The tolerances positive and finite, at least one iteration, a
+    /// positive time limit.
+    pub fn validate(&self) -> Result<(), NmpcError> {
+        let tol = |t: f64| t.is_finite() && t > 0.0;
+        if self.max_iterations == 0
+            || !tol(self.primal_tolerance)
+            || !tol(self.dual_tolerance)
+            || !tol(self.complementarity_tolerance)
+            || self.time_limit_s.is_nan()
+            || self.time_limit_s <= 0.0
+        {
+            return Err(NmpcError::InvalidSetting(
+                "solver needs max_iterations >= 1, tolerances > 0, time limit > 0",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -161,8 +262,10 @@ pub struct NmpcConfig<const NE: usize, const NU: usize, const NC: usize, const N
     pub backend: Backend,
     /// Condensing mode (Clarabel backend only).
     pub condensing: Condensing,
-    /// SQP iterations per tick.
-    pub sqp: SqpMode,
+    /// SQP iterations and the tick's time limit.
+    pub sqp: SqpSettings,
+    /// Shorter horizons when ticks run late.
+    pub shedding: LoadShedding,
     /// QP solver settings.
     pub solver: SolverSettings,
 }
@@ -224,26 +327,32 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
             }
             _ => {}
         }
-        if let SqpMode::Converge {
-            max_iterations,
-            tol,
-        } = self.sqp
-            && (max_iterations == 0 || !(tol.is_finite() && tol > 0.0))
+        for mode in [self.sqp.warm, self.sqp.cold] {
+            if let SqpMode::Converge {
+                max_iterations,
+                tol,
+            } = mode
+                && (max_iterations == 0 || !(tol.is_finite() && tol > 0.0))
+            {
+                return Err(NmpcError::InvalidSetting(
+                    "SQP convergence needs max_iterations >= 1 and tol > 0",
+                ));
+            }
+        }
+        if self.sqp.tick_time_limit_s.is_nan() || self.sqp.tick_time_limit_s <= 0.0 {
+            return Err(NmpcError::InvalidSetting("tick time limit must be > 0"));
+        }
+        let sh = &self.shedding;
+        if sh.min_horizon == 0
+            || !(sh.restore_fraction > 0.0
+                && sh.restore_fraction < sh.shed_fraction
+                && sh.shed_fraction <= 1.0)
         {
             return Err(NmpcError::InvalidSetting(
-                "SQP convergence needs max_iterations >= 1 and tol > 0",
+                "load shedding needs min_horizon >= 1 and 0 < restore_fraction < shed_fraction <= 1",
             ));
         }
-        let sv = &self.solver;
-        if sv.max_iterations == 0
-            || !(sv.tolerance.is_finite() && sv.tolerance > 0.0)
-            || sv.time_limit_s.is_nan()
-            || sv.time_limit_s <= 0.0
-        {
-            return Err(NmpcError::InvalidSetting(
-                "solver needs max_iterations >= 1, tolerance > 0, time limit > 0",
-            ));
-        }
+        self.solver.validate()?;
         Ok(())
     }
 

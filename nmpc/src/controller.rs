@@ -110,7 +110,13 @@ pub struct Nmpc<
     soft_lo: Vec<SVector<f64, NS>>,
     soft_hi: Vec<SVector<f64, NS>>,
     fallback_input: SVector<f64, NU>,
-    first_tick_sqp: SqpMode,
+    /// The infinite-horizon LQR gain at the nominal point: the fallback's
+    /// feedback, `u = u_ref + K (x ⊟ r)`.
+    lqr_gain: SMatrix<f64, NU, NE>,
+    /// The horizon the ticks solve now (at most N; see [`crate::LoadShedding`]).
+    horizon: usize,
+    /// Measured tick time per stage, s: a fast-rising, slowly decaying average.
+    stage_time_s: f64,
     initialized: bool,
 }
 
@@ -133,6 +139,11 @@ where
         nominal_input: SVector<f64, NU>,
     ) -> Result<Self, NmpcError> {
         config.validate()?;
+        if M::ERROR_JACOBIAN_BLOCK.is_some_and(|(first, len)| len == 0 || first + len > NE) {
+            return Err(NmpcError::InvalidSetting(
+                "the model's error Jacobian block must be non-empty and lie within the error state",
+            ));
+        }
         if nominal_input
             .iter()
             .chain(nominal_state.iter())
@@ -167,6 +178,7 @@ where
             }
         };
         let fallback_input = nominal_input;
+        let lqr_gain = lqr_gain(&model, &config, &nominal_state, &nominal_input);
         Ok(Self {
             model,
             config,
@@ -181,10 +193,9 @@ where
             soft_lo: vec![SVector::repeat(f64::NEG_INFINITY); n + 1],
             soft_hi: vec![SVector::repeat(f64::INFINITY); n + 1],
             fallback_input,
-            first_tick_sqp: SqpMode::Converge {
-                max_iterations: 10,
-                tol: 1e-6,
-            },
+            lqr_gain,
+            horizon: n,
+            stage_time_s: 0.0,
             initialized: false,
         })
     }
@@ -215,10 +226,17 @@ where
         }
     }
 
-    /// SQP iterations on the first tick, when there is no plan to warm from.
-    /// Default: converge, at most 10 iterations, to `max |du| < 1e-6`.
-    pub fn set_first_tick_sqp(&mut self, mode: SqpMode) {
-        self.first_tick_sqp = mode;
+    /// The horizon the ticks solve now: N, or less while ticks run late
+    /// ([`crate::LoadShedding`]).
+    pub fn active_horizon(&self) -> usize {
+        self.horizon
+    }
+
+    /// The fallback's feedback gain: the infinite-horizon LQR of the model
+    /// linearised at the nominal point with the stage weights (zero if its
+    /// Riccati iteration did not converge).
+    pub fn lqr_gain(&self) -> &SMatrix<f64, NU, NE> {
+        &self.lqr_gain
     }
 
     /// Sets the soft-constraint bounds on `S e_k` at stage `k` (1..=N) for
@@ -280,7 +298,7 @@ where
     /// ```
     /// use nalgebra::{SMatrix, Vector1, Vector2};
     /// use nmpc::{Backend, Condensing, DiscreteModel, InputConstraint, Nmpc, NmpcConfig,
-    ///            Reference, SoftConstraint, SolverSettings, SqpMode, TickStatus};
+    ///            Reference, SoftConstraint, SolverSettings, SqpSettings, LoadShedding, TickStatus};
     ///
     /// struct DoubleIntegrator;
     /// impl DiscreteModel<2, 2, 1> for DoubleIntegrator {
@@ -304,7 +322,8 @@ where
     ///     soft_constraint: SoftConstraint::<0, 2>::none(),
     ///     backend: Backend::default(),
     ///     condensing: Condensing::default(),
-    ///     sqp: SqpMode::RealTime,
+    ///     sqp: SqpSettings { tick_time_limit_s: 1.0, ..SqpSettings::default() },
+    ///     shedding: LoadShedding::default(),
     ///     solver: SolverSettings { time_limit_s: 1.0, ..SolverSettings::default() },
     /// };
     /// let mut mpc = Nmpc::new(DoubleIntegrator, config, Vector2::zeros(), Vector1::zeros())?;
@@ -326,6 +345,55 @@ where
         reference: &Reference<'_, NX, NU>,
     ) -> Result<TickOutput<NU>, NmpcError> {
         let started = Instant::now();
+        self.check(x0, reference)?;
+        let warm = self.initialized;
+        let mode = if warm {
+            self.shift();
+            self.config.sqp.warm
+        } else {
+            self.cold_start(x0, reference);
+            self.config.sqp.cold
+        };
+        let limits = (
+            self.config.sqp.tick_time_limit_s,
+            self.config.solver.time_limit_s,
+        );
+        let mut out = self.run_sqp(x0, reference, mode, started, limits);
+        self.finish(x0, reference, &mut out);
+        out.tick_time_s = started.elapsed().as_secs_f64();
+        if warm {
+            self.shed(out.tick_time_s);
+        }
+        Ok(out)
+    }
+
+    /// The cold solve, without a time limit: forgets the plan, then runs
+    /// [`crate::SqpSettings::cold`] from `x0`, so that the next [`Nmpc::tick`]
+    /// starts warm. Call it before flight and whenever the previous plan is
+    /// of no use (a new task, a jump in the reference); a tick without a
+    /// plan runs the same iterations, but within the tick's time limit.
+    /// Errors as [`Nmpc::tick`].
+    pub fn warm_up(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        reference: &Reference<'_, NX, NU>,
+    ) -> Result<TickOutput<NU>, NmpcError> {
+        let started = Instant::now();
+        self.check(x0, reference)?;
+        self.reset();
+        self.cold_start(x0, reference);
+        let cold = self.config.sqp.cold;
+        let mut out = self.run_sqp(x0, reference, cold, started, (f64::INFINITY, f64::INFINITY));
+        self.finish(x0, reference, &mut out);
+        out.tick_time_s = started.elapsed().as_secs_f64();
+        Ok(out)
+    }
+
+    fn check(
+        &self,
+        x0: &SVector<f64, NX>,
+        reference: &Reference<'_, NX, NU>,
+    ) -> Result<(), NmpcError> {
         let n = self.config.horizon;
         if x0.iter().any(|v| !v.is_finite()) {
             return Err(NmpcError::NonFinite("initial state"));
@@ -341,13 +409,19 @@ where
         {
             return Err(NmpcError::NonFinite("reference"));
         }
-        let mode = if self.initialized {
-            self.shift();
-            self.config.sqp
-        } else {
-            self.cold_start(x0, reference);
-            self.first_tick_sqp
-        };
+        Ok(())
+    }
+
+    /// SQP iterations from the current plan: none starts past `tick_limit_s`
+    /// after `started`, and each QP gets what is left (at most `qp_limit_s`).
+    fn run_sqp(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        reference: &Reference<'_, NX, NU>,
+        mode: SqpMode,
+        started: Instant,
+        (tick_limit_s, qp_limit_s): (f64, f64),
+    ) -> TickOutput<NU> {
         self.xs_backup.copy_from_slice(&self.xs);
         self.us_backup.copy_from_slice(&self.us);
         let (max_iter, tol) = match mode {
@@ -365,13 +439,13 @@ where
             qp_time_s: 0.0,
             tick_time_s: 0.0,
         };
-        let deadline = self.config.solver.time_limit_s;
         for _ in 0..max_iter {
-            if out.sqp_iterations > 0 && started.elapsed().as_secs_f64() > deadline {
+            let left_s = tick_limit_s - started.elapsed().as_secs_f64();
+            if out.sqp_iterations > 0 && left_s <= 0.0 {
                 out.status = TickStatus::Deadline;
                 break;
             }
-            match self.iterate(x0, reference) {
+            match self.iterate(x0, reference, qp_limit_s.min(left_s.max(0.0))) {
                 Ok((outcome, step)) => {
                     out.sqp_iterations += 1;
                     out.qp_iterations += outcome.iterations;
@@ -391,17 +465,92 @@ where
                 }
             }
         }
-        // A cold tick that falls back has no plan worth applying yet: its
-        // first input would be the reference's, not the nominal one.
-        let cold_fallback = !self.initialized && matches!(out.status, TickStatus::Fallback(_));
-        self.initialized = true;
-        out.input = if !cold_fallback && self.us[0].iter().all(|v| v.is_finite()) {
+        out
+    }
+
+    /// The input to apply: the plan's first, or on a fallback the LQR about
+    /// the reference (the shifted plan degrades with every tick it is not
+    /// renewed; the LQR does not). A cold tick that fails leaves no plan.
+    fn finish(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        reference: &Reference<'_, NX, NU>,
+        out: &mut TickOutput<NU>,
+    ) {
+        let failed = matches!(out.status, TickStatus::Fallback(_));
+        if failed && !self.initialized {
+            self.reset();
+        } else {
+            self.initialized = true;
+        }
+        out.input = if !failed && self.us[0].iter().all(|v| v.is_finite()) {
             self.us[0]
         } else {
-            self.fallback_input
+            self.lqr_input(x0, reference)
         };
-        out.tick_time_s = started.elapsed().as_secs_f64();
-        Ok(out)
+    }
+
+    /// `u_ref + K (x0 ⊟ r_0)` within the input box; the nominal input if
+    /// that is not finite.
+    fn lqr_input(
+        &self,
+        x0: &SVector<f64, NX>,
+        reference: &Reference<'_, NX, NU>,
+    ) -> SVector<f64, NU> {
+        let e = self.model.boxminus(x0, &reference.states[0]);
+        let u = reference.inputs[0] + self.lqr_gain * e;
+        if u.iter().all(|v| v.is_finite()) {
+            u.zip_zip_map(
+                &self.config.input_min,
+                &self.config.input_max,
+                |v, lo, hi| v.clamp(lo, hi),
+            )
+        } else {
+            self.fallback_input
+        }
+    }
+
+    /// Sheds or restores horizon by the time a warm tick took.
+    fn shed(&mut self, tick_time_s: f64) {
+        let sh = self.config.shedding;
+        if !sh.enabled || matches!(self.qp, QpSolver::Clarabel(_)) {
+            return;
+        }
+        let per_stage = tick_time_s / self.horizon as f64;
+        // One slow tick is evidence of a slow computer; one fast tick is not
+        // evidence of a fast one.
+        self.stage_time_s = if per_stage > self.stage_time_s {
+            per_stage
+        } else {
+            0.9 * self.stage_time_s + 0.1 * per_stage
+        };
+        let limit = self
+            .config
+            .sqp
+            .tick_time_limit_s
+            .min(self.config.solver.time_limit_s);
+        let (n, n_max) = (self.horizon, self.config.horizon);
+        let floor = sh.min_horizon.min(n_max);
+        if tick_time_s > sh.shed_fraction * limit && n > floor {
+            self.horizon = (n / 2).max(floor);
+        } else if n < n_max {
+            let longer = (2 * n).min(n_max);
+            if self.stage_time_s * longer as f64 <= sh.restore_fraction * limit {
+                self.extend_plan(n, longer);
+                self.horizon = longer;
+            }
+        }
+    }
+
+    /// The plan past stage `from`, up to `to`: the last input held.
+    fn extend_plan(&mut self, from: usize, to: usize) {
+        for k in from..to {
+            self.us[k] = self.us[from - 1];
+            self.xs[k + 1] = self.model.step(&self.xs[k], &self.us[k]);
+            if self.xs[k + 1].iter().any(|v| !v.is_finite()) {
+                self.xs[k + 1] = self.xs[k];
+            }
+        }
     }
 
     fn cold_start(&mut self, x0: &SVector<f64, NX>, reference: &Reference<'_, NX, NU>) {
@@ -423,7 +572,7 @@ where
     }
 
     fn shift(&mut self) {
-        let n = self.config.horizon;
+        let n = self.horizon;
         if let QpSolver::Riccati(r) = &mut self.qp {
             r.shift();
         }
@@ -444,6 +593,7 @@ where
         &mut self,
         x0: &SVector<f64, NX>,
         reference: &Reference<'_, NX, NU>,
+        qp_limit_s: f64,
     ) -> Result<(QpResult, f64), crate::Fallback> {
         self.linearize(x0, reference);
         if !self.ocp_is_finite() {
@@ -452,7 +602,7 @@ where
         let outcome = match &mut self.qp {
             QpSolver::Clarabel(q) => {
                 let o = q
-                    .solve(&self.ocp, &mut self.du)
+                    .solve(&self.ocp, &mut self.du, qp_limit_s)
                     .map_err(|_| crate::Fallback::SolverFailed)?;
                 use clarabel::solver::SolverStatus as S;
                 let status = match o.status {
@@ -469,7 +619,7 @@ where
                 }
             }
             QpSolver::Riccati(r) => {
-                let o = r.solve(&self.ocp, &mut self.du);
+                let o = r.solve(&self.ocp, &mut self.du, qp_limit_s);
                 let status = match o.status {
                     RiccatiStatus::Solved => QpStatus::Solved,
                     RiccatiStatus::Inaccurate => QpStatus::Inaccurate,
@@ -499,9 +649,10 @@ where
         }
         self.ocp.rollout(&self.du, &mut self.dx);
         let mut step: f64 = 0.0;
-        for k in 0..=self.config.horizon {
+        let n = self.ocp.n;
+        for k in 0..=n {
             self.xs[k] = self.model.boxplus(&self.xs[k], &self.dx[k]);
-            if k < self.config.horizon {
+            if k < n {
                 self.us[k] += self.du[k];
                 step = step.max(self.du[k].amax());
             }
@@ -519,6 +670,7 @@ where
 
     fn linearize(&mut self, x0: &SVector<f64, NX>, reference: &Reference<'_, NX, NU>) {
         self.ocp.dx0 = self.model.boxminus(x0, &self.xs[0]);
+        self.ocp.n = self.horizon;
         linearize_into(
             &self.model,
             &self.config,
@@ -557,7 +709,7 @@ fn linearize_into<
 ) where
     M: DiscreteModel<NX, NE, NU>,
 {
-    let n = cfg.horizon;
+    let n = ocp.n;
     for k in 0..n {
         let (next, a, b) = model.linearize(&xs[k], &us[k]);
         ocp.a[k] = a;
@@ -578,22 +730,57 @@ fn linearize_into<
             &cfg.state_weight
         };
         let s = cfg.soft_constraint.matrix;
-        if M::IDENTITY_ERROR_JACOBIAN {
-            // J = I: skip two dense NE^3 products per stage.
-            ocp.w[k] = *q;
-            ocp.wq[k] = q * e;
-            ocp.s[k] = s;
-        } else {
-            let j = model.error_jacobian(&xs[k], &reference.states[k]);
-            let jq = j.tr_mul(q);
-            ocp.w[k] = jq * j;
-            ocp.wq[k] = jq * e;
-            ocp.s[k] = s * j;
+        match M::ERROR_JACOBIAN_BLOCK {
+            None => {
+                ocp.w[k] = *q;
+                ocp.wq[k] = q * e;
+                ocp.s[k] = s;
+            }
+            Some(block) => {
+                let j = model.error_jacobian(&xs[k], &reference.states[k], &e);
+                block_error_terms(&j, block, q, &e, &s, ocp, k);
+            }
         }
         let se = s * e;
         ocp.s_lo[k] = soft_lo[k] - se;
         ocp.s_hi[k] = soft_hi[k] - se;
     }
+}
+
+/// `W_k = J' Q J`, `w_k = J' Q e` and `S_k = S J` for a `J` that is the
+/// identity outside the square `block = (first, len)`: `O(NE len^2)` work
+/// instead of the dense products' `O(NE^3)`, and no allocation.
+fn block_error_terms<const NE: usize, const NU: usize, const NC: usize, const NS: usize>(
+    j: &SMatrix<f64, NE, NE>,
+    (first, len): (usize, usize),
+    q: &SMatrix<f64, NE, NE>,
+    e: &SVector<f64, NE>,
+    s: &SMatrix<f64, NS, NE>,
+    ocp: &mut OcpQp<NE, NU, NC, NS>,
+    k: usize,
+) {
+    let block = first..first + len;
+    // J' Q: only the block's rows change.
+    let mut jq = *q;
+    for r in block.clone() {
+        for c in 0..NE {
+            jq[(r, c)] = block.clone().map(|i| j[(i, r)] * q[(i, c)]).sum();
+        }
+    }
+    // (J' Q) J and S J: only the block's columns change.
+    let mut w = jq;
+    let mut sj = *s;
+    for c in block.clone() {
+        for r in 0..NE {
+            w[(r, c)] = block.clone().map(|i| jq[(r, i)] * j[(i, c)]).sum();
+        }
+        for r in 0..NS {
+            sj[(r, c)] = block.clone().map(|i| s[(r, i)] * j[(i, c)]).sum();
+        }
+    }
+    ocp.w[k] = (w + w.transpose()) * 0.5;
+    ocp.wq[k] = jq * e;
+    ocp.s[k] = sj;
 }
 
 /// The QP data at a nominal point: the plan sits on it and the reference too.
@@ -622,6 +809,52 @@ fn nominal_linearization<
         inputs: us,
     };
     linearize_into(model, cfg, ocp, xs, us, &reference, &soft_lo, &soft_hi);
+}
+
+/// The infinite-horizon discrete LQR gain at `(x, u)` with the stage
+/// weights: `u - u_ref = K (x ⊟ r)`. The Riccati difference equation is
+/// iterated from the terminal weight until it settles; zero if it does not
+/// (a model the weights cannot stabilise), so the fallback then holds the
+/// reference input.
+fn lqr_gain<
+    M,
+    const NX: usize,
+    const NE: usize,
+    const NU: usize,
+    const NC: usize,
+    const NS: usize,
+>(
+    model: &M,
+    cfg: &NmpcConfig<NE, NU, NC, NS>,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+) -> SMatrix<f64, NU, NE>
+where
+    M: DiscreteModel<NX, NE, NU>,
+{
+    const MAX_ITERATIONS: usize = 100_000;
+    const SETTLED: f64 = 1e-11;
+    let (_, a, b) = model.linearize(x, u);
+    let (q, r) = (cfg.state_weight, cfg.input_weight);
+    let mut p = cfg.terminal_weight;
+    for _ in 0..MAX_ITERATIONS {
+        let pb = p * b;
+        let Some(chol) = (r + b.tr_mul(&pb)).cholesky() else {
+            break;
+        };
+        let k = -chol.solve(&pb.tr_mul(&a));
+        let next = q + a.tr_mul(&(p * a)) + (a.tr_mul(&pb)) * k;
+        let next = (next + next.transpose()) * 0.5;
+        if !next.iter().all(|v| v.is_finite()) {
+            break;
+        }
+        let change = (next - p).amax();
+        p = next;
+        if change <= SETTLED * p.amax() {
+            return k;
+        }
+    }
+    SMatrix::zeros()
 }
 
 fn ocp_finite<const NE: usize, const NU: usize, const NC: usize, const NS: usize>(
@@ -667,7 +900,8 @@ where
         o.c[k] = SVector::repeat(1.0);
         o.rq[k] = SVector::repeat(1.0);
     }
-    let dense_w = !M::IDENTITY_ERROR_JACOBIAN;
+    // J' Q J can fill the block's rows and columns, S J the block's columns.
+    let in_block = |i: usize| M::ERROR_JACOBIAN_BLOCK.is_some_and(|(f, l)| (f..f + l).contains(&i));
     for k in 0..=n {
         let q = if k == n {
             cfg.terminal_weight
@@ -675,7 +909,7 @@ where
             cfg.state_weight
         };
         o.w[k] = SMatrix::from_fn(|i, j| {
-            if dense_w || q[(i, j)] != 0.0 || q[(j, i)] != 0.0 {
+            if in_block(i) || in_block(j) || q[(i, j)] != 0.0 || q[(j, i)] != 0.0 {
                 val(k, i.min(j), i.max(j))
             } else {
                 0.0
@@ -684,7 +918,9 @@ where
         o.wq[k] = SVector::repeat(1.0);
         let s = cfg.soft_constraint.matrix;
         o.s[k] = SMatrix::from_fn(|i, j| {
-            if dense_w || s.row(i).iter().any(|v| *v != 0.0) && (s[(i, j)] != 0.0) {
+            let row_in_block =
+                M::ERROR_JACOBIAN_BLOCK.is_some_and(|(f, l)| (f..f + l).any(|c| s[(i, c)] != 0.0));
+            if s[(i, j)] != 0.0 || (in_block(j) && row_in_block) {
                 val(k, i, j)
             } else {
                 0.0

@@ -22,7 +22,7 @@
 //! ```
 //! use nalgebra::{SMatrix, SVector, Vector1, Vector2};
 //! use nmpc::{DiscreteModel, InputConstraint, Nmpc, NmpcConfig, Reference,
-//!            SoftConstraint, SolverSettings, SqpMode, Condensing, Backend};
+//!            SoftConstraint, SolverSettings, SqpSettings, LoadShedding, Condensing, Backend};
 //!
 //! struct DoubleIntegrator;
 //! impl DiscreteModel<2, 2, 1> for DoubleIntegrator {
@@ -46,8 +46,9 @@
 //!     soft_constraint: SoftConstraint::<0, 2>::none(),
 //!     backend: Backend::default(),
 //!     condensing: Condensing::default(),
-//!     sqp: SqpMode::RealTime,
 //!     // Doc tests run unoptimised: more than the real-time 8 ms budget.
+//!     sqp: SqpSettings { tick_time_limit_s: 1.0, ..SqpSettings::default() },
+//!     shedding: LoadShedding::default(),
 //!     solver: SolverSettings { time_limit_s: 1.0, ..SolverSettings::default() },
 //! };
 //! let mut mpc = Nmpc::new(DoubleIntegrator, config, Vector2::zeros(), Vector1::zeros())?;
@@ -72,7 +73,8 @@ mod qp;
 mod riccati;
 
 pub use config::{
-    Backend, Condensing, InputConstraint, NmpcConfig, SoftConstraint, SolverSettings, SqpMode,
+    Backend, Condensing, InputConstraint, LoadShedding, NmpcConfig, SoftConstraint, SolverSettings,
+    SqpMode, SqpSettings,
 };
 pub use controller::{Fallback, Nmpc, Reference, TickOutput, TickStatus};
 pub use error::NmpcError;

@@ -11,10 +11,12 @@ use nalgebra::{SMatrix, SVector};
 /// numbers. For a plain vector state the defaults (`NX == NE`, addition,
 /// subtraction, identity) are right.
 pub trait DiscreteModel<const NX: usize, const NE: usize, const NU: usize> {
-    /// Whether [`DiscreteModel::error_jacobian`] is the identity. A model
-    /// that overrides it must set this to `false`, so that the QP's
-    /// sparsity allows for a full `J' Q J`.
-    const IDENTITY_ERROR_JACOBIAN: bool = true;
+    /// The error coordinates `first..first + len` on which
+    /// [`DiscreteModel::error_jacobian`] may differ from the identity (a
+    /// rotation vector's three), or `None` (the default): the identity
+    /// everywhere, as for vector states. The controller forms `J' Q J` and
+    /// `J' Q e` on this block only, and the QP's sparsity allows for it.
+    const ERROR_JACOBIAN_BLOCK: Option<(usize, usize)> = None;
 
     /// One step.
     fn step(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, NX>;
@@ -45,9 +47,19 @@ pub trait DiscreteModel<const NX: usize, const NE: usize, const NU: usize> {
         None
     }
 
-    /// `d ((x ⊞ dx) ⊟ r) / d dx` at `dx = 0`. Default: identity, exact for
-    /// vector states and to first order in the error for rotations.
-    fn error_jacobian(&self, _x: &SVector<f64, NX>, _r: &SVector<f64, NX>) -> SMatrix<f64, NE, NE> {
+    /// `d ((x ⊞ dx) ⊟ r) / d dx` at `dx = 0`, given `error = x ⊟ r`: how the
+    /// penalised error moves with the QP's step. Only its
+    /// [`DiscreteModel::ERROR_JACOBIAN_BLOCK`] is read. Default: identity,
+    /// exact for vector states. For a rotation `q ⊟ r = log(r^-1 ⊗ q)` with
+    /// `q ⊞ d = q ⊗ exp(d)` it is the inverse right Jacobian of SO(3) at
+    /// the error; the identity there is exact only at zero error, and an
+    /// SQP iterated with it converges to a point that is not optimal.
+    fn error_jacobian(
+        &self,
+        _x: &SVector<f64, NX>,
+        _r: &SVector<f64, NX>,
+        _error: &SVector<f64, NE>,
+    ) -> SMatrix<f64, NE, NE> {
         SMatrix::identity()
     }
 }

@@ -100,7 +100,6 @@ pub(crate) struct ClarabelQp<const NE: usize, const NU: usize, const NC: usize, 
     /// The clock the termination callback reads, and the deadline on it.
     epoch: Instant,
     deadline_ns: Arc<AtomicU64>,
-    limit_ns: u64,
 }
 
 /// The QP's layout and data, without the solver.
@@ -221,9 +220,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
             input_sparse_dropzeros: false,
             max_iter: settings.max_iterations,
             time_limit: f64::INFINITY,
-            tol_gap_abs: settings.tolerance,
-            tol_gap_rel: settings.tolerance,
-            tol_feas: settings.tolerance,
+            tol_gap_abs: settings.complementarity_tolerance,
+            tol_gap_rel: settings.complementarity_tolerance,
+            tol_feas: settings.primal_tolerance,
             iterative_refinement_enable: settings.iterative_refinement,
             max_threads: 1,
             ..DefaultSettings::default()
@@ -240,13 +239,11 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
         solver.set_termination_callback(move |_info: &DefaultInfo<f64>| {
             epoch.elapsed().as_nanos() as u64 > seen.load(Ordering::Relaxed)
         });
-        let limit_ns = (settings.time_limit_s * 1e9).min(u64::MAX as f64 / 2.0) as u64;
         Ok(Self {
             asm,
             solver,
             epoch,
             deadline_ns,
-            limit_ns,
         })
     }
 
@@ -255,12 +252,13 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
         self.asm.n_var
     }
 
-    /// Condenses `ocp`, updates the solver's data, solves, and writes the
-    /// input steps into `du`.
+    /// Condenses `ocp`, updates the solver's data, solves within
+    /// `time_limit_s`, and writes the input steps into `du`.
     pub(crate) fn solve(
         &mut self,
         ocp: &OcpQp<NE, NU, NC, NS>,
         du: &mut [SVector<f64, NU>],
+        time_limit_s: f64,
     ) -> Result<QpOutcome, NmpcError> {
         let asm = &mut self.asm;
         let dropped = asm.fill(ocp);
@@ -271,8 +269,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
         self.solver.update_b(&asm.bvec).map_err(upd)?;
         let started = Instant::now();
         let now_ns = self.epoch.elapsed().as_nanos() as u64;
+        let limit_ns = (time_limit_s * 1e9).min(u64::MAX as f64 / 2.0) as u64;
         self.deadline_ns
-            .store(now_ns.saturating_add(self.limit_ns), Ordering::Relaxed);
+            .store(now_ns.saturating_add(limit_ns), Ordering::Relaxed);
         self.solver.solve();
         let solve_time_s = started.elapsed().as_secs_f64();
         let sol = &self.solver.solution;
@@ -633,13 +632,14 @@ mod tests {
                 &o,
                 m,
                 &SolverSettings {
-                    tolerance: 1e-10,
+                    primal_tolerance: 1e-10,
+                    complementarity_tolerance: 1e-10,
                     ..SolverSettings::default()
                 },
             )
             .unwrap();
             let mut du = vec![SVector::<f64, 2>::zeros(); n];
-            let out = qp.solve(&o, &mut du).unwrap();
+            let out = qp.solve(&o, &mut du, f64::INFINITY).unwrap();
             assert_eq!(out.status, SolverStatus::Solved, "block length {m}");
             for k in 0..n {
                 for r in 0..2 {

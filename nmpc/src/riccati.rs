@@ -399,8 +399,9 @@ pub(crate) struct RiccatiOutcome {
 pub(crate) struct RiccatiQp<const NE: usize, const NU: usize, const NC: usize, const NS: usize> {
     n: usize,
     max_iterations: u32,
-    tolerance: f64,
-    time_limit_s: f64,
+    primal_tolerance: f64,
+    dual_tolerance: f64,
+    complementarity_tolerance: f64,
     stages: Vec<Stage<NE, NU, NC, NS>>,
     x: Vec<SVector<f64, NE>>,
     u: Vec<SVector<f64, NU>>,
@@ -438,8 +439,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             a_cols: SparseCols::new(a_pattern),
             n,
             max_iterations: settings.max_iterations,
-            tolerance: settings.tolerance,
-            time_limit_s: settings.time_limit_s,
+            primal_tolerance: settings.primal_tolerance,
+            dual_tolerance: settings.dual_tolerance,
+            complementarity_tolerance: settings.complementarity_tolerance,
             stages: vec![Stage::new(); n + 1],
             x: vec![SVector::zeros(); n + 1],
             u: vec![SVector::zeros(); n],
@@ -478,13 +480,16 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         self.pi.rotate_left(1);
     }
 
-    /// Solves `ocp`; writes the input steps into `du_out`.
+    /// Solves `ocp` within `time_limit_s`; writes the input steps into `du_out`.
     pub(crate) fn solve(
         &mut self,
         ocp: &OcpQp<NE, NU, NC, NS>,
         du_out: &mut [SVector<f64, NU>],
+        time_limit_s: f64,
     ) -> RiccatiOutcome {
         let started = Instant::now();
+        // The horizon solved now: at most the one allocated for.
+        self.n = ocp.n.min(self.stages.len() - 1);
         let n = self.n;
         // Bounds, then a primal start on the dynamics with u = 0.
         for k in 0..n {
@@ -522,8 +527,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             self.x[k + 1] = ocp.a[k] * self.x[k] + ocp.c[k];
         }
         let cold = !self.warm;
-        // Scale of the problem's gradients: residuals are judged relative to
-        // it, and a cold start puts complementarity on the same scale (with
+        // Scale of the problem's gradients: a cold start puts
+        // complementarity on the same scale (with
         // unit slacks and multipliers, a problem whose gradients are 1e4
         // crawls: the first steps are blocked at a few percent).
         let scale = 1.0 + gradient_scale(ocp);
@@ -578,12 +583,15 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         let mut it = 0;
         self.merit_best = f64::INFINITY;
         while it < self.max_iterations {
-            let (res, mu) = self.residuals(ocp);
-            if !(res.is_finite() && mu.is_finite()) {
+            let (primal, dual, mu) = self.residuals(ocp);
+            if !(primal.is_finite() && dual.is_finite() && mu.is_finite()) {
                 status = RiccatiStatus::Failed;
                 break;
             }
-            let merit = res.max(self.max_gap()) / (self.tolerance * scale);
+            // The worst of the three criteria, each over its tolerance.
+            let merit = (primal / self.primal_tolerance)
+                .max(dual / self.dual_tolerance)
+                .max(self.max_gap() / self.complementarity_tolerance);
             if merit <= 1.0 {
                 status = RiccatiStatus::Solved;
                 break;
@@ -592,7 +600,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 self.merit_best = merit;
                 self.u_best.copy_from_slice(&self.u);
             }
-            if started.elapsed().as_secs_f64() > self.time_limit_s {
+            if started.elapsed().as_secs_f64() > time_limit_s {
                 status = RiccatiStatus::Deadline;
                 break;
             }
@@ -615,7 +623,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             // Never centre below a tenth of the tolerance: complementarity
             // driven further only collapses slacks, and the multipliers
             // recovered through 1 / t lose the accuracy the KKT test needs.
-            self.direction(ocp, true, (sigma * mu).max(0.1 * self.tolerance * scale));
+            let floor = 0.1 * self.complementarity_tolerance;
+            self.direction(ocp, true, (sigma * mu).max(floor));
             let a = (STEP_FRACTION * self.max_step()).min(1.0);
             self.take(a);
             it += 1;
@@ -650,20 +659,21 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         f: impl Fn(&dyn RowGroup) -> f64,
         op: impl Fn(f64, f64) -> f64,
     ) -> f64 {
-        self.stages
+        self.stages[..=self.n]
             .iter()
             .flat_map(|st| st.groups())
             .fold(init, |acc, g| op(acc, f(g)))
     }
 
-    /// KKT residuals; returns `(max |residual|, mu)`.
-    fn residuals(&mut self, ocp: &OcpQp<NE, NU, NC, NS>) -> (f64, f64) {
+    /// KKT residuals; returns `(max primal, max dual, mu)`: the dynamics
+    /// and row residuals, the Lagrangian's gradient, the mean complementarity.
+    fn residuals(&mut self, ocp: &OcpQp<NE, NU, NC, NS>) -> (f64, f64, f64) {
         let n = self.n;
         let (rho1, rho2) = ocp.slack_penalty;
-        let mut worst: f64 = 0.0;
+        let (mut primal, mut dual): (f64, f64) = (0.0, 0.0);
         for k in 0..n {
             self.rdyn[k] = ocp.a[k] * self.x[k] + ocp.b[k] * self.u[k] + ocp.c[k] - self.x[k + 1];
-            worst = worst.max(self.rdyn[k].amax());
+            primal = primal.max(self.rdyn[k].amax());
         }
         for k in 0..=n {
             let st = &mut self.stages[k];
@@ -677,8 +687,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 let lam_u = st.ub.lam - st.lb.lam + ocp.cu.tr_mul(&(st.uc.lam - st.lc.lam));
                 self.ru[k] =
                     ocp.r * u * 2.0 + ocp.rq[k] * 2.0 + lam_u + ocp.b[k].tr_mul(&self.pi[k]);
-                worst = worst
-                    .max(self.ru[k].amax())
+                dual = dual.max(self.ru[k].amax());
+                primal = primal
                     .max(st.ub.rp.amax())
                     .max(st.lb.rp.amax())
                     .max(st.uc.rp.amax())
@@ -700,18 +710,18 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 self.rx[k] = rx;
                 self.rs[k] =
                     s * (2.0 * rho2) + SVector::repeat(rho1) - st.sh.lam - st.sl.lam - st.sp.lam;
-                worst = worst
-                    .max(rx.amax())
+                dual = dual.max(rx.amax());
+                primal = primal
                     .max(st.sh.rp.amax())
                     .max(st.sl.rp.amax())
                     .max(st.sp.rp.amax());
                 if NS > 0 {
-                    worst = worst.max(self.rs[k].amax());
+                    dual = dual.max(self.rs[k].amax());
                 }
             }
         }
         let gap = self.fold(0.0, |g| g.gap(), |a, b| a + b);
-        (worst, gap / self.rows())
+        (primal, dual, gap / self.rows())
     }
 
     /// Barrier-modified Hessians and the Riccati factorisation.
@@ -928,7 +938,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
     }
 
     fn store_affine(&mut self, a: f64) {
-        self.stages
+        self.stages[..=self.n]
             .iter_mut()
             .for_each(|st| st.groups_mut().into_iter().for_each(|g| g.store_affine(a)));
     }

@@ -3,9 +3,12 @@
 
 mod common;
 
+use approx::assert_relative_eq;
 use common::*;
 use nalgebra::{SMatrix, SVector, Vector2, vector};
-use nmpc::{Condensing, Fallback, Nmpc, NmpcError, Reference, SolverSettings, TickStatus};
+use nmpc::{
+    Condensing, DiscreteModel, Fallback, Nmpc, NmpcError, Reference, SolverSettings, TickStatus,
+};
 use proptest::prelude::*;
 
 const N: usize = 10;
@@ -101,32 +104,35 @@ fn bad_ticks_are_errors_that_change_nothing() {
 }
 
 #[test]
-fn a_deadline_too_short_falls_back_to_the_shifted_plan() {
-    let mut c = controller();
+fn a_controller_always_late_holds_the_vehicle_by_its_lqr() {
     let refs = vec![X::zeros(); N + 1];
     let inputs = vec![hover(); N];
     let r = Reference {
         states: &refs,
         inputs: &inputs,
     };
-    c.tick(&vector![0.5, 0.0, 0.0, 0.0, 0.0, 0.0], &r).unwrap();
-    let plan = c.predicted_inputs().to_vec();
-    // A second controller with an impossible 1 ns QP budget.
+    // An impossible 1 ns QP budget: every tick falls back.
     let mut cfg = config(N, Condensing::None);
     cfg.solver = SolverSettings {
         time_limit_s: 1e-9,
         ..cfg.solver
     };
     let mut late = Nmpc::new(Planar, cfg, X::zeros(), hover()).unwrap();
-    let out = late
-        .tick(&vector![0.5, 0.0, 0.0, 0.0, 0.0, 0.0], &r)
-        .unwrap();
+    let mut x = vector![0.5, -0.3, 0.1, 0.0, 0.2, 0.0];
+    let out = late.tick(&x, &r).unwrap();
     assert_eq!(out.status, TickStatus::Fallback(Fallback::Limit));
-    // No plan yet: the nominal input.
-    assert_eq!(out.input, hover());
-    // With a plan: a state so far off that the QP breaks down (overflow or
-    // a numerical failure) makes the first controller apply its shifted
-    // plan: the old plan's second input.
+    assert_relative_eq!(out.input, hover() + late.lqr_gain() * x, epsilon = 1e-12);
+    // The LQR about the reference alone brings the vehicle back.
+    for _ in 0..500 {
+        let out = late.tick(&x, &r).unwrap();
+        assert!(matches!(out.status, TickStatus::Fallback(_)));
+        x = Planar.step(&x, &out.input);
+    }
+    assert!(x.norm() < 1e-3, "{x:?}");
+    // A state so far off that the QP breaks down: the LQR's input, inside
+    // the input box, never NaN.
+    let mut c = controller();
+    c.tick(&vector![0.5, 0.0, 0.0, 0.0, 0.0, 0.0], &r).unwrap();
     let out = c
         .tick(&vector![1e308, 0.0, 0.0, 1e308, 0.0, 0.0], &r)
         .unwrap();
@@ -135,7 +141,8 @@ fn a_deadline_too_short_falls_back_to_the_shifted_plan() {
         "{:?}",
         out.status
     );
-    assert_eq!(out.input, plan[1]);
+    let cfg = c.config();
+    assert!((0..2).all(|i| out.input[i] >= cfg.input_min[i] && out.input[i] <= cfg.input_max[i]));
 }
 
 proptest! {

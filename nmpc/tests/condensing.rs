@@ -18,8 +18,9 @@ fn solve_with(
     inputs: &[U],
 ) -> ((Vec<U>, f64), Vec<X>) {
     let n = inputs.len();
+    let mut cfg = cfg;
+    cfg.sqp.cold = SqpMode::RealTime;
     let mut c = Nmpc::new(Planar, cfg, X::zeros(), hover()).unwrap();
-    c.set_first_tick_sqp(SqpMode::RealTime);
     for k in 1..=n {
         // Stay at most 0.3 m below the reference altitude: active mid-horizon.
         c.set_soft_bounds(k, SVector::from([-0.3]), SVector::from([f64::INFINITY]))
@@ -96,7 +97,8 @@ fn riccati_backend_gives_the_same_qp_solution_with_soft_constraints_active() {
     let (u_ref, j_ref) = solve(Condensing::None, &x0, &refs, &inputs);
     let mut cfg = config(n, Condensing::None);
     cfg.backend = nmpc::Backend::Riccati;
-    cfg.solver.tolerance = 1e-12;
+    cfg.solver.primal_tolerance = 1e-12;
+    cfg.solver.complementarity_tolerance = 1e-12;
     let ((u, j), plan) = solve_with(cfg, &x0, &refs, &inputs);
     // The plan starts 1 m low: the soft altitude bound (-0.3 m) cannot hold
     // at once, so slacks are positive on the first stages.

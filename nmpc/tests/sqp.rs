@@ -36,17 +36,12 @@ fn nlp_cost(u: &[U]) -> f64 {
 }
 
 fn converged() -> Vec<U> {
-    let mut c = Nmpc::new(
-        Planar,
-        config(N, Condensing::Partial(5)),
-        X::zeros(),
-        hover(),
-    )
-    .unwrap();
-    c.set_first_tick_sqp(SqpMode::Converge {
+    let mut cfg = config(N, Condensing::Partial(5));
+    cfg.sqp.cold = SqpMode::Converge {
         max_iterations: 100,
         tol: 1e-11,
-    });
+    };
+    let mut c = Nmpc::new(Planar, cfg, X::zeros(), hover()).unwrap();
     for k in 1..=N {
         c.set_soft_bounds(k, SVector::from([-0.3]), SVector::from([f64::INFINITY]))
             .unwrap();

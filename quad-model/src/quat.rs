@@ -172,6 +172,35 @@ pub fn log(q: &Vector4<f64>) -> Vector3<f64> {
     v * (2.0 * vn.atan2(q[0]) / vn)
 }
 
+/// Squared angle below which [`right_jacobian_inverse`] uses its series
+/// (angle 0.1 rad): the first neglected term, `angle^8 / 47_900_160`, is
+/// below 1e-15 of the leading `1 / 12`.
+const JR_INV_SERIES_MAX_ANGLE_SQ: f64 = 0.01;
+
+/// Taylor coefficients of `1/a^2 - (1 + cos a) / (2 a sin a)` in powers of `a^2`.
+const JR_INV_SERIES: [f64; 4] = [1.0 / 12.0, 1.0 / 720.0, 1.0 / 30_240.0, 1.0 / 1_209_600.0];
+
+/// The inverse right Jacobian of SO(3) at the rotation vector `phi`:
+/// `log(exp(phi) ⊗ exp(d)) = phi + Jr^-1(phi) d + O(d^2)`.
+///
+/// It is how an attitude error `q ⊟ r` moves when `q` is perturbed in its
+/// own body frame (`q ⊞ d`): the exact derivative an optimiser needs where
+/// the error enters a cost. `I + [phi]x / 2 + c [phi]x^2` with
+/// `c = 1/a^2 - (1 + cos a) / (2 a sin a)`, `a = |phi|`; singular at a = pi,
+/// where the shorter way round flips.
+pub fn right_jacobian_inverse(phi: &Vector3<f64>) -> Matrix3<f64> {
+    let angle_sq = phi.norm_squared();
+    let c = if angle_sq < JR_INV_SERIES_MAX_ANGLE_SQ {
+        horner(angle_sq, &JR_INV_SERIES)
+    } else {
+        let angle = angle_sq.sqrt();
+        let (sin, cos) = angle.sin_cos();
+        1.0 / angle_sq - (1.0 + cos) / (2.0 * angle * sin)
+    };
+    let hat = phi.cross_matrix();
+    Matrix3::identity() + hat * 0.5 + hat * hat * c
+}
+
 /// `q ⊞ delta = q ⊗ exp(delta)`, renormalised against rounding.
 pub fn boxplus(q: &Vector4<f64>, delta: &Vector3<f64>) -> Vector4<f64> {
     renormalised(multiply(q, &exp(delta)))

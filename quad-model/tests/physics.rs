@@ -172,6 +172,29 @@ proptest! {
         assert_abs_diff_eq!(minus, quat::boxplus(&q, &-delta), epsilon = 1e-15);
     }
 
+    /// Central differences of `log(exp(phi) ⊗ exp(d))` in `d` (step 1e-6:
+    /// truncation ~1e-12 for angles to 3 rad, rounding ~1e-10): 1e-7 away
+    /// from pi, where the Jacobian is singular. Both branches of the
+    /// coefficient are sampled: angles from 0 to 3 rad.
+    #[test]
+    fn right_jacobian_inverse_is_the_derivative_of_the_error(
+        axis in prop::array::uniform3(-1.0f64..1.0),
+        angle in prop_oneof![0.0f64..0.1, 0.1f64..3.0],
+    ) {
+        let axis = Vector3::from(axis);
+        prop_assume!(axis.norm() > 0.1);
+        let phi = axis.normalize() * angle;
+        let q = quat::exp(&phi);
+        let h = 1e-6;
+        let numeric = Matrix3::from_fn(|i, j| {
+            let d = Vector3::from_fn(|r, _| if r == j { h } else { 0.0 });
+            let plus = quat::log(&quat::boxplus(&q, &d));
+            let minus = quat::log(&quat::boxplus(&q, &-d));
+            (plus[i] - minus[i]) / (2.0 * h)
+        });
+        assert_abs_diff_eq!(quat::right_jacobian_inverse(&phi), numeric, epsilon = 1e-7);
+    }
+
     #[test]
     fn exp_and_log_are_inverse(q in unit_quaternion()) {
         let r = quat::exp(&quat::log(&q));

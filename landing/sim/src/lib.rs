@@ -16,6 +16,7 @@
 //! // Doc tests run unoptimised: a shorter horizon keeps this one quick.
 //! config.horizon = 30;
 //! config.solver_time_limit_s = 1.0;
+//! config.tick_time_limit_s = 1.0;
 //! let result = Simulation::new(config, Scenario::paper_like(7))?.run()?;
 //! assert_eq!(result.final_phase, Phase::Landed);
 //! let contact = result.contact.expect("touched the pad");

@@ -26,6 +26,7 @@ fn fly_fault_trial_with(seed: u64, change: impl FnOnce(&mut Scenario, &mut Lande
     // Test builds are unoptimised and share the machine: a timing
     // fallback would test the machine, not the lander.
     config.solver_time_limit_s = 1.0;
+    config.tick_time_limit_s = 1.0;
     let r = Simulation::new(config, scenario)
         .expect("valid set-up")
         .run()

@@ -21,6 +21,7 @@ fn config() -> LanderConfig {
     {
         let mut c = LanderConfig::default();
         c.solver_time_limit_s = 1.0;
+        c.tick_time_limit_s = 1.0;
         c
     }
 }
@@ -37,6 +38,7 @@ fn robust() -> LanderConfig {
     {
         let mut c = LanderConfig::robust();
         c.solver_time_limit_s = 1.0;
+        c.tick_time_limit_s = 1.0;
         c
     }
 }

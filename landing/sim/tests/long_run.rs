@@ -21,6 +21,7 @@ fn ten_minutes_of_landing_cycles() {
         // (unoptimised test builds are several times slower).
         c.horizon = 30;
         c.solver_time_limit_s = 1.0;
+        c.tick_time_limit_s = 1.0;
         c
     };
     let scenario = Scenario {

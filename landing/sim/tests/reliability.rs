@@ -32,6 +32,7 @@ fn small() -> LanderConfig {
         let mut c = LanderConfig::default();
         c.horizon = 10;
         c.solver_time_limit_s = 1.0;
+        c.tick_time_limit_s = 1.0;
         c
     }
 }
@@ -45,6 +46,7 @@ proptest! {
         let mut c = small();
         c.control_period_s = v[0];
         c.solver_time_limit_s = v[1];
+        c.tick_time_limit_s = v[1];
         c.approach.tracking_height_m = v[2];
         c.approach.approach_speed_mps = v[3];
         c.approach.dwell_s = v[4];
@@ -169,6 +171,7 @@ fn a_missed_deadline_falls_back_to_a_finite_command() {
         let mut c = LanderConfig::default();
         c.horizon = 10;
         c.solver_time_limit_s = 1e-9;
+        c.tick_time_limit_s = 1e-9;
         c
     };
     let mut lander = Lander::new(config).unwrap();

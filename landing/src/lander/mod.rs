@@ -456,6 +456,8 @@ fn controller(quad: &Quadrotor, config: &LanderConfig) -> Result<Controller, Lan
     nmpc_config.terminal_weight = config.terminal_weight;
     nmpc_config.input_weight = config.input_weight;
     nmpc_config.solver.time_limit_s = config.solver_time_limit_s;
+    nmpc_config.sqp.tick_time_limit_s = config.tick_time_limit_s;
+    nmpc_config.shedding = config.load_shedding;
     let mut model = QuadNmpcModel::new(quad.clone(), config.control_period_s);
     // Without the disturbance estimates there is no loss to read, and
     // the QP keeps the sparser pattern of a model without it.

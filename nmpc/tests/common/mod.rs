@@ -4,7 +4,8 @@
 
 use nalgebra::{SMatrix, SVector, Vector2, vector};
 use nmpc::{
-    Condensing, DiscreteModel, InputConstraint, NmpcConfig, SoftConstraint, SolverSettings, SqpMode,
+    Condensing, DiscreteModel, InputConstraint, LoadShedding, NmpcConfig, SoftConstraint,
+    SolverSettings, SqpSettings,
 };
 
 pub const DT: f64 = 0.02;
@@ -79,9 +80,14 @@ pub fn config(n: usize, condensing: Condensing) -> NmpcConfig<6, 2, 2, 1> {
         },
         backend: nmpc::Backend::Clarabel,
         condensing,
-        sqp: SqpMode::RealTime,
+        sqp: SqpSettings {
+            tick_time_limit_s: 10.0,
+            ..SqpSettings::default()
+        },
+        shedding: LoadShedding::default(),
         solver: SolverSettings {
-            tolerance: 1e-10,
+            primal_tolerance: 1e-10,
+            complementarity_tolerance: 1e-10,
             time_limit_s: 10.0,
             ..SolverSettings::default()
         },
