@@ -370,8 +370,16 @@ pub struct AbortConfig {
     pub vehicle_timeout_s: f64,
     /// Distance from the descent reference beyond which the descent is abandoned, m. Default 0.3.
     pub descent_tracking_error_m: f64,
-    /// Consecutive NMPC ticks without a fresh solution that abandon a descent. Default 5.
+    /// Consecutive NMPC ticks without a fresh solution (the controller's
+    /// LQR flew them) that abandon a descent. Default 5.
     pub max_nmpc_failures: u32,
+    /// Time without an NMPC failure before a descent may start, s: a
+    /// controller that is falling back does not begin a landing. Default 1.0.
+    pub controller_recovery_s: f64,
+    /// Shortest NMPC horizon a descent may start with, stages (see
+    /// [`crate::LanderConfig::load_shedding`]), capped at the horizon.
+    /// Default 20.
+    pub min_descent_horizon: usize,
     /// Tilt beyond which a descent is abandoned, rad. Default 40 deg.
     pub tilt_max_rad: f64,
     /// Time past the prescribed touchdown without touchdown that abandons
@@ -425,6 +433,8 @@ impl Default for AbortConfig {
             vehicle_timeout_s: 0.5,
             descent_tracking_error_m: 0.3,
             max_nmpc_failures: 5,
+            controller_recovery_s: 1.0,
+            min_descent_horizon: 20,
             tilt_max_rad: 40f64.to_radians(),
             touchdown_grace_s: 1.0,
             max_angular_disturbance_change_radps2: 2.0,
@@ -605,6 +615,18 @@ fn validate_abort(c: &LanderConfig) -> Result<(), LanderError> {
         POSITIVE
     );
     require!("", c.abort.touchdown_grace_s, not_negative, NOT_NEGATIVE);
+    require!(
+        "",
+        c.abort.controller_recovery_s,
+        not_negative,
+        NOT_NEGATIVE
+    );
+    require!(
+        "",
+        c.abort.min_descent_horizon,
+        |n| n >= 1,
+        "must be at least 1"
+    );
     require!(
         "",
         c.abort.lateral_gate_clearance_m,

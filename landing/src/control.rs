@@ -110,13 +110,19 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
 
     /// The structure of the RK4 step in error coordinates `[dp, dtheta, dv, dw]`:
     /// position feels everything; attitude only attitude and rate; velocity
-    /// attitude, velocity and rate (drag couples v to v); rate only rate.
-    /// Thrust moves velocity and position, torque everything but nothing
-    /// reaches the rate from the thrust, unless a weak rotor's loss
+    /// attitude, velocity and rate; rate only rate. Nothing depends on the
+    /// position, and velocity only through the (diagonal) drag: the
+    /// position-position, position-velocity and velocity-velocity blocks are
+    /// diagonal. Thrust moves velocity and position, torque everything but
+    /// nothing reaches the rate from the thrust, unless a weak rotor's loss
     /// follows its thrust ([`Self::rotor_loss`]: it may, from any tick on).
     fn jacobian_pattern(&self) -> Option<(SMatrix<f64, 12, 12>, SMatrix<f64, 12, 4>)> {
-        let blocks_a = [[1, 1, 1, 1], [0, 1, 0, 1], [0, 1, 1, 1], [0, 0, 0, 1]];
-        let a = SMatrix::from_fn(|i, j| blocks_a[i / 3][j / 3] as f64);
+        // 0: none, 1: dense, 2: diagonal.
+        let blocks_a = [[2, 1, 2, 1], [0, 1, 0, 1], [0, 1, 2, 1], [0, 0, 0, 1]];
+        let a = SMatrix::from_fn(|i, j| match blocks_a[i / 3][j / 3] {
+            2 if i % 3 != j % 3 => 0.0,
+            b => f64::from(b.min(1)),
+        });
         let b = SMatrix::from_fn(|i, j| match (i / 3, j) {
             (0, _) | (2, _) => 1.0,
             (1, 0) | (3, 0) if !self.rotor_loss => 0.0,
@@ -233,6 +239,44 @@ mod tests {
         m.rotor_loss = true;
         m.weak_rotor = WeakRotor::read(&quad, &alpha, &u0);
         (m, u0)
+    }
+
+    /// The Riccati backend skips what the pattern says is zero: it must be
+    /// exactly zero, with drag, wind, a push and a torque, at any attitude.
+    #[test]
+    fn the_jacobians_vanish_outside_the_declared_pattern() {
+        let (mut weak, u0) = weak_model();
+        let x500 = Quadrotor::new(QuadParams::x500()).unwrap();
+        let mut dragged = QuadNmpcModel::new(x500.clone(), 0.01);
+        dragged.disturbance_mps2 = Vector3::new(0.4, -0.3, 0.2);
+        weak.disturbance_mps2 = Vector3::new(-0.2, 0.1, 0.0);
+        for (m, u) in [(&weak, u0), (&dragged, x500.hover_input())] {
+            let (pa, pb) = m.jacobian_pattern().unwrap();
+            for k in 0..20 {
+                let t = k as f64;
+                let mut x = Quadrotor::hover_state(&Vector3::new(t, -t, 2.0));
+                x.fixed_rows_mut::<4>(quad_model::QUAT)
+                    .copy_from(&quad_model::quat::from_euler(
+                        0.3 * t.sin(),
+                        0.5 * t.cos(),
+                        t,
+                    ));
+                x.fixed_rows_mut::<3>(quad_model::VEL)
+                    .copy_from(&Vector3::new(t.cos(), 2.0 * t.sin(), -0.5));
+                x.fixed_rows_mut::<3>(quad_model::RATE)
+                    .copy_from(&Vector3::new(0.5 * t.sin(), -0.7, 0.3 * t.cos()));
+                let u = u + Vector4::new(t - 10.0, 0.05 * t.sin(), -0.03, 0.01 * t.cos());
+                let (_, a, b) = m.linearize(&x, &u);
+                assert!(
+                    a.iter().zip(pa.iter()).all(|(v, p)| *v == 0.0 || *p != 0.0),
+                    "A at {k}"
+                );
+                assert!(
+                    b.iter().zip(pb.iter()).all(|(v, p)| *v == 0.0 || *p != 0.0),
+                    "B at {k}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -175,6 +175,13 @@ pub struct SolverReport {
     pub qp_iterations: u32,
     /// Wall-clock time of the tick, s.
     pub solve_time_s: f64,
+    /// The horizon the NMPC solved, stages: shorter than the configured
+    /// one while ticks run late ([`crate::LanderConfig::load_shedding`]).
+    pub horizon: usize,
+    /// The tick ran the converged cold solve, without a deadline
+    /// ([`nmpc::Nmpc::warm_up`]): the first tick the controller acts, and
+    /// the first after a take-off.
+    pub warm_up: bool,
 }
 
 /// Standard deviations of the platform estimate.

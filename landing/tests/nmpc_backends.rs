@@ -123,8 +123,11 @@ proptest! {
         let mut b = controller(n, Backend::Riccati, SqpMode::RealTime);
         let oa = a.tick(&x0, &r).unwrap();
         let ob = b.tick(&x0, &r).unwrap();
-        prop_assert_eq!(oa.status, TickStatus::Solved);
-        prop_assert!(matches!(ob.status, TickStatus::Solved | TickStatus::SolvedInaccurate), "{:?}", ob.status);
+        // Clarabel may call its answer at 1e-14 "almost solved": the
+        // agreement below is what is asked of it.
+        prop_assert!(matches!(oa.status, TickStatus::Solved | TickStatus::SolvedInaccurate), "{:?}", oa.status);
+        // The Riccati backend at its defaults must reach them.
+        prop_assert_eq!(ob.status, TickStatus::Solved);
         prop_assert!(agree(&a, &b), "(inputs, cost, rows off bound) {:?}", distance(&a, &b));
     }
 }

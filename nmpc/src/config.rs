@@ -131,9 +131,12 @@ impl Default for LoadShedding {
 /// tolerances, in the problem's own units: the dynamics and every bound
 /// violated by at most `primal_tolerance` (m, m/s, N, N m, ...), the
 /// gradient of the Lagrangian at most `dual_tolerance` (cost units per unit
-/// of each variable), and every row's product of slack and multiplier at
-/// most `complementarity_tolerance` (cost units): a row whose multiplier is
-/// `lambda` lies within `complementarity_tolerance / lambda` of its bound.
+/// of each variable), and every row's complementarity at most
+/// `complementarity_tolerance`: a row whose multiplier is at least one
+/// (cost units per unit of the row: every row that binds in a problem whose
+/// costs matter) lies within it of its bound, a row with a smaller
+/// multiplier has a slack-multiplier product below it, and a row whose
+/// multiplier is below `dual_tolerance` counts as inactive.
 /// Clarabel takes `primal_tolerance` as its feasibility and
 /// `complementarity_tolerance` as its absolute and relative gap tolerance
 /// (its own, scaled criteria).
@@ -146,7 +149,8 @@ pub struct SolverSettings {
     pub primal_tolerance: f64,
     /// Largest entry of the Lagrangian's gradient. Default 1e-6.
     pub dual_tolerance: f64,
-    /// Largest slack-multiplier product of any row. Default 1e-10.
+    /// Largest complementarity of any row: `slack * multiplier /
+    /// max(1, multiplier)`. Default 1e-10.
     pub complementarity_tolerance: f64,
     /// Wall-clock limit for one QP, s; past it the tick falls back. Default 8 ms
     /// (a 100 Hz loop keeps 2 ms for everything else).

@@ -226,6 +226,12 @@ where
         }
     }
 
+    /// Whether a plan exists to warm the next tick from ([`Nmpc::warm_up`]
+    /// or a tick made one; [`Nmpc::reset`] forgets it).
+    pub fn is_warm(&self) -> bool {
+        self.initialized
+    }
+
     /// The horizon the ticks solve now: N, or less while ticks run late
     /// ([`crate::LoadShedding`]).
     pub fn active_horizon(&self) -> usize {

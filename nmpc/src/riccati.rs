@@ -18,8 +18,10 @@ use crate::{OcpQp, SolverSettings};
 
 /// Bounds at or beyond this are absent: the row takes no part.
 const UNBOUNDED: f64 = 1e15;
-/// Fraction of the step to the boundary taken (keeps iterates interior).
-/// Close to one on purpose: warm-started, the active rows sit near the
+/// Least fraction of the step to the boundary taken (keeps iterates
+/// interior); one less the barrier parameter where that is larger (the
+/// rule of IPOPT). Close to
+/// one on purpose: warm-started, the active rows sit near the
 /// boundary and block the Newton step at almost exactly its full length, so
 /// every iteration leaves `1 - STEP_FRACTION` of the residual behind. At the
 /// textbook 0.995 the tracking scenario needs 3 iterations a tick, at 0.9999
@@ -185,7 +187,7 @@ trait RowGroup {
     fn max_step(&self) -> f64;
     fn gap_after(&self, a: f64) -> f64;
     fn gap(&self) -> f64;
-    fn max_product(&self) -> f64;
+    fn max_complementarity(&self, negligible: f64) -> f64;
     fn count(&self) -> f64;
     fn step(&mut self, a: f64);
     fn store_affine(&mut self, a: f64);
@@ -201,9 +203,10 @@ impl<const M: usize> RowGroup for Rows<M> {
     fn gap(&self) -> f64 {
         Rows::gap(self)
     }
-    fn max_product(&self) -> f64 {
+    fn max_complementarity(&self, negligible: f64) -> f64 {
         (0..M)
-            .map(|i| self.lam[i] * self.t[i] * self.on[i])
+            .filter(|&i| self.on[i] != 0.0 && self.lam[i] > negligible)
+            .map(|i| self.lam[i] * self.t[i] / self.lam[i].max(1.0))
             .fold(0.0, f64::max)
     }
     fn count(&self) -> f64 {
@@ -246,6 +249,16 @@ struct Stage<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
 }
 
 impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<NE, NU, NC, NS> {
+    fn take_multipliers(&mut self, next: &Self) {
+        self.ub.lam = next.ub.lam;
+        self.lb.lam = next.lb.lam;
+        self.uc.lam = next.uc.lam;
+        self.lc.lam = next.lc.lam;
+        self.sh.lam = next.sh.lam;
+        self.sl.lam = next.sl.lam;
+        self.sp.lam = next.sp.lam;
+    }
+
     fn groups(&self) -> [&dyn RowGroup; 7] {
         [
             &self.ub, &self.lb, &self.uc, &self.lc, &self.sh, &self.sl, &self.sp,
@@ -334,6 +347,28 @@ impl<const N: usize> SparseCols<N> {
         out
     }
 
+    /// `A v`: column by column over the nonzero rows.
+    fn a_v(&self, a: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut out = SVector::<f64, N>::zeros();
+        let as_ = a.as_slice();
+        for j in 0..N {
+            let (aj, vj) = (&as_[j * N..(j + 1) * N], v[j]);
+            for &k in self.nz(j) {
+                out[k] += aj[k] * vj;
+            }
+        }
+        out
+    }
+
+    /// `A' v`: entry `j` is the dot of `A[:, j]` and `v` over its nonzero rows.
+    fn at_v(&self, a: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVector<f64, N> {
+        let as_ = a.as_slice();
+        SVector::from_fn(|j, _| {
+            let aj = &as_[j * N..(j + 1) * N];
+            self.nz(j).iter().map(|&k| aj[k] * v[k]).sum()
+        })
+    }
+
     /// `X' A`: entry `(l, j)` is the dot of `X[:, l]` and `A[:, j]` over
     /// the nonzero rows of `A[:, j]`.
     fn xt_a<const C: usize>(
@@ -411,10 +446,6 @@ pub(crate) struct RiccatiQp<const NE: usize, const NU: usize, const NC: usize, c
     du: Vec<SVector<f64, NU>>,
     ds: Vec<SVector<f64, NS>>,
     dpi: Vec<SVector<f64, NE>>,
-    /// Refinement scratch.
-    dx2: Vec<SVector<f64, NE>>,
-    du2: Vec<SVector<f64, NU>>,
-    dpi2: Vec<SVector<f64, NE>>,
     rdyn: Vec<SVector<f64, NE>>,
     rx: Vec<SVector<f64, NE>>,
     ru: Vec<SVector<f64, NU>>,
@@ -451,9 +482,6 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             du: vec![SVector::zeros(); n],
             ds: vec![SVector::zeros(); n + 1],
             dpi: vec![SVector::zeros(); n],
-            dx2: vec![SVector::zeros(); n + 1],
-            du2: vec![SVector::zeros(); n],
-            dpi2: vec![SVector::zeros(); n],
             rdyn: vec![SVector::zeros(); n],
             rx: vec![SVector::zeros(); n + 1],
             ru: vec![SVector::zeros(); n],
@@ -474,9 +502,12 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         if self.n < 2 {
             return;
         }
-        self.stages.rotate_left(1);
-        let last = self.stages[self.n - 1].clone();
-        self.stages[self.n] = last;
+        // Only the multipliers carry over (slacks are recomputed from the
+        // new data): moving whole stages, factors included, costs more.
+        for k in 0..self.n {
+            let (head, tail) = self.stages.split_at_mut(k + 1);
+            head[k].take_multipliers(&tail[0]);
+        }
         self.pi.rotate_left(1);
     }
 
@@ -524,7 +555,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         self.x[0] = ocp.dx0;
         for k in 0..n {
             self.u[k] = SVector::zeros();
-            self.x[k + 1] = ocp.a[k] * self.x[k] + ocp.c[k];
+            self.x[k + 1] = self.a_cols.a_v(&ocp.a[k], &self.x[k]) + ocp.c[k];
         }
         let cold = !self.warm;
         // Scale of the problem's gradients: a cold start puts
@@ -575,7 +606,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 + ocp.wq[k] * 2.0
                 + ocp.s[k].tr_mul(&(st.sh.lam - st.sl.lam));
             if k < n {
-                g += ocp.a[k].tr_mul(&self.pi[k]);
+                g += self.a_cols.at_v(&ocp.a[k], &self.pi[k]);
             }
             self.pi[k - 1] = g;
         }
@@ -591,7 +622,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             // The worst of the three criteria, each over its tolerance.
             let merit = (primal / self.primal_tolerance)
                 .max(dual / self.dual_tolerance)
-                .max(self.max_gap() / self.complementarity_tolerance);
+                .max(self.max_complementarity() / self.complementarity_tolerance);
             if merit <= 1.0 {
                 status = RiccatiStatus::Solved;
                 break;
@@ -623,9 +654,12 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             // Never centre below a tenth of the tolerance: complementarity
             // driven further only collapses slacks, and the multipliers
             // recovered through 1 / t lose the accuracy the KKT test needs.
-            let floor = 0.1 * self.complementarity_tolerance;
-            self.direction(ocp, true, (sigma * mu).max(floor));
-            let a = (STEP_FRACTION * self.max_step()).min(1.0);
+            let target = (sigma * mu).max(0.1 * self.complementarity_tolerance);
+            self.direction(ocp, true, target);
+            // Fraction to the boundary, 1 - (the centring target) once that
+            // is closer to one: near the solution the step keeps only that
+            // much of the residual.
+            let a = (STEP_FRACTION.max(1.0 - target) * self.max_step()).min(1.0);
             self.take(a);
             it += 1;
         }
@@ -642,10 +676,14 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         }
     }
 
-    /// Largest single complementarity product `lam_i t_i`: the mean can be
-    /// small while an active row is still far from converged.
-    fn max_gap(&self) -> f64 {
-        self.fold(0.0, |g| g.max_product(), f64::max)
+    /// Largest single row's complementarity, `lam_i t_i / max(1, lam_i)`:
+    /// the slack of a row whose multiplier is at least one, the product
+    /// below; none for a row whose multiplier is within the dual tolerance
+    /// (it moves the solution no more than the dual residual may). The mean
+    /// can be small while an active row is still far from converged.
+    fn max_complementarity(&self) -> f64 {
+        let negligible = self.dual_tolerance;
+        self.fold(0.0, |g| g.max_complementarity(negligible), f64::max)
     }
 
     fn rows(&self) -> f64 {
@@ -672,7 +710,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         let (rho1, rho2) = ocp.slack_penalty;
         let (mut primal, mut dual): (f64, f64) = (0.0, 0.0);
         for k in 0..n {
-            self.rdyn[k] = ocp.a[k] * self.x[k] + ocp.b[k] * self.u[k] + ocp.c[k] - self.x[k + 1];
+            self.rdyn[k] = self.a_cols.a_v(&ocp.a[k], &self.x[k]) + ocp.b[k] * self.u[k] + ocp.c[k]
+                - self.x[k + 1];
             primal = primal.max(self.rdyn[k].amax());
         }
         for k in 0..=n {
@@ -705,7 +744,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                     + ocp.s[k].tr_mul(&(st.sh.lam - st.sl.lam))
                     - self.pi[k - 1];
                 if k < n {
-                    rx += ocp.a[k].tr_mul(&self.pi[k]);
+                    rx += self.a_cols.at_v(&ocp.a[k], &self.pi[k]);
                 }
                 self.rx[k] = rx;
                 self.rs[k] =
@@ -810,69 +849,15 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 st.gx = self.rx[k] + ocp.s[k].tr_mul(&red);
             }
         }
-        self.lq_pass(ocp, true);
+        self.lq_pass(ocp);
         for k in 1..=n {
             let st = &self.stages[k];
             let dv = ocp.s[k] * self.dx[k];
             self.ds[k] = SVector::from_fn(|i, _| -(st.sc[i] * dv[i] + st.sb[i]) / st.sd[i]);
         }
-        self.recover_rows(ocp, corr, target);
-        if !corr {
-            // The predictor only sets the centring: no refinement needed.
-            return;
-        }
-        // One step of iterative refinement on the unreduced equations, with
-        // the same factorisation: near the solution the barrier weights span
-        // many orders of magnitude, and a multiplier recovered as
-        // `Sigma G dz + ...` carries the rounding of `dz` times `Sigma`.
-        let (_, rho2) = ocp.slack_penalty;
-        for k in 0..=n {
-            let st = &self.stages[k];
-            if k < n {
-                let dl = st.ub.dlam - st.lb.dlam + ocp.cu.tr_mul(&(st.uc.dlam - st.lc.dlam));
-                let rho_u =
-                    ocp.r * self.du[k] * 2.0 + self.ru[k] + dl + ocp.b[k].tr_mul(&self.dpi[k]);
-                self.stages[k].gu = -rho_u;
-            }
-            if k > 0 {
-                let st = &self.stages[k];
-                let mut rho_x = ocp.w[k] * self.dx[k] * 2.0
-                    + self.rx[k]
-                    + ocp.s[k].tr_mul(&(st.sh.dlam - st.sl.dlam))
-                    - self.dpi[k - 1];
-                if k < n {
-                    rho_x += ocp.a[k].tr_mul(&self.dpi[k]);
-                }
-                let rho_s =
-                    self.ds[k] * (2.0 * rho2) + self.rs[k] - st.sh.dlam - st.sl.dlam - st.sp.dlam;
-                let st = &mut self.stages[k];
-                st.sb = -rho_s;
-                let red = SVector::<f64, NS>::from_fn(|i, _| -st.sc[i] * st.sb[i] / st.sd[i]);
-                st.gx = -rho_x + ocp.s[k].tr_mul(&red);
-            }
-        }
-        std::mem::swap(&mut self.dx, &mut self.dx2);
-        std::mem::swap(&mut self.du, &mut self.du2);
-        std::mem::swap(&mut self.dpi, &mut self.dpi2);
-        self.lq_pass(ocp, false);
-        for k in 0..=n {
-            // dx, du, dpi hold the correction; dx2, du2, dpi2 the first solve.
-            if k > 0 {
-                let st = &self.stages[k];
-                let dv = ocp.s[k] * self.dx[k];
-                let dds =
-                    SVector::<f64, NS>::from_fn(|i, _| -(st.sc[i] * dv[i] + st.sb[i]) / st.sd[i]);
-                self.ds[k] -= dds;
-            }
-            self.dx2[k] -= self.dx[k];
-            if k < n {
-                self.du2[k] -= self.du[k];
-                self.dpi2[k] -= self.dpi[k];
-            }
-        }
-        std::mem::swap(&mut self.dx, &mut self.dx2);
-        std::mem::swap(&mut self.du, &mut self.du2);
-        std::mem::swap(&mut self.dpi, &mut self.dpi2);
+        // No iterative refinement: measured, it changed neither the
+        // iterations nor the accuracy against Clarabel and IPOPT, at a
+        // sixth of the QP's time.
         self.recover_rows(ocp, corr, target);
     }
 
@@ -899,32 +884,30 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         }
     }
 
-    /// Riccati backward pass for the affine terms (from `gu`, `gx` and, if
-    /// `with_defects`, the dynamics residual), then the forward pass into
-    /// `dx`, `du`, `dpi`.
-    fn lq_pass(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, with_defects: bool) {
+    /// Riccati backward pass for the affine terms (from `gu`, `gx` and the
+    /// dynamics residual), then the forward pass into `dx`, `du`, `dpi`.
+    fn lq_pass(&mut self, ocp: &OcpQp<NE, NU, NC, NS>) {
         let n = self.n;
-        let defect =
-            |k: usize, r: &[SVector<f64, NE>]| if with_defects { r[k] } else { SVector::zeros() };
         let mut pv = self.stages[n].gx;
         self.stages[n].pv = pv;
         for k in (0..n).rev() {
             let (a, b) = (&ocp.a[k], &ocp.b[k]);
-            let h = self.stages[k + 1].p * defect(k, &self.rdyn) + pv;
+            let h = self.stages[k + 1].p * self.rdyn[k] + pv;
             let st = &mut self.stages[k];
             let mut y = st.gu + b.tr_mul(&h);
             st.re.solve_lower_triangular_mut(&mut y);
             st.re.transpose().solve_upper_triangular_mut(&mut y);
             st.kff = -y;
             let gx = if k == 0 { SVector::zeros() } else { st.gx };
-            pv = gx + a.tr_mul(&h) + st.gux.tr_mul(&st.kff);
+            pv = gx + self.a_cols.at_v(a, &h) + st.gux.tr_mul(&st.kff);
             st.pv = pv;
         }
         self.dx[0] = SVector::zeros();
         for k in 0..n {
             let st = &self.stages[k];
             self.du[k] = st.k * self.dx[k] + st.kff;
-            self.dx[k + 1] = ocp.a[k] * self.dx[k] + ocp.b[k] * self.du[k] + defect(k, &self.rdyn);
+            self.dx[k + 1] =
+                self.a_cols.a_v(&ocp.a[k], &self.dx[k]) + ocp.b[k] * self.du[k] + self.rdyn[k];
             self.dpi[k] = self.stages[k + 1].p * self.dx[k + 1] + self.stages[k + 1].pv;
         }
     }

@@ -121,6 +121,7 @@ fn allocations_in_ticks(backend: Backend) -> usize {
     let mut config = paper_nmpc_config(&quad, 40, Condensing::default());
     config.backend = backend;
     config.solver.time_limit_s = 10.0;
+    config.sqp.tick_time_limit_s = 10.0;
     let hover = quad.hover_input();
     let mut nmpc = Nmpc::new(
         QuadNmpcModel::new(quad.clone(), 0.01),

@@ -35,21 +35,29 @@ impl Lander {
         model.disturbance_mps2 = self.estimator.disturbance_mps2();
         model.angular_disturbance_radps2 = self.estimator.angular_disturbance_radps2();
         model.weak_rotor = trim.weak_rotor;
-        let out = self.nmpc.tick(
-            &x,
-            &Reference {
-                states: &self.ref_states,
-                inputs: &self.ref_inputs,
-            },
-        );
+        let reference = Reference {
+            states: &self.ref_states,
+            inputs: &self.ref_inputs,
+        };
+        // Without a plan (the controller's first tick, or after a take-off)
+        // the converged cold solve, without a deadline: every later tick is warm.
+        let warm_up = !self.nmpc.is_warm();
+        let out = if warm_up {
+            self.nmpc.warm_up(&x, &reference)
+        } else {
+            self.nmpc.tick(&x, &reference)
+        };
+        let now = self.flight.last_time_s;
         let Ok(out) = out else {
             // Only non-finite estimates or references get here; the
             // estimator refuses those, so this is a last line: hover.
             self.flight.nmpc_failures += 1;
+            self.flight.nmpc_failed_s = now;
             return (self.command(&self.hover, &x), idle);
         };
         if matches!(out.status, TickStatus::Fallback(_)) {
             self.flight.nmpc_failures += 1;
+            self.flight.nmpc_failed_s = now;
         } else {
             self.flight.nmpc_failures = 0;
         }
@@ -64,6 +72,8 @@ impl Lander {
             status: Some(out.status),
             qp_iterations: out.qp_iterations,
             solve_time_s: out.tick_time_s,
+            horizon: self.nmpc.active_horizon(),
+            warm_up,
         };
         (self.command(&u, &x), report)
     }

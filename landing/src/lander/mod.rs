@@ -86,6 +86,8 @@ struct Flight {
     go_arounds: u32,
     last_abort: Option<AbortReason>,
     nmpc_failures: u32,
+    /// When the NMPC last fell back, s.
+    nmpc_failed_s: f64,
     estimator_faults: u32,
     /// Each position sensor's recent noise, against which a burst is judged.
     noise_baseline: NoiseBaseline,
@@ -442,6 +444,7 @@ impl Flight {
             go_arounds: 0,
             last_abort: None,
             nmpc_failures: 0,
+            nmpc_failed_s: f64::NEG_INFINITY,
             estimator_faults: 0,
             noise_baseline,
         }
