@@ -2,16 +2,31 @@
 //! on the paper's problem, replaying a closed-loop tracking run: the vehicle
 //! starts hovering at the origin, the reference moves along +x at 0.5 m/s
 //! from 2 m ahead and 1 m below. Every tick of the first 4 s is timed in
-//! order, the cold first tick included (the controller is reset each pass).
+//! order, the first one the warm-up (the cold solve: the controller is reset
+//! each pass) included.
 
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use landing::control::QuadNmpcModel;
 use landing_sim::tracking::{
     TRACKING_TICKS, record_tracking_run, tracking_controller, tracking_reference,
 };
-use nmpc::{Backend, Condensing, DiscreteModel, Reference};
+use nmpc::{Backend, Condensing, DiscreteModel, Nmpc, NmpcError, Reference, TickOutput};
 use quad_model::State;
+
+/// A tick, or the warm-up when the controller has no plan.
+fn tick(
+    nmpc: &mut Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
+    x: &State,
+    reference: &Reference<'_, 13, 4>,
+) -> Result<TickOutput<4>, NmpcError> {
+    if nmpc.is_warm() {
+        nmpc.tick(x, reference)
+    } else {
+        nmpc.warm_up(x, reference)
+    }
+}
 
 fn replay(c: &mut Criterion, id: &str, horizon: usize, condensing: Condensing) {
     // Ids naming Clarabel or a condensing mode use the Clarabel backend.
@@ -47,7 +62,7 @@ fn replay(c: &mut Criterion, id: &str, horizon: usize, condensing: Condensing) {
                 }
                 tracking_reference(k, horizon, states, inputs, *hover);
                 let start = Instant::now();
-                let out = nmpc.tick(&run[k], &Reference { states, inputs });
+                let out = tick(nmpc, &run[k], &Reference { states, inputs });
                 total += start.elapsed();
                 std::hint::black_box(out.expect("valid input"));
                 k = (k + 1) % TRACKING_TICKS;
@@ -87,8 +102,7 @@ fn parts(c: &mut Criterion) {
                     nmpc.reset();
                 }
                 tracking_reference(k, horizon, states, inputs, *hover);
-                total += nmpc
-                    .tick(&run[k], &Reference { states, inputs })
+                total += tick(nmpc, &run[k], &Reference { states, inputs })
                     .expect("valid input")
                     .qp_time_s;
                 k = (k + 1) % TRACKING_TICKS;

@@ -222,6 +222,7 @@ pub fn fly_one(c: &Campaign, seed: u64) -> Trial {
     let mut config = LanderConfig::robust();
     if c.no_deadline {
         config.solver_time_limit_s = NO_DEADLINE_S;
+        config.tick_time_limit_s = NO_DEADLINE_S;
     }
     if let Some(limit) = c.qp_time_limit_s {
         config.solver_time_limit_s = limit;

@@ -373,9 +373,13 @@ pub struct AbortConfig {
     /// Consecutive NMPC ticks without a fresh solution (the controller's
     /// LQR flew them) that abandon a descent. Default 5.
     pub max_nmpc_failures: u32,
-    /// Time without an NMPC failure before a descent may start, s: a
-    /// controller that is falling back does not begin a landing. Default 1.0.
-    pub controller_recovery_s: f64,
+    /// Time over which the share of NMPC ticks that fell back is averaged,
+    /// s (an exponential average). Default 1.0.
+    pub controller_failure_window_s: f64,
+    /// Largest share of fallen-back ticks over that window with which a
+    /// descent may start: a controller that keeps missing its deadline does
+    /// not begin a landing, one preempted now and then does. Default 0.05.
+    pub max_controller_failure_share: f64,
     /// Shortest NMPC horizon a descent may start with, stages (see
     /// [`crate::LanderConfig::load_shedding`]), capped at the horizon.
     /// Default 20.
@@ -433,7 +437,8 @@ impl Default for AbortConfig {
             vehicle_timeout_s: 0.5,
             descent_tracking_error_m: 0.3,
             max_nmpc_failures: 5,
-            controller_recovery_s: 1.0,
+            controller_failure_window_s: 1.0,
+            max_controller_failure_share: 0.05,
             min_descent_horizon: 20,
             tilt_max_rad: 40f64.to_radians(),
             touchdown_grace_s: 1.0,
@@ -615,11 +620,12 @@ fn validate_abort(c: &LanderConfig) -> Result<(), LanderError> {
         POSITIVE
     );
     require!("", c.abort.touchdown_grace_s, not_negative, NOT_NEGATIVE);
+    require!("", c.abort.controller_failure_window_s, positive, POSITIVE);
     require!(
         "",
-        c.abort.controller_recovery_s,
-        not_negative,
-        NOT_NEGATIVE
+        c.abort.max_controller_failure_share,
+        |s: f64| (0.0..=1.0).contains(&s),
+        "must lie in [0, 1]"
     );
     require!(
         "",

@@ -849,7 +849,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 st.gx = self.rx[k] + ocp.s[k].tr_mul(&red);
             }
         }
-        self.lq_pass(ocp);
+        // The predictor's step only sets the centring: no costates.
+        self.lq_pass(ocp, corr);
         for k in 1..=n {
             let st = &self.stages[k];
             let dv = ocp.s[k] * self.dx[k];
@@ -885,8 +886,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
     }
 
     /// Riccati backward pass for the affine terms (from `gu`, `gx` and the
-    /// dynamics residual), then the forward pass into `dx`, `du`, `dpi`.
-    fn lq_pass(&mut self, ocp: &OcpQp<NE, NU, NC, NS>) {
+    /// dynamics residual), then the forward pass into `dx`, `du` and, with
+    /// `costates`, `dpi`.
+    fn lq_pass(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, costates: bool) {
         let n = self.n;
         let mut pv = self.stages[n].gx;
         self.stages[n].pv = pv;
@@ -908,7 +910,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             self.du[k] = st.k * self.dx[k] + st.kff;
             self.dx[k + 1] =
                 self.a_cols.a_v(&ocp.a[k], &self.dx[k]) + ocp.b[k] * self.du[k] + self.rdyn[k];
-            self.dpi[k] = self.stages[k + 1].p * self.dx[k + 1] + self.stages[k + 1].pv;
+            if costates {
+                self.dpi[k] = self.stages[k + 1].p * self.dx[k + 1] + self.stages[k + 1].pv;
+            }
         }
     }
 

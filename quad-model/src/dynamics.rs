@@ -226,48 +226,55 @@ impl Quadrotor {
         u: &Input,
         dt_s: f64,
     ) -> Result<StepJacobians, ModelError> {
+        let (next, a, b) = self.propagate(s, u, dt_s, &StateJacobian::identity())?;
+        Ok(StepJacobians { next, a, b })
+    }
+
+    /// The step and `(d next / d s) seed`, `d next / d u`, renormalisation
+    /// included: the chain rule through the four stages,
+    /// `dk_i = A_i (seed + c h dk_(i-1))`, with `A_i` applied by blocks (it
+    /// is ~70 % zeros).
+    fn propagate<const C: usize>(
+        &self,
+        s: &State,
+        u: &Input,
+        dt_s: f64,
+        seed: &SMatrix<f64, STATE_DIM, C>,
+    ) -> Result<(State, SMatrix<f64, STATE_DIM, C>, InputJacobian), ModelError> {
         check_step(s, u, dt_s)?;
         let h = dt_s;
-        let eye = StateJacobian::identity();
-        // The chain rule through the four stages, dk_i = A_i (I + c h dk_(i-1)),
-        // with A_i applied by blocks (it is ~70 % zeros): a third of the
-        // work of dense 13 x 13 products.
         let k1 = self.derivative(s, u);
         let j1 = self.blocks(s, u);
-        let dk1_ds = j1.apply(&eye);
+        let dk1_ds = j1.apply(seed);
         let dk1_du = j1.b();
         let s2 = s + k1 * (0.5 * h);
         let k2 = self.derivative(&s2, u);
         let j2 = self.blocks(&s2, u);
-        let dk2_ds = j2.apply(&(eye + dk1_ds * (0.5 * h)));
+        let dk2_ds = j2.apply(&(seed + dk1_ds * (0.5 * h)));
         let dk2_du = j2.apply(&(dk1_du * (0.5 * h))) + j2.b();
         let s3 = s + k2 * (0.5 * h);
         let k3 = self.derivative(&s3, u);
         let j3 = self.blocks(&s3, u);
-        let dk3_ds = j3.apply(&(eye + dk2_ds * (0.5 * h)));
+        let dk3_ds = j3.apply(&(seed + dk2_ds * (0.5 * h)));
         let dk3_du = j3.apply(&(dk2_du * (0.5 * h))) + j3.b();
         let s4 = s + k3 * h;
         let k4 = self.derivative(&s4, u);
         let j4 = self.blocks(&s4, u);
-        let dk4_ds = j4.apply(&(eye + dk3_ds * h));
+        let dk4_ds = j4.apply(&(seed + dk3_ds * h));
         let dk4_du = j4.apply(&(dk3_du * h)) + j4.b();
-        let (a1, b1) = (dk1_ds, dk1_du);
         let raw = s + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
-        let a_raw = eye + (a1 + (dk2_ds + dk3_ds) * 2.0 + dk4_ds) * (h / 6.0);
-        let b_raw = (b1 + (dk2_du + dk3_du) * 2.0 + dk4_du) * (h / 6.0);
+        let mut a = seed + (dk1_ds + (dk2_ds + dk3_ds) * 2.0 + dk4_ds) * (h / 6.0);
+        let mut b = (dk1_du + (dk2_du + dk3_du) * 2.0 + dk4_du) * (h / 6.0);
         // d(q / |q|)/dq = (I - q_n q_n^T) / |q|, applied to the quaternion rows.
-        let q_raw: Vector4<f64> = raw.fixed_rows::<4>(QUAT).into_owned();
-        let norm = q_raw.norm();
+        let norm = raw.fixed_rows::<4>(QUAT).norm();
         let next = normalized(raw)?;
         let q_n: Vector4<f64> = next.fixed_rows::<4>(QUAT).into_owned();
         let dn = (nalgebra::Matrix4::identity() - q_n * q_n.transpose()) / norm;
-        let mut a = a_raw;
-        let mut b = b_raw;
-        let aq = dn * a_raw.fixed_rows::<4>(QUAT);
+        let aq = dn * a.fixed_rows::<4>(QUAT);
         a.fixed_rows_mut::<4>(QUAT).copy_from(&aq);
-        let bq = dn * b_raw.fixed_rows::<4>(QUAT);
+        let bq = dn * b.fixed_rows::<4>(QUAT);
         b.fixed_rows_mut::<4>(QUAT).copy_from(&bq);
-        Ok(StepJacobians { next, a, b })
+        Ok((next, a, b))
     }
 
     /// The step's Jacobians in error-state form about `s`:
@@ -281,44 +288,33 @@ impl Quadrotor {
         u: &Input,
         dt_s: f64,
     ) -> Result<TangentStepJacobians, ModelError> {
-        let full = self.step_jacobians(s, u, dt_s)?;
-        // proj * A * lift without the dense products: both maps are the
-        // identity but for the attitude block (Xi / 2 and 2 Xi').
+        // Nothing depends on the position: its columns are the identity's,
+        // and only the attitude, velocity and rate columns of the lift
+        // (Xi / 2 on the attitude, the identity elsewhere) are propagated.
         let q: Vector4<f64> = s.fixed_rows::<4>(QUAT).into_owned();
-        let q_next: Vector4<f64> = full.next.fixed_rows::<4>(QUAT).into_owned();
-        let half_xi = quat::xi(&q) * 0.5;
+        let mut seed = SMatrix::<f64, STATE_DIM, 9>::zeros();
+        seed.fixed_view_mut::<4, 3>(QUAT, 0)
+            .copy_from(&(quat::xi(&q) * 0.5));
+        seed.fixed_view_mut::<6, 6>(VEL, 3).fill_with_identity();
+        let (next, full_a, full_b) = self.propagate(s, u, dt_s, &seed)?;
+        let q_next: Vector4<f64> = next.fixed_rows::<4>(QUAT).into_owned();
         let two_xi_t = quat::xi(&q_next).transpose() * 2.0;
-        // Columns: A * lift (13 x 12).
-        let mut al = SMatrix::<f64, STATE_DIM, TANGENT_DIM>::zeros();
-        al.fixed_columns_mut::<3>(0)
-            .copy_from(&full.a.fixed_columns::<3>(POS));
-        al.fixed_columns_mut::<3>(3)
-            .copy_from(&(full.a.fixed_columns::<4>(QUAT) * half_xi));
-        al.fixed_columns_mut::<6>(6)
-            .copy_from(&full.a.fixed_columns::<6>(VEL));
-        // Rows: proj * (13 x k).
-        let project = |m: &SMatrix<f64, STATE_DIM, TANGENT_DIM>| {
-            let mut out = TangentJacobian::zeros();
-            out.fixed_rows_mut::<3>(0)
-                .copy_from(&m.fixed_rows::<3>(POS));
-            out.fixed_rows_mut::<3>(3)
-                .copy_from(&(two_xi_t * m.fixed_rows::<4>(QUAT)));
-            out.fixed_rows_mut::<6>(6)
-                .copy_from(&m.fixed_rows::<6>(VEL));
-            out
-        };
+        let mut a = TangentJacobian::zeros();
+        a.fixed_view_mut::<3, 3>(0, 0).fill_with_identity();
+        a.fixed_view_mut::<3, 9>(0, 3)
+            .copy_from(&full_a.fixed_rows::<3>(POS));
+        a.fixed_view_mut::<3, 9>(3, 3)
+            .copy_from(&(two_xi_t * full_a.fixed_rows::<4>(QUAT)));
+        a.fixed_view_mut::<6, 9>(6, 3)
+            .copy_from(&full_a.fixed_rows::<6>(VEL));
         let mut b = TangentInputJacobian::zeros();
         b.fixed_rows_mut::<3>(0)
-            .copy_from(&full.b.fixed_rows::<3>(POS));
+            .copy_from(&full_b.fixed_rows::<3>(POS));
         b.fixed_rows_mut::<3>(3)
-            .copy_from(&(two_xi_t * full.b.fixed_rows::<4>(QUAT)));
+            .copy_from(&(two_xi_t * full_b.fixed_rows::<4>(QUAT)));
         b.fixed_rows_mut::<6>(6)
-            .copy_from(&full.b.fixed_rows::<6>(VEL));
-        Ok(TangentStepJacobians {
-            next: full.next,
-            a: project(&al),
-            b,
-        })
+            .copy_from(&full_b.fixed_rows::<6>(VEL));
+        Ok(TangentStepJacobians { next, a, b })
     }
 }
 

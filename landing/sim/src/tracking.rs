@@ -66,6 +66,8 @@ pub struct TrackingTick<'a> {
 
 /// Flies the tracking scenario's first 4 s in closed loop on the plant (the
 /// vehicle starts hovering at the origin), calling `on_tick` after each tick.
+/// A tick without a plan is the warm-up ([`Nmpc::warm_up`], the cold solve
+/// without a deadline), as a flight runs it before the controller acts.
 pub fn fly_tracking(
     nmpc: &mut Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
     mut on_tick: impl FnMut(TrackingTick<'_>),
@@ -84,13 +86,15 @@ pub fn fly_tracking(
         tracking_reference(k, horizon, &mut states, &mut inputs, hover);
         let state = *plant.state();
         let start = std::time::Instant::now();
-        let output = nmpc.tick(
-            &state,
-            &Reference {
-                states: &states,
-                inputs: &inputs,
-            },
-        )?;
+        let reference = Reference {
+            states: &states,
+            inputs: &inputs,
+        };
+        let output = if nmpc.is_warm() {
+            nmpc.tick(&state, &reference)?
+        } else {
+            nmpc.warm_up(&state, &reference)?
+        };
         let elapsed_s = start.elapsed().as_secs_f64();
         plant.step(&quad.allocation().saturate(&output.input).thrusts_n, TS)?;
         on_tick(TrackingTick {

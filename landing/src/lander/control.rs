@@ -47,20 +47,15 @@ impl Lander {
         } else {
             self.nmpc.tick(&x, &reference)
         };
-        let now = self.flight.last_time_s;
+        let failed = out
+            .as_ref()
+            .map_or(true, |o| matches!(o.status, TickStatus::Fallback(_)));
+        self.count_nmpc_failure(failed);
+        // Only non-finite estimates or references make an error; the
+        // estimator refuses those, so this is a last line: hover.
         let Ok(out) = out else {
-            // Only non-finite estimates or references get here; the
-            // estimator refuses those, so this is a last line: hover.
-            self.flight.nmpc_failures += 1;
-            self.flight.nmpc_failed_s = now;
             return (self.command(&self.hover, &x), idle);
         };
-        if matches!(out.status, TickStatus::Fallback(_)) {
-            self.flight.nmpc_failures += 1;
-            self.flight.nmpc_failed_s = now;
-        } else {
-            self.flight.nmpc_failures = 0;
-        }
         let mut u = out.input;
         if matches!(self.mode, Mode::Descend(d) if d.contact.holding()) {
             // Presumed down: no more than hover, so that a vehicle the pad
@@ -76,6 +71,17 @@ impl Lander {
             warm_up,
         };
         (self.command(&u, &x), report)
+    }
+
+    /// Counts a tick that fell back (or not): in a row, and as a share of
+    /// the recent ticks.
+    fn count_nmpc_failure(&mut self, failed: bool) {
+        let f = &mut self.flight;
+        f.nmpc_failures = if failed { f.nmpc_failures + 1 } else { 0 };
+        let blend =
+            (self.config.control_period_s / self.config.abort.controller_failure_window_s).min(1.0);
+        let hit = if failed { 1.0 } else { 0.0 };
+        f.nmpc_failure_share += (hit - f.nmpc_failure_share) * blend;
     }
 
     /// Fills the references of the phase; returns the trim they cancel,

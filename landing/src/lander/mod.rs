@@ -86,8 +86,9 @@ struct Flight {
     go_arounds: u32,
     last_abort: Option<AbortReason>,
     nmpc_failures: u32,
-    /// When the NMPC last fell back, s.
-    nmpc_failed_s: f64,
+    /// The share of recent NMPC ticks that fell back (see
+    /// [`crate::config::AbortConfig::controller_failure_window_s`]).
+    nmpc_failure_share: f64,
     estimator_faults: u32,
     /// Each position sensor's recent noise, against which a burst is judged.
     noise_baseline: NoiseBaseline,
@@ -444,7 +445,7 @@ impl Flight {
             go_arounds: 0,
             last_abort: None,
             nmpc_failures: 0,
-            nmpc_failed_s: f64::NEG_INFINITY,
+            nmpc_failure_share: 0.0,
             estimator_faults: 0,
             noise_baseline,
         }

@@ -55,7 +55,7 @@ impl Lander {
         // estimates a noise burst may be leading astray.
         let alpha = self.estimator.angular_disturbance_radps2();
         let steady = !self.noise_burst()
-            && self.controller_fit(now)
+            && self.controller_fit()
             && (!dwell.steady.holding()
                 || (alpha - dwell.alpha_radps2).norm()
                     <= self.config.abort.max_angular_disturbance_change_radps2);
@@ -67,12 +67,15 @@ impl Lander {
         dwell.steady.held_for(inside, now, a.dwell_s)
     }
 
-    /// Whether the controller may fly a descent: no fallback for
-    /// [`crate::config::AbortConfig::controller_recovery_s`], and a horizon
-    /// of at least [`crate::config::AbortConfig::min_descent_horizon`].
-    fn controller_fit(&self, now: f64) -> bool {
+    /// Whether the controller may fly a descent: not falling back now, at
+    /// most [`crate::config::AbortConfig::max_controller_failure_share`] of
+    /// the recent ticks fallen back, and a horizon of at least
+    /// [`crate::config::AbortConfig::min_descent_horizon`].
+    fn controller_fit(&self) -> bool {
         let ab = &self.config.abort;
-        now - self.flight.nmpc_failed_s >= ab.controller_recovery_s
+        let f = &self.flight;
+        f.nmpc_failures == 0
+            && f.nmpc_failure_share <= ab.max_controller_failure_share
             && self.nmpc.active_horizon() >= ab.min_descent_horizon.min(self.config.horizon)
     }
 
