@@ -79,6 +79,29 @@ pub struct SqpSettings {
     pub tick_time_limit_s: f64,
 }
 
+impl SqpSettings {
+    /// Iteration caps of at least one, positive tolerances, a positive
+    /// tick time limit.
+    pub fn validate(&self) -> Result<(), NmpcError> {
+        for mode in [self.warm, self.cold] {
+            if let SqpMode::Converge {
+                max_iterations,
+                tol,
+            } = mode
+                && (max_iterations == 0 || !(tol.is_finite() && tol > 0.0))
+            {
+                return Err(NmpcError::InvalidSetting(
+                    "SQP convergence needs max_iterations >= 1 and tol > 0",
+                ));
+            }
+        }
+        if self.tick_time_limit_s.is_nan() || self.tick_time_limit_s <= 0.0 {
+            return Err(NmpcError::InvalidSetting("tick time limit must be > 0"));
+        }
+        Ok(())
+    }
+}
+
 impl Default for SqpSettings {
     fn default() -> Self {
         Self {
@@ -112,6 +135,23 @@ pub struct LoadShedding {
     /// Predicted tick time at the doubled horizon, same fraction, below
     /// which it is restored. Default 0.3.
     pub restore_fraction: f64,
+}
+
+impl LoadShedding {
+    /// A shortest horizon of at least one stage, and
+    /// `0 < restore_fraction < shed_fraction <= 1`.
+    pub fn validate(&self) -> Result<(), NmpcError> {
+        if self.min_horizon == 0
+            || !(self.restore_fraction > 0.0
+                && self.restore_fraction < self.shed_fraction
+                && self.shed_fraction <= 1.0)
+        {
+            return Err(NmpcError::InvalidSetting(
+                "load shedding needs min_horizon >= 1 and 0 < restore_fraction < shed_fraction <= 1",
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for LoadShedding {
@@ -331,31 +371,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
             }
             _ => {}
         }
-        for mode in [self.sqp.warm, self.sqp.cold] {
-            if let SqpMode::Converge {
-                max_iterations,
-                tol,
-            } = mode
-                && (max_iterations == 0 || !(tol.is_finite() && tol > 0.0))
-            {
-                return Err(NmpcError::InvalidSetting(
-                    "SQP convergence needs max_iterations >= 1 and tol > 0",
-                ));
-            }
-        }
-        if self.sqp.tick_time_limit_s.is_nan() || self.sqp.tick_time_limit_s <= 0.0 {
-            return Err(NmpcError::InvalidSetting("tick time limit must be > 0"));
-        }
-        let sh = &self.shedding;
-        if sh.min_horizon == 0
-            || !(sh.restore_fraction > 0.0
-                && sh.restore_fraction < sh.shed_fraction
-                && sh.shed_fraction <= 1.0)
-        {
-            return Err(NmpcError::InvalidSetting(
-                "load shedding needs min_horizon >= 1 and 0 < restore_fraction < shed_fraction <= 1",
-            ));
-        }
+        self.sqp.validate()?;
+        self.shedding.validate()?;
         self.solver.validate()?;
         Ok(())
     }

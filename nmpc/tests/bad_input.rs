@@ -46,6 +46,23 @@ fn invalid_configurations_are_rejected() {
         new(config(N, Condensing::Partial(N + 1))),
         Some(NmpcError::InvalidSetting(_))
     ));
+    // Time limits, tolerances and shedding: each refused on its own.
+    let settings: [fn(&mut nmpc::NmpcConfig<6, 2, 2, 1>); 6] = [
+        |c| c.sqp.tick_time_limit_s = 0.0,
+        |c| c.solver.time_limit_s = f64::NAN,
+        |c| c.solver.dual_tolerance = 0.0,
+        |c| c.solver.complementarity_tolerance = f64::INFINITY,
+        |c| c.shedding.min_horizon = 0,
+        |c| c.shedding.restore_fraction = c.shedding.shed_fraction,
+    ];
+    for (i, set) in settings.iter().enumerate() {
+        let mut c = config(N, Condensing::None);
+        set(&mut c);
+        assert!(
+            matches!(new(c), Some(NmpcError::InvalidSetting(_))),
+            "setting {i}"
+        );
+    }
     assert!(
         Nmpc::new(
             Planar,
