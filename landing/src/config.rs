@@ -47,9 +47,10 @@ pub struct LanderConfig {
     pub tick_time_limit_s: f64,
     /// Shorter NMPC horizons while ticks run late, longer again when they
     /// do not. With the defaults a tick may take half the smaller time
-    /// limit (4 ms): N = 80 takes 0.6 ms on the 2-core machine of the
-    /// README's figures, and halving down to 20 stages keeps a computer
-    /// about 25 times slower inside it. Default [`LoadShedding::default`].
+    /// limit (4 ms): N = 80 takes 0.6 ms on this project's 2-core machine
+    /// when quiet and 1.3 ms when loaded, and halving down to 20 stages
+    /// keeps a computer about ten times slower than that inside it. Default
+    /// [`LoadShedding::default`].
     pub load_shedding: LoadShedding,
     /// NMPC stage weight on the error state `[dp, dtheta, dv, dw]`.
     /// Default [`landing_state_weight`].

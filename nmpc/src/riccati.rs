@@ -20,9 +20,8 @@ use crate::{OcpQp, SolverSettings};
 const UNBOUNDED: f64 = 1e15;
 /// Least fraction of the step to the boundary taken (keeps iterates
 /// interior); one less the barrier parameter where that is larger (the
-/// rule of IPOPT). Close to
-/// one on purpose: warm-started, the active rows sit near the
-/// boundary and block the Newton step at almost exactly its full length, so
+/// rule of IPOPT). Close to one on purpose: warm-started, the active rows
+/// sit near the boundary and block the Newton step at almost exactly its full length, so
 /// every iteration leaves `1 - STEP_FRACTION` of the residual behind. At the
 /// textbook 0.995 the tracking scenario needs 3 iterations a tick, at 0.9999
 /// 2 (as acados does); the corrector keeps the iterates centred.
@@ -558,10 +557,10 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             self.x[k + 1] = self.a_cols.a_v(&ocp.a[k], &self.x[k]) + ocp.c[k];
         }
         let cold = !self.warm;
-        // Scale of the problem's gradients: a cold start puts
-        // complementarity on the same scale (with
-        // unit slacks and multipliers, a problem whose gradients are 1e4
-        // crawls: the first steps are blocked at a few percent).
+        // Scale of the problem's gradients: a cold start puts complementarity
+        // on the same scale (with unit slacks and multipliers, a problem
+        // whose gradients are 1e4 crawls: the first steps are blocked at a
+        // few percent).
         let scale = 1.0 + gradient_scale(ocp);
         let cold_start = scale.sqrt().min(1e4);
         for k in 0..=n {
