@@ -258,6 +258,47 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
         self.sp.lam = next.sp.lam;
     }
 
+    /// One step of the Riccati recursion from `P = P_{k+1}` into `st`: the
+    /// Cholesky factor of `R + B' P B`, the gain `K = -(R + B' P B)^-1 B' P A`
+    /// and, with `cost_to_go`, `P_k = Q_k + A' P A + (B' P A)' K` (its lower
+    /// triangle, using the zero blocks of `A`, then mirrored). False when
+    /// the factor stays indefinite after regularisation.
+    fn riccati_step(
+        &mut self,
+        a_cols: &SparseCols<NE>,
+        a: &SMatrix<f64, NE, NE>,
+        b: &SMatrix<f64, NE, NU>,
+        p: &SMatrix<f64, NE, NE>,
+        cost_to_go: bool,
+    ) -> bool {
+        let st = self;
+        let pb = p * b;
+        let mut re = st.ru + b.tr_mul(&pb);
+        re = (re + re.transpose()) * 0.5;
+        let Some(chol) = REGULARISATION.iter().find_map(|&eps| {
+            let mut m = re;
+            for i in 0..NU {
+                m[(i, i)] += eps * (1.0 + m[(i, i)].abs());
+            }
+            m.cholesky()
+        }) else {
+            return false;
+        };
+        pb.tr_mul_to(a, &mut st.gux);
+        st.k.copy_from(&st.gux);
+        chol.solve_mut(&mut st.k);
+        st.k.neg_mut();
+        st.re = chol.l();
+        if cost_to_go {
+            let pa = a_cols.x_a(p, a);
+            a.tr_mul_to(&pa, &mut st.p);
+            st.p += st.qx;
+            add_xt_y_lower(&mut st.p, &st.gux, &st.k);
+            mirror_lower(&mut st.p);
+        }
+        true
+    }
+
     fn groups(&self) -> [&dyn RowGroup; 7] {
         [
             &self.ub, &self.lb, &self.uc, &self.lc, &self.sh, &self.sl, &self.sp,
@@ -303,8 +344,11 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
 }
 
 /// The nonzero rows of each column of a square matrix pattern, so that
-/// products with the matrix skip its structural zeros (a quadrotor's `A`
-/// has six zero 3 x 3 blocks of sixteen).
+/// `P A` skips the structural zeros of `A` (a quadrotor's has six zero
+/// 3 x 3 blocks of sixteen) while each term stays a column operation the
+/// compiler vectorises. Products that would need an indexed dot product
+/// per entry (`A' v`, `A' P A`, `B' P A`) are cheaper dense: counted with
+/// callgrind, the gathers cost more instructions than the zeros they skip.
 #[derive(Debug, Clone)]
 struct SparseCols<const N: usize> {
     rows: [[usize; N]; N],
@@ -344,59 +388,6 @@ impl<const N: usize> SparseCols<N> {
             }
         }
         out
-    }
-
-    /// `A v`: column by column over the nonzero rows.
-    fn a_v(&self, a: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVector<f64, N> {
-        let mut out = SVector::<f64, N>::zeros();
-        let as_ = a.as_slice();
-        for j in 0..N {
-            let (aj, vj) = (&as_[j * N..(j + 1) * N], v[j]);
-            for &k in self.nz(j) {
-                out[k] += aj[k] * vj;
-            }
-        }
-        out
-    }
-
-    /// `A' v`: entry `j` is the dot of `A[:, j]` and `v` over its nonzero rows.
-    fn at_v(&self, a: &SMatrix<f64, N, N>, v: &SVector<f64, N>) -> SVector<f64, N> {
-        let as_ = a.as_slice();
-        SVector::from_fn(|j, _| {
-            let aj = &as_[j * N..(j + 1) * N];
-            self.nz(j).iter().map(|&k| aj[k] * v[k]).sum()
-        })
-    }
-
-    /// `X' A`: entry `(l, j)` is the dot of `X[:, l]` and `A[:, j]` over
-    /// the nonzero rows of `A[:, j]`.
-    fn xt_a<const C: usize>(
-        &self,
-        x: &SMatrix<f64, N, C>,
-        a: &SMatrix<f64, N, N>,
-    ) -> SMatrix<f64, C, N> {
-        let (xs, as_) = (x.as_slice(), a.as_slice());
-        SMatrix::from_fn(|l, j| {
-            let (xl, aj) = (&xs[l * N..(l + 1) * N], &as_[j * N..(j + 1) * N]);
-            self.nz(j).iter().map(|&k| xl[k] * aj[k]).sum()
-        })
-    }
-
-    /// `M += A' X` on the lower triangle (for a symmetric result).
-    fn add_at_x_lower(
-        &self,
-        m: &mut SMatrix<f64, N, N>,
-        a: &SMatrix<f64, N, N>,
-        x: &SMatrix<f64, N, N>,
-    ) {
-        let (xs, as_) = (x.as_slice(), a.as_slice());
-        for j in 0..N {
-            let xj = &xs[j * N..(j + 1) * N];
-            for i in j..N {
-                let ai = &as_[i * N..(i + 1) * N];
-                m[(i, j)] += self.nz(i).iter().map(|&k| ai[k] * xj[k]).sum::<f64>();
-            }
-        }
     }
 }
 
@@ -554,7 +545,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         self.x[0] = ocp.dx0;
         for k in 0..n {
             self.u[k] = SVector::zeros();
-            self.x[k + 1] = self.a_cols.a_v(&ocp.a[k], &self.x[k]) + ocp.c[k];
+            self.x[k + 1] = (ocp.a[k] * self.x[k]) + ocp.c[k];
         }
         let cold = !self.warm;
         // Scale of the problem's gradients: a cold start puts complementarity
@@ -605,7 +596,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 + ocp.wq[k] * 2.0
                 + ocp.s[k].tr_mul(&(st.sh.lam - st.sl.lam));
             if k < n {
-                g += self.a_cols.at_v(&ocp.a[k], &self.pi[k]);
+                g += ocp.a[k].tr_mul(&self.pi[k]);
             }
             self.pi[k - 1] = g;
         }
@@ -696,10 +687,13 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         f: impl Fn(&dyn RowGroup) -> f64,
         op: impl Fn(f64, f64) -> f64,
     ) -> f64 {
-        self.stages[..=self.n]
-            .iter()
-            .flat_map(|st| st.groups())
-            .fold(init, |acc, g| op(acc, f(g)))
+        let mut acc = init;
+        for st in &self.stages[..=self.n] {
+            for g in st.groups() {
+                acc = op(acc, f(g));
+            }
+        }
+        acc
     }
 
     /// KKT residuals; returns `(max primal, max dual, mu)`: the dynamics
@@ -709,8 +703,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         let (rho1, rho2) = ocp.slack_penalty;
         let (mut primal, mut dual): (f64, f64) = (0.0, 0.0);
         for k in 0..n {
-            self.rdyn[k] = self.a_cols.a_v(&ocp.a[k], &self.x[k]) + ocp.b[k] * self.u[k] + ocp.c[k]
-                - self.x[k + 1];
+            self.rdyn[k] = (ocp.a[k] * self.x[k]) + ocp.b[k] * self.u[k] + ocp.c[k] - self.x[k + 1];
             primal = primal.max(self.rdyn[k].amax());
         }
         for k in 0..=n {
@@ -743,7 +736,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                     + ocp.s[k].tr_mul(&(st.sh.lam - st.sl.lam))
                     - self.pi[k - 1];
                 if k < n {
-                    rx += self.a_cols.at_v(&ocp.a[k], &self.pi[k]);
+                    rx += ocp.a[k].tr_mul(&self.pi[k]);
                 }
                 self.rx[k] = rx;
                 self.rs[k] =
@@ -786,40 +779,19 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                     + ocp.s[k].transpose() * SMatrix::from_diagonal(&diag) * ocp.s[k];
             }
         }
-        let mut p = self.stages[n].qx;
-        self.stages[n].p = p;
+        self.stages[n].p = self.stages[n].qx;
         for k in (0..n).rev() {
-            let (a, b) = (&ocp.a[k], &ocp.b[k]);
-            let pb = p * b;
-            let st = &mut self.stages[k];
-            let mut re = st.ru + b.tr_mul(&pb);
-            re = (re + re.transpose()) * 0.5;
-            let mut chol = None;
-            for eps in REGULARISATION {
-                let mut m = re;
-                for i in 0..NU {
-                    m[(i, i)] += eps * (1.0 + m[(i, i)].abs());
-                }
-                if let Some(c) = m.cholesky() {
-                    chol = Some(c);
-                    break;
-                }
+            let (head, tail) = self.stages.split_at_mut(k + 1);
+            if !head[k].riccati_step(&self.a_cols, &ocp.a[k], &ocp.b[k], &tail[0].p, k > 0) {
+                return false;
             }
-            let Some(chol) = chol else { return false };
-            // P_k = Q_k + A' P A + (B' P A)' K, using the zero blocks of A
-            // and the symmetry of P_k (the lower triangle, then mirrored).
-            st.gux = self.a_cols.xt_a(&pb, a);
-            st.k = -chol.solve(&st.gux);
-            st.re = chol.l();
-            let pa = self.a_cols.x_a(&p, a);
-            let mut pn = if k == 0 { SMatrix::zeros() } else { st.qx };
-            self.a_cols.add_at_x_lower(&mut pn, a, &pa);
-            add_xt_y_lower(&mut pn, &st.gux, &st.k);
-            mirror_lower(&mut pn);
-            p = pn;
-            st.p = p;
         }
-        p.iter().all(|v| v.is_finite())
+        // P_0 is never used: the gain K_0 and P_1 carry every step.
+        self.stages[0]
+            .k
+            .iter()
+            .chain(self.stages[1.min(n)].p.iter())
+            .all(|v| v.is_finite())
     }
 
     /// Newton direction for the current factorisation: predictor
@@ -900,15 +872,14 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             st.re.transpose().solve_upper_triangular_mut(&mut y);
             st.kff = -y;
             let gx = if k == 0 { SVector::zeros() } else { st.gx };
-            pv = gx + self.a_cols.at_v(a, &h) + st.gux.tr_mul(&st.kff);
+            pv = gx + a.tr_mul(&h) + st.gux.tr_mul(&st.kff);
             st.pv = pv;
         }
         self.dx[0] = SVector::zeros();
         for k in 0..n {
             let st = &self.stages[k];
             self.du[k] = st.k * self.dx[k] + st.kff;
-            self.dx[k + 1] =
-                self.a_cols.a_v(&ocp.a[k], &self.dx[k]) + ocp.b[k] * self.du[k] + self.rdyn[k];
+            self.dx[k + 1] = (ocp.a[k] * self.dx[k]) + ocp.b[k] * self.du[k] + self.rdyn[k];
             if costates {
                 self.dpi[k] = self.stages[k + 1].p * self.dx[k + 1] + self.stages[k + 1].pv;
             }
