@@ -231,6 +231,11 @@ struct Stage<const NE: usize, const NU: usize, const NC: usize, const NS: usize>
     sp: Rows<NS>,
     p: SMatrix<f64, NE, NE>,
     pv: SVector<f64, NE>,
+    /// `A'` and `B'`, transposed once a solve, so that every product with
+    /// a transpose is a sum of scaled columns (vectorised) rather than a
+    /// dot product per entry.
+    at: SMatrix<f64, NE, NE>,
+    bt: SMatrix<f64, NU, NE>,
     k: SMatrix<f64, NU, NE>,
     kff: SVector<f64, NU>,
     /// Lower Cholesky factor of `R + B' P B` (+ barrier).
@@ -273,7 +278,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
     ) -> bool {
         let st = self;
         let pb = p * b;
-        let mut re = st.ru + b.tr_mul(&pb);
+        let mut re = st.ru + st.bt * pb;
         re = (re + re.transpose()) * 0.5;
         let Some(chol) = REGULARISATION.iter().find_map(|&eps| {
             let mut m = re;
@@ -284,14 +289,14 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
         }) else {
             return false;
         };
-        pb.tr_mul_to(a, &mut st.gux);
+        let pa = a_cols.x_a(p, a);
+        st.bt.mul_to(&pa, &mut st.gux);
         st.k.copy_from(&st.gux);
         chol.solve_mut(&mut st.k);
         st.k.neg_mut();
         st.re = chol.l();
         if cost_to_go {
-            let pa = a_cols.x_a(p, a);
-            a.tr_mul_to(&pa, &mut st.p);
+            st.at.mul_to(&pa, &mut st.p);
             st.p += st.qx;
             add_xt_y_lower(&mut st.p, &st.gux, &st.k);
             mirror_lower(&mut st.p);
@@ -328,6 +333,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
             sp: Rows::new(),
             p: SMatrix::zeros(),
             pv: SVector::zeros(),
+            at: SMatrix::zeros(),
+            bt: SMatrix::zeros(),
             k: SMatrix::zeros(),
             kff: SVector::zeros(),
             re: SMatrix::identity(),
@@ -515,6 +522,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         // Bounds, then a primal start on the dynamics with u = 0.
         for k in 0..n {
             let st = &mut self.stages[k];
+            ocp.a[k].transpose_to(&mut st.at);
+            ocp.b[k].transpose_to(&mut st.bt);
             st.ub.set_bounds(&ocp.du_hi[k]);
             st.lb.set_bounds(&-ocp.du_lo[k]);
             st.uc.set_bounds(&ocp.cu_hi[k]);
@@ -596,7 +605,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 + ocp.wq[k] * 2.0
                 + ocp.s[k].tr_mul(&(st.sh.lam - st.sl.lam));
             if k < n {
-                g += ocp.a[k].tr_mul(&self.pi[k]);
+                g += st.at * self.pi[k];
             }
             self.pi[k - 1] = g;
         }
@@ -716,8 +725,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 st.uc.residual(&cu);
                 st.lc.residual(&-cu);
                 let lam_u = st.ub.lam - st.lb.lam + ocp.cu.tr_mul(&(st.uc.lam - st.lc.lam));
-                self.ru[k] =
-                    ocp.r * u * 2.0 + ocp.rq[k] * 2.0 + lam_u + ocp.b[k].tr_mul(&self.pi[k]);
+                self.ru[k] = ocp.r * u * 2.0 + ocp.rq[k] * 2.0 + lam_u + st.bt * self.pi[k];
                 dual = dual.max(self.ru[k].amax());
                 primal = primal
                     .max(st.ub.rp.amax())
@@ -736,7 +744,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                     + ocp.s[k].tr_mul(&(st.sh.lam - st.sl.lam))
                     - self.pi[k - 1];
                 if k < n {
-                    rx += ocp.a[k].tr_mul(&self.pi[k]);
+                    rx += st.at * self.pi[k];
                 }
                 self.rx[k] = rx;
                 self.rs[k] =
@@ -864,15 +872,14 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         let mut pv = self.stages[n].gx;
         self.stages[n].pv = pv;
         for k in (0..n).rev() {
-            let (a, b) = (&ocp.a[k], &ocp.b[k]);
             let h = self.stages[k + 1].p * self.rdyn[k] + pv;
             let st = &mut self.stages[k];
-            let mut y = st.gu + b.tr_mul(&h);
+            let mut y = st.gu + st.bt * h;
             st.re.solve_lower_triangular_mut(&mut y);
-            st.re.transpose().solve_upper_triangular_mut(&mut y);
+            st.re.tr_solve_lower_triangular_mut(&mut y);
             st.kff = -y;
             let gx = if k == 0 { SVector::zeros() } else { st.gx };
-            pv = gx + a.tr_mul(&h) + st.gux.tr_mul(&st.kff);
+            pv = gx + st.at * h + st.gux.tr_mul(&st.kff);
             st.pv = pv;
         }
         self.dx[0] = SVector::zeros();
