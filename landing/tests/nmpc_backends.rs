@@ -8,19 +8,30 @@ use proptest::prelude::*;
 use quad_model::{Plant, PlantConfig, QUAT, QuadParams, Quadrotor, RATE, State, VEL, quat};
 
 /// The Riccati backend at its default tolerances; Clarabel, the reference,
-/// as tight as it goes, with iterative refinement: its criteria are relative
-/// to the data's norms (gradients near 1e4 here), and at a gap tolerance of
-/// 1e-12 its inputs were measured 1.8e-7 of their range off the answer it
-/// gives at 1e-14, where it agrees with the Riccati backend to 5e-9. `cold`
-/// is the first tick's SQP.
-fn controller(n: usize, backend: Backend, cold: SqpMode) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0> {
+/// as tight as it goes, with iterative refinement, and for the comparisons
+/// of one QP on the fully condensed QP (inputs only; it fails on the cold
+/// converged solve of the closed loop, which takes the sparse one). Its
+/// criteria are relative to the data's norms (gradients near 1e4 here): at
+/// a gap tolerance of 1e-12 its inputs were measured 1.8e-7 of their range
+/// off the answer it gives at 1e-14, and on the sparse QP, where a state far
+/// off leaves a nearly flat valley in the cost, it stopped 2e-6 of the range
+/// away from an answer that the Riccati backend reproduced to 1e-13 at dual
+/// tolerances from 1e-6 to 1e-8 and condensed Clarabel to 7e-8. `cold` is
+/// the first tick's SQP.
+fn controller(
+    n: usize,
+    backend: Backend,
+    cold: SqpMode,
+    condensing: Condensing,
+) -> Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0> {
     let quad = Quadrotor::new(QuadParams::paper()).unwrap();
-    let mut config = paper_nmpc_config(&quad, n, Condensing::None);
+    let mut config = paper_nmpc_config(&quad, n, condensing);
     config.backend = backend;
     if backend == Backend::Clarabel {
         config.solver.primal_tolerance = 1e-12;
         config.solver.complementarity_tolerance = 1e-14;
         config.solver.iterative_refinement = true;
+        config.solver.max_iterations = 200;
     }
     config.sqp.cold = cold;
     // Tests are not optimised to release level: no real-time deadline here.
@@ -119,8 +130,8 @@ proptest! {
         let hover = Quadrotor::new(QuadParams::paper()).unwrap().hover_input();
         let inputs = vec![hover; n];
         let r = Reference { states: &states, inputs: &inputs };
-        let mut a = controller(n, Backend::Clarabel, SqpMode::RealTime);
-        let mut b = controller(n, Backend::Riccati, SqpMode::RealTime);
+        let mut a = controller(n, Backend::Clarabel, SqpMode::RealTime, Condensing::Full);
+        let mut b = controller(n, Backend::Riccati, SqpMode::RealTime, Condensing::None);
         let oa = a.tick(&x0, &r).unwrap();
         let ob = b.tick(&x0, &r).unwrap();
         // Clarabel may call its answer at 1e-14 "almost solved": the
@@ -148,8 +159,8 @@ fn rotor_limits_bind_in_the_comparison() {
         states: &states,
         inputs: &inputs,
     };
-    let mut a = controller(n, Backend::Clarabel, SqpMode::RealTime);
-    let mut b = controller(n, Backend::Riccati, SqpMode::RealTime);
+    let mut a = controller(n, Backend::Clarabel, SqpMode::RealTime, Condensing::Full);
+    let mut b = controller(n, Backend::Riccati, SqpMode::RealTime, Condensing::None);
     a.tick(&x0, &r).unwrap();
     b.tick(&x0, &r).unwrap();
     assert!(
@@ -175,7 +186,7 @@ fn closed_loops_with_either_backend_are_indistinguishable() {
             max_iterations: 10,
             tol: 1e-8,
         };
-        let mut c = controller(n, backend, cold);
+        let mut c = controller(n, backend, cold, Condensing::None);
         let mut plant = Plant::new(
             quad.clone(),
             Quadrotor::hover_state(&Vector3::zeros()),

@@ -50,6 +50,30 @@ pub(crate) enum RiccatiStatus {
     Failed,
 }
 
+/// The complementarity a Newton step aims at, row by row: the centring
+/// target, but never below a fraction of the termination criterion, which
+/// is `lam t <= tolerance max(1, lam)`. A row with a large multiplier then
+/// stops at the slack the criterion asks for instead of one `lam` times
+/// smaller, whose barrier weight `lam / t` would grow as `lam^2` and ruin
+/// the Riccati factor (seen on cold solves from far-off states).
+#[derive(Debug, Clone, Copy)]
+struct Centring {
+    mu: f64,
+    floor: f64,
+}
+
+impl Centring {
+    /// The affine (predictor) step: no centring.
+    const AFFINE: Self = Self {
+        mu: 0.0,
+        floor: 0.0,
+    };
+
+    fn row(&self, lam: f64) -> f64 {
+        self.mu.max(self.floor * lam.max(1.0))
+    }
+}
+
 /// One group of inequality rows `G z + t = h`, `t >= 0`, with duals `lam`.
 #[derive(Debug, Clone, Copy)]
 struct Rows<const M: usize> {
@@ -99,18 +123,19 @@ impl<const M: usize> Rows<M> {
     }
 
     /// `(lam rp - rc) / t` with `rc = lam t + corr - target`.
-    fn linear(&self, corr: bool, target: f64) -> SVector<f64, M> {
+    fn linear(&self, corr: bool, target: Centring) -> SVector<f64, M> {
         SVector::from_fn(|i, _| {
             if self.on[i] == 0.0 {
                 return 0.0;
             }
-            let rc = self.lam[i] * self.t[i] + if corr { self.aff[i] } else { 0.0 } - target;
+            let rc = self.lam[i] * self.t[i] + if corr { self.aff[i] } else { 0.0 }
+                - target.row(self.lam[i]);
             (self.lam[i] * self.rp[i] - rc) / self.t[i]
         })
     }
 
     /// Recovers `dt = -rp - G dz` and `dlam` from `G dz`.
-    fn recover(&mut self, gdz: &SVector<f64, M>, corr: bool, target: f64) {
+    fn recover(&mut self, gdz: &SVector<f64, M>, corr: bool, target: Centring) {
         for i in 0..M {
             if self.on[i] == 0.0 {
                 self.dt[i] = 0.0;
@@ -118,7 +143,8 @@ impl<const M: usize> Rows<M> {
                 continue;
             }
             self.dt[i] = -self.rp[i] - gdz[i];
-            let rc = self.lam[i] * self.t[i] + if corr { self.aff[i] } else { 0.0 } - target;
+            let rc = self.lam[i] * self.t[i] + if corr { self.aff[i] } else { 0.0 }
+                - target.row(self.lam[i]);
             self.dlam[i] = (-rc - self.lam[i] * self.dt[i]) / self.t[i];
         }
     }
@@ -291,14 +317,19 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
         };
         let pa = a_cols.x_a(p, a);
         st.bt.mul_to(&pa, &mut st.gux);
-        st.k.copy_from(&st.gux);
-        chol.solve_mut(&mut st.k);
-        st.k.neg_mut();
+        // K = -L'^-1 W with W = L^-1 B' P A, and (B' P A)' K = -W' W: the
+        // subtracted term is formed as a Gram matrix, so that it stays
+        // positive semidefinite in rounding when barrier weights are large.
         st.re = chol.l();
+        let mut w = st.gux;
+        st.re.solve_lower_triangular_mut(&mut w);
+        st.k.copy_from(&w);
+        st.re.tr_solve_lower_triangular_mut(&mut st.k);
+        st.k.neg_mut();
         if cost_to_go {
             st.at.mul_to(&pa, &mut st.p);
             st.p += st.qx;
-            add_xt_y_lower(&mut st.p, &st.gux, &st.k);
+            sub_xt_x_lower(&mut st.p, &w);
             mirror_lower(&mut st.p);
         }
         true
@@ -398,15 +429,14 @@ impl<const N: usize> SparseCols<N> {
     }
 }
 
-/// `M += X' Y` on the lower triangle.
-fn add_xt_y_lower<const R: usize, const N: usize>(
+/// `M -= X' X` on the lower triangle.
+fn sub_xt_x_lower<const R: usize, const N: usize>(
     m: &mut SMatrix<f64, N, N>,
     x: &SMatrix<f64, R, N>,
-    y: &SMatrix<f64, R, N>,
 ) {
     for j in 0..N {
         for i in j..N {
-            m[(i, j)] += x.column(i).dot(&y.column(j));
+            m[(i, j)] -= x.column(i).dot(&x.column(j));
         }
     }
 }
@@ -639,7 +669,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 break;
             }
             // Predictor.
-            self.direction(ocp, false, 0.0);
+            self.direction(ocp, false, Centring::AFFINE);
             let a_aff = self.max_step().min(1.0);
             let m = self.rows();
             let mu_aff = self.gap_after(a_aff) / m;
@@ -653,12 +683,15 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             // Never centre below a tenth of the tolerance: complementarity
             // driven further only collapses slacks, and the multipliers
             // recovered through 1 / t lose the accuracy the KKT test needs.
-            let target = (sigma * mu).max(0.1 * self.complementarity_tolerance);
+            let target = Centring {
+                mu: sigma * mu,
+                floor: 0.1 * self.complementarity_tolerance,
+            };
             self.direction(ocp, true, target);
             // Fraction to the boundary, 1 - (the centring target) once that
             // is closer to one: near the solution the step keeps only that
             // much of the residual.
-            let a = (STEP_FRACTION.max(1.0 - target) * self.max_step()).min(1.0);
+            let a = (STEP_FRACTION.max(1.0 - target.row(0.0)) * self.max_step()).min(1.0);
             self.take(a);
             it += 1;
         }
@@ -804,7 +837,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
 
     /// Newton direction for the current factorisation: predictor
     /// (`corr = false`, target 0) or corrector.
-    fn direction(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, corr: bool, target: f64) {
+    fn direction(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, corr: bool, target: Centring) {
         let n = self.n;
         // Linear terms of the step problem.
         for k in 0..=n {
@@ -842,7 +875,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
     }
 
     /// Inequality steps `dt`, `dlam` from the primal step.
-    fn recover_rows(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, corr: bool, target: f64) {
+    fn recover_rows(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, corr: bool, target: Centring) {
         let n = self.n;
         for k in 0..=n {
             let st = &mut self.stages[k];
