@@ -289,11 +289,12 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
         self.sp.lam = next.sp.lam;
     }
 
-    /// One step of the Riccati recursion from `P = P_{k+1}` into `st`: the
-    /// Cholesky factor of `R + B' P B`, the gain `K = -(R + B' P B)^-1 B' P A`
-    /// and, with `cost_to_go`, `P_k = Q_k + A' P A + (B' P A)' K` (its lower
-    /// triangle, using the zero blocks of `A`, then mirrored). False when
-    /// the factor stays indefinite after regularisation.
+    /// One step of the Riccati recursion from `P = P_{k+1}` into this
+    /// stage: the Cholesky factor `L` of `R + B' P B`, the gain
+    /// `K = -(R + B' P B)^-1 B' P A` and, with `cost_to_go`,
+    /// `P_k = Q_k + A' P A - W' W` with `W = L^-1 B' P A` (its lower
+    /// triangle, then mirrored). False when the factor stays indefinite
+    /// after regularisation.
     fn riccati_step(
         &mut self,
         a_cols: &SparseCols<NE>,
@@ -584,7 +585,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         self.x[0] = ocp.dx0;
         for k in 0..n {
             self.u[k] = SVector::zeros();
-            self.x[k + 1] = (ocp.a[k] * self.x[k]) + ocp.c[k];
+            self.x[k + 1] = ocp.a[k] * self.x[k] + ocp.c[k];
         }
         let cold = !self.warm;
         // Scale of the problem's gradients: a cold start puts complementarity
@@ -680,9 +681,10 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             // shrinking (seen as a stall with max lam t ~ 1).
             self.store_affine(a_aff);
             // Corrector, on the same factorisation.
-            // Never centre below a tenth of the tolerance: complementarity
-            // driven further only collapses slacks, and the multipliers
-            // recovered through 1 / t lose the accuracy the KKT test needs.
+            // Never centre below a tenth of each row's criterion
+            // (`Centring`): complementarity driven further only collapses
+            // slacks, and the multipliers recovered through 1 / t lose the
+            // accuracy the KKT test needs.
             let target = Centring {
                 mu: sigma * mu,
                 floor: 0.1 * self.complementarity_tolerance,
@@ -745,7 +747,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         let (rho1, rho2) = ocp.slack_penalty;
         let (mut primal, mut dual): (f64, f64) = (0.0, 0.0);
         for k in 0..n {
-            self.rdyn[k] = (ocp.a[k] * self.x[k]) + ocp.b[k] * self.u[k] + ocp.c[k] - self.x[k + 1];
+            self.rdyn[k] = ocp.a[k] * self.x[k] + ocp.b[k] * self.u[k] + ocp.c[k] - self.x[k + 1];
             primal = primal.max(self.rdyn[k].amax());
         }
         for k in 0..=n {
@@ -836,7 +838,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
     }
 
     /// Newton direction for the current factorisation: predictor
-    /// (`corr = false`, target 0) or corrector.
+    /// (`corr = false`, `Centring::AFFINE`) or corrector.
     fn direction(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, corr: bool, target: Centring) {
         let n = self.n;
         // Linear terms of the step problem.
@@ -919,7 +921,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         for k in 0..n {
             let st = &self.stages[k];
             self.du[k] = st.k * self.dx[k] + st.kff;
-            self.dx[k + 1] = (ocp.a[k] * self.dx[k]) + ocp.b[k] * self.du[k] + self.rdyn[k];
+            self.dx[k + 1] = ocp.a[k] * self.dx[k] + ocp.b[k] * self.du[k] + self.rdyn[k];
             if costates {
                 self.dpi[k] = self.stages[k + 1].p * self.dx[k + 1] + self.stages[k + 1].pv;
             }
