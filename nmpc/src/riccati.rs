@@ -29,6 +29,9 @@ const STEP_FRACTION: f64 = 0.9999;
 /// Floor on warm-started slacks and multipliers: an iterate on the
 /// boundary cannot move, one this far inside can.
 const WARM_FLOOR: f64 = 1e-4;
+/// A step at least this close to full leaves the next predictor nothing to
+/// decide.
+const FULL_STEP: f64 = 0.99;
 /// An iterate within this factor of the tolerance is kept as a
 /// reduced-accuracy answer when the iteration cannot finish: near the
 /// solution the barrier weights grow as 1/mu, and the Newton steps lose the
@@ -642,6 +645,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         }
         let mut status = RiccatiStatus::MaxIterations;
         let mut it = 0;
+        let mut last_step: f64 = 0.0;
         self.merit_best = f64::INFINITY;
         while it < self.max_iterations {
             let (primal, dual, mu) = self.residuals(ocp);
@@ -669,32 +673,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 status = RiccatiStatus::Failed;
                 break;
             }
-            // Predictor.
-            self.direction(ocp, false, Centring::AFFINE);
-            let a_aff = self.max_step().min(1.0);
-            let m = self.rows();
-            let mu_aff = self.gap_after(a_aff) / m;
-            let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
-            // Second-order correction for the affine step that can actually
-            // be taken: the full one overshoots when the affine step is
-            // blocked early, and a pair's product then grows instead of
-            // shrinking (seen as a stall with max lam t ~ 1).
-            self.store_affine(a_aff);
-            // Corrector, on the same factorisation.
-            // Never centre below a tenth of each row's criterion
-            // (`Centring`): complementarity driven further only collapses
-            // slacks, and the multipliers recovered through 1 / t lose the
-            // accuracy the KKT test needs.
-            let target = Centring {
-                mu: sigma * mu,
-                floor: 0.1 * self.complementarity_tolerance,
-            };
-            self.direction(ocp, true, target);
-            // Fraction to the boundary, 1 - (the centring target) once that
-            // is closer to one: near the solution the step keeps only that
-            // much of the residual.
-            let a = (STEP_FRACTION.max(1.0 - target.row(0.0)) * self.max_step()).min(1.0);
+            let a = self.newton_step(ocp, mu, last_step);
             self.take(a);
+            last_step = a;
             it += 1;
         }
         if status != RiccatiStatus::Solved && self.merit_best <= INACCURATE_FACTOR {
@@ -708,6 +689,46 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             iterations: it,
             solve_time_s: started.elapsed().as_secs_f64(),
         }
+    }
+
+    /// One predictor-corrector step on the current factorisation; returns
+    /// the step length taken. `last_step` is the previous one's.
+    fn newton_step(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, mu: f64, last_step: f64) -> f64 {
+        let floor = 0.1 * self.complementarity_tolerance;
+        let target = if last_step >= FULL_STEP {
+            // After a nearly full step the affine step is full too and its
+            // centring (mu_aff / mu)^3 vanishes: the predictor would only
+            // confirm a target at the floor. No second-order term.
+            let target = Centring { mu: 0.0, floor };
+            self.store_affine(0.0);
+            self.direction(ocp, true, target);
+            target
+        } else {
+            // Predictor.
+            self.direction(ocp, false, Centring::AFFINE);
+            let a_aff = self.max_step().min(1.0);
+            let mu_aff = self.gap_after(a_aff) / self.rows();
+            let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
+            // Second-order correction for the affine step that can actually
+            // be taken: the full one overshoots when the affine step is
+            // blocked early, and a pair's product then grows instead of
+            // shrinking (seen as a stall with max lam t ~ 1).
+            self.store_affine(a_aff);
+            // Corrector, on the same factorisation. Never centre below a
+            // tenth of each row's criterion (`Centring`): complementarity
+            // driven further only collapses slacks, and the multipliers
+            // recovered through 1 / t lose the accuracy the KKT test needs.
+            let target = Centring {
+                mu: sigma * mu,
+                floor,
+            };
+            self.direction(ocp, true, target);
+            target
+        };
+        // Fraction to the boundary, 1 - (the centring target) once that is
+        // closer to one: near the solution the step keeps only that much of
+        // the residual.
+        (STEP_FRACTION.max(1.0 - target.row(0.0)) * self.max_step()).min(1.0)
     }
 
     /// Largest single row's complementarity, `lam_i t_i / max(1, lam_i)`:
