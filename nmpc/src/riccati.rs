@@ -553,6 +553,61 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         // The horizon solved now: at most the one allocated for.
         self.n = ocp.n.min(self.stages.len() - 1);
         let n = self.n;
+        self.start(ocp);
+        let mut status = RiccatiStatus::MaxIterations;
+        let mut it = 0;
+        let mut last_step: f64 = 0.0;
+        self.merit_best = f64::INFINITY;
+        while it < self.max_iterations {
+            let (primal, dual, mu) = self.residuals(ocp);
+            if !(primal.is_finite() && dual.is_finite() && mu.is_finite()) {
+                status = RiccatiStatus::Failed;
+                break;
+            }
+            // The worst of the three criteria, each over its tolerance.
+            let merit = (primal / self.primal_tolerance)
+                .max(dual / self.dual_tolerance)
+                .max(self.max_complementarity() / self.complementarity_tolerance);
+            if merit <= 1.0 {
+                status = RiccatiStatus::Solved;
+                break;
+            }
+            if merit < self.merit_best {
+                self.merit_best = merit;
+                self.u_best.copy_from_slice(&self.u);
+            }
+            if started.elapsed().as_secs_f64() > time_limit_s {
+                status = RiccatiStatus::Deadline;
+                break;
+            }
+            if !self.factor(ocp) {
+                status = RiccatiStatus::Failed;
+                break;
+            }
+            let a = self.newton_step(ocp, mu, last_step);
+            self.take(a);
+            last_step = a;
+            it += 1;
+        }
+        if status != RiccatiStatus::Solved && self.merit_best <= INACCURATE_FACTOR {
+            status = RiccatiStatus::Inaccurate;
+            self.u.copy_from_slice(&self.u_best);
+        }
+        du_out[..n].copy_from_slice(&self.u[..n]);
+        self.warm = matches!(status, RiccatiStatus::Solved | RiccatiStatus::Inaccurate);
+        RiccatiOutcome {
+            status,
+            iterations: it,
+            solve_time_s: started.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The starting point: bounds and transposes of this QP, a primal
+    /// start on the dynamics with `u = 0`, slacks and multipliers (warm:
+    /// the shifted ones), and costates that make the state stationarity
+    /// hold.
+    fn start(&mut self, ocp: &OcpQp<NE, NU, NC, NS>) {
+        let n = self.n;
         // Bounds, then a primal start on the dynamics with u = 0.
         for k in 0..n {
             let st = &mut self.stages[k];
@@ -642,52 +697,6 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 g += st.at * self.pi[k];
             }
             self.pi[k - 1] = g;
-        }
-        let mut status = RiccatiStatus::MaxIterations;
-        let mut it = 0;
-        let mut last_step: f64 = 0.0;
-        self.merit_best = f64::INFINITY;
-        while it < self.max_iterations {
-            let (primal, dual, mu) = self.residuals(ocp);
-            if !(primal.is_finite() && dual.is_finite() && mu.is_finite()) {
-                status = RiccatiStatus::Failed;
-                break;
-            }
-            // The worst of the three criteria, each over its tolerance.
-            let merit = (primal / self.primal_tolerance)
-                .max(dual / self.dual_tolerance)
-                .max(self.max_complementarity() / self.complementarity_tolerance);
-            if merit <= 1.0 {
-                status = RiccatiStatus::Solved;
-                break;
-            }
-            if merit < self.merit_best {
-                self.merit_best = merit;
-                self.u_best.copy_from_slice(&self.u);
-            }
-            if started.elapsed().as_secs_f64() > time_limit_s {
-                status = RiccatiStatus::Deadline;
-                break;
-            }
-            if !self.factor(ocp) {
-                status = RiccatiStatus::Failed;
-                break;
-            }
-            let a = self.newton_step(ocp, mu, last_step);
-            self.take(a);
-            last_step = a;
-            it += 1;
-        }
-        if status != RiccatiStatus::Solved && self.merit_best <= INACCURATE_FACTOR {
-            status = RiccatiStatus::Inaccurate;
-            self.u.copy_from_slice(&self.u_best);
-        }
-        du_out[..n].copy_from_slice(&self.u[..n]);
-        self.warm = matches!(status, RiccatiStatus::Solved | RiccatiStatus::Inaccurate);
-        RiccatiOutcome {
-            status,
-            iterations: it,
-            solve_time_s: started.elapsed().as_secs_f64(),
         }
     }
 
