@@ -21,10 +21,11 @@ const UNBOUNDED: f64 = 1e15;
 /// Least fraction of the step to the boundary taken (keeps iterates
 /// interior); one less the barrier parameter where that is larger (the
 /// rule of IPOPT). Close to one on purpose: warm-started, the active rows
-/// sit near the boundary and block the Newton step at almost exactly its full length, so
-/// every iteration leaves `1 - STEP_FRACTION` of the residual behind. At the
-/// textbook 0.995 the tracking scenario needs 3 iterations a tick, at 0.9999
-/// 2 (as acados does); the corrector keeps the iterates centred.
+/// sit near the boundary and block the Newton step at almost exactly its
+/// full length, so every iteration leaves `1 - STEP_FRACTION` of the
+/// residual behind. At the textbook 0.995 the tracking scenario needs 3
+/// iterations a tick, at 0.9999 2 (as acados does); the corrector keeps the
+/// iterates centred.
 const STEP_FRACTION: f64 = 0.9999;
 /// Floor on warm-started slacks and multipliers: an iterate on the
 /// boundary cannot move, one this far inside can.
@@ -306,9 +307,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
         p: &SMatrix<f64, NE, NE>,
         cost_to_go: bool,
     ) -> bool {
-        let st = self;
         let pb = p * b;
-        let mut re = st.ru + st.bt * pb;
+        let mut re = self.ru + self.bt * pb;
         re = (re + re.transpose()) * 0.5;
         let Some(chol) = REGULARISATION.iter().find_map(|&eps| {
             let mut m = re;
@@ -320,21 +320,21 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Stage<N
             return false;
         };
         let pa = a_cols.x_a(p, a);
-        st.bt.mul_to(&pa, &mut st.gux);
+        self.bt.mul_to(&pa, &mut self.gux);
         // K = -L'^-1 W with W = L^-1 B' P A, and (B' P A)' K = -W' W: the
         // subtracted term is formed as a Gram matrix, so that it stays
         // positive semidefinite in rounding when barrier weights are large.
-        st.re = chol.l();
-        let mut w = st.gux;
-        st.re.solve_lower_triangular_mut(&mut w);
-        st.k.copy_from(&w);
-        st.re.tr_solve_lower_triangular_mut(&mut st.k);
-        st.k.neg_mut();
+        self.re = chol.l();
+        let mut w = self.gux;
+        self.re.solve_lower_triangular_mut(&mut w);
+        self.k.copy_from(&w);
+        self.re.tr_solve_lower_triangular_mut(&mut self.k);
+        self.k.neg_mut();
         if cost_to_go {
-            st.at.mul_to(&pa, &mut st.p);
-            st.p += st.qx;
-            sub_xt_x_lower(&mut st.p, &w);
-            mirror_lower(&mut st.p);
+            self.at.mul_to(&pa, &mut self.p);
+            self.p += self.qx;
+            sub_xt_x_lower(&mut self.p, &w);
+            mirror_lower(&mut self.p);
         }
         true
     }
