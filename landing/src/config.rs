@@ -2,9 +2,10 @@
 //! documented defaults. [`LanderConfig::validate`] checks all of it, and
 //! [`crate::Lander::new`] calls it first.
 
-use nalgebra::SMatrix;
+use mjt::{BoundaryState, Limit, Trajectory, VehicleLimits, Verdict};
+use nalgebra::{SMatrix, Vector3};
 use nmpc::{Backend, Condensing, LoadShedding};
-use quad_model::QuadParams;
+use quad_model::{QuadParams, Quadrotor};
 
 pub use crate::thrust::ThrustMap;
 use crate::{EstimatorConfig, LanderError, paper_state_weight};
@@ -134,9 +135,26 @@ impl LanderConfig {
     /// Checks every field; the error names the first that is wrong. What
     /// [`crate::Lander::new`] calls first, for a middleware that loads a
     /// configuration file to call before it builds a lander.
+    ///
+    /// Beyond the fields' ranges it refuses a vehicle and configuration that
+    /// cannot land together ([`LanderError::CannotLand`]): rotors that cannot
+    /// hold the vehicle's weight (or whose idle thrust lifts it), and a
+    /// descent that, even straight down onto a pad at rest, asks for more
+    /// than [`Self::descent_limits`] allow. A lander built from such a
+    /// configuration would track the platform and never descend.
     pub fn validate(&self) -> Result<(), LanderError> {
         validate(self)?;
-        self.thrust_map.validate()
+        self.thrust_map.validate()?;
+        validate_vehicle(self)
+    }
+
+    /// What a descent may ask of the vehicle (`mjt`'s feasibility check):
+    /// collective thrust from hover towards each end of the rotors' range
+    /// by [`DescentConfig::thrust_margin`] of the way, the descent's tilt and
+    /// body-rate limits, and the torque authority at hover.
+    pub fn descent_limits(&self) -> Result<VehicleLimits, LanderError> {
+        let quad = Quadrotor::new(self.vehicle.clone())?;
+        Ok(descent_limits(&quad, &self.descent))
     }
 
     /// The default configuration for another vehicle (its thrust map too).
@@ -240,8 +258,9 @@ pub struct DescentConfig {
     pub tilt_max_rad: f64,
     /// Largest roll/pitch rate the descent may ask for, rad/s. Default 3.
     pub body_rate_max_radps: f64,
-    /// Fraction of the collective thrust range the descent may use (the
-    /// rest is left to the feedback), in (0, 1]. Default 0.8.
+    /// How far from hover towards each end of the collective thrust range
+    /// the descent may go, as a fraction of the way (the rest is left to
+    /// the feedback), in (0, 1]. Default 0.8.
     pub thrust_margin: f64,
     /// Remaining time under which the MJT is no longer replanned, s. Default 0.05.
     pub freeze_time_s: f64,
@@ -479,6 +498,94 @@ pub(crate) fn positive(x: f64) -> bool {
 
 pub(crate) fn not_negative(x: f64) -> bool {
     x.is_finite() && x >= 0.0
+}
+
+/// The band is centred on hover, not on mid-range: a vehicle with a
+/// thrust-to-weight ratio of 10 hovers near its rotors' idle thrust, and a
+/// band around mid-range would put its floor above hover.
+pub(crate) fn descent_limits(quad: &Quadrotor, descent: &DescentConfig) -> VehicleLimits {
+    let (f_lo, f_hi) = quad.allocation().collective_thrust_range_n();
+    let margin = descent.thrust_margin;
+    let hover = quad.hover_thrust_n();
+    let p = quad.params();
+    VehicleLimits {
+        mass_kg: p.mass_kg,
+        gravity_mps2: p.gravity_mps2,
+        thrust_min_n: (hover - margin * (hover - f_lo)).max(0.0),
+        thrust_max_n: hover + margin * (f_hi - hover),
+        tilt_max_rad: descent.tilt_max_rad,
+        body_rate_max_radps: descent.body_rate_max_radps,
+        torque_max_nm: Vector3::from_fn(|j, _| quad.allocation().torque_authority_nm(hover, j)),
+        torque_model: None,
+    }
+}
+
+/// Hover inside the rotors' range, and the nominal descent inside the
+/// descent's limits.
+fn validate_vehicle(c: &LanderConfig) -> Result<(), LanderError> {
+    let quad = Quadrotor::new(c.vehicle.clone())?;
+    let (f_lo, f_hi) = quad.allocation().collective_thrust_range_n();
+    let hover = quad.hover_thrust_n();
+    let fix = "check vehicle.mass_kg, gravity_mps2 and the rotor thrust limits";
+    if hover >= f_hi {
+        let reason = "the rotors cannot hold the vehicle's weight (N)";
+        return Err(cannot_land(reason, hover, f_hi, fix));
+    }
+    if hover <= f_lo {
+        let reason = "the rotors' idle thrust lifts the vehicle (N)";
+        return Err(cannot_land(reason, hover, f_lo, fix));
+    }
+    validate_nominal_descent(c, &descent_limits(&quad, &c.descent))
+}
+
+/// The least any descent asks: from rest at the tracking height straight
+/// down onto a pad at rest, flare and sink included.
+fn validate_nominal_descent(c: &LanderConfig, limits: &VehicleLimits) -> Result<(), LanderError> {
+    let d = &c.descent;
+    let up = Vector3::z();
+    let start = BoundaryState::new(
+        up * (d.gear_height_m + c.approach.tracking_height_m),
+        Vector3::zeros(),
+    );
+    let end = BoundaryState::new(
+        up * (d.gear_height_m + d.flare_height_m),
+        -up * d.sink_rate_mps,
+    );
+    let feasibility = Trajectory::new(&start, &end, d.duration_s - d.flare_time_s())
+        .and_then(|t| mjt::check(&t, limits, None))
+        .map_err(|_| LanderError::InvalidConfig {
+            name: "descent",
+            reason: "the nominal descent could not be planned",
+        })?;
+    let Verdict::Infeasible(v) = feasibility.verdict else {
+        return Ok(());
+    };
+    let fix = "lengthen descent.duration_s, lower approach.tracking_height_m or raise descent.thrust_margin";
+    Err(match v.limit {
+        Limit::ThrustMax => cannot_land(
+            "the nominal descent needs more collective thrust than the descent may use (N)",
+            limits.thrust_max_n + v.excess,
+            limits.thrust_max_n,
+            fix,
+        ),
+        // Straight down nothing tilts: any other verdict is thrust too low
+        // (a tilt verdict is the thrust axis pointing down).
+        _ => cannot_land(
+            "the nominal descent needs less collective thrust than the descent may use (N)",
+            limits.thrust_min_n - v.excess.max(0.0),
+            limits.thrust_min_n,
+            fix,
+        ),
+    })
+}
+
+fn cannot_land(reason: &'static str, value: f64, limit: f64, fix: &'static str) -> LanderError {
+    LanderError::CannotLand {
+        reason,
+        value,
+        limit,
+        fix,
+    }
 }
 
 fn validate(c: &LanderConfig) -> Result<(), LanderError> {

@@ -15,6 +15,21 @@ pub enum LanderError {
         /// What is wrong with it.
         reason: &'static str,
     },
+    /// The vehicle and the configuration cannot land together (see
+    /// [`crate::LanderConfig::validate`]).
+    #[error(
+        "this configuration cannot land the vehicle: {reason}: {value:.3} against a limit of {limit:.3}; {fix}"
+    )]
+    CannotLand {
+        /// What fails, with its unit.
+        reason: &'static str,
+        /// The value that fails.
+        value: f64,
+        /// The limit it fails against.
+        limit: f64,
+        /// What to change.
+        fix: &'static str,
+    },
     /// The vehicle parameters were refused.
     #[error("invalid vehicle: {0}")]
     Vehicle(#[from] quad_model::ModelError),

@@ -237,6 +237,13 @@ pub struct Telemetry {
     /// Sudden torques (a rotor losing thrust) the estimator has declared
     /// so far ([`crate::estimator::EstimatorConfig::angular_fault_detection`]).
     pub angular_faults: u32,
+    /// Descent plans the feasibility check refused in a row (a descent
+    /// that would start, or a replan during one): a lander that tracks and
+    /// never descends shows here why.
+    pub descent_refusals: u32,
+    /// While [`Self::descent_refusals`] is not zero: the verdict on the
+    /// last refused plan, which limit it broke, by how much and when.
+    pub descent_refusal: Option<mjt::Verdict>,
 }
 
 /// One tick's result.

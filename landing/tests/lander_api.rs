@@ -118,6 +118,56 @@ fn bad_configuration_is_refused_by_name() {
     assert!(matches!(Lander::new(c), Err(LanderError::Vehicle(_))));
 }
 
+/// A vehicle and configuration that cannot land together are refused with
+/// the reason and the numbers, before any flight; the same vehicle with a
+/// descent it can fly is accepted.
+#[test]
+fn a_configuration_that_cannot_land_is_refused_with_the_reason() {
+    let refused = |c: &LanderConfig| match c.validate() {
+        Err(LanderError::CannotLand {
+            reason,
+            value,
+            limit,
+            ..
+        }) => (reason, value, limit),
+        other => panic!("expected CannotLand, got {other:?}"),
+    };
+    // 5 kg on the paper's 46 N of rotors.
+    let mut heavy = config();
+    heavy.vehicle.mass_kg = 5.0;
+    let (reason, value, limit) = refused(&heavy);
+    assert!(reason.contains("weight"), "{reason}");
+    assert!(value > limit);
+    // Thrust-to-weight 1.2: the default descent (0.95 m in 1.25 s) needs
+    // about 1.3 times the weight, its band gives 1.16.
+    let mut weak = config();
+    weak.vehicle.rotor_thrust_max_n = 1.2 * weak.vehicle.mass_kg * weak.vehicle.gravity_mps2 / 4.0;
+    let (reason, value, limit) = refused(&weak);
+    assert!(reason.contains("more collective thrust"), "{reason}");
+    let weight = weak.vehicle.mass_kg * weak.vehicle.gravity_mps2;
+    assert!(
+        (1.25..1.4).contains(&(value / weight)),
+        "{}",
+        value / weight
+    );
+    assert!((limit / weight - 1.16).abs() < 1e-9, "{}", limit / weight);
+    assert!(matches!(
+        Lander::new(weak.clone()),
+        Err(LanderError::CannotLand { .. })
+    ));
+    weak.descent.duration_s = 3.0;
+    weak.validate().unwrap();
+    // Thrust-to-weight 10 hovers at a tenth of its range: the band is
+    // centred on hover, so its floor is under hover, not above it.
+    let mut strong = config();
+    strong.vehicle.rotor_thrust_max_n =
+        10.0 * strong.vehicle.mass_kg * strong.vehicle.gravity_mps2 / 4.0;
+    let limits = strong.descent_limits().unwrap();
+    let weight = strong.vehicle.mass_kg * strong.vehicle.gravity_mps2;
+    assert!(limits.thrust_min_n < weight && weight < limits.thrust_max_n);
+    strong.validate().unwrap();
+}
+
 #[test]
 fn first_tick_needs_all_three_measurements() {
     let mut lander = Lander::new(config()).unwrap();

@@ -100,6 +100,7 @@ impl VehicleLimits {
 
 /// Which limit a verdict is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Limit {
     /// Collective thrust below the minimum (the trajectory falls faster than idle thrust allows).
     ThrustMin,
@@ -117,6 +118,7 @@ pub enum Limit {
 
 /// A limit that the trajectory certainly violates.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Violation {
     /// Which limit.
     pub limit: Limit,
@@ -128,6 +130,7 @@ pub struct Violation {
 
 /// The verdict of a check.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Verdict {
     /// Every checked limit holds over the whole of `[0, T]`.
     Feasible,

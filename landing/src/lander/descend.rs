@@ -1,7 +1,7 @@
 //! Descend: fly the fixed-time minimum-jerk descent, replanned every tick,
 //! abandon it when it goes wrong, and confirm the contact.
 
-use mjt::{BoundaryState, MjtError, Plan};
+use mjt::{BoundaryState, MjtError, Plan, Verdict};
 use nalgebra::Vector3;
 use quad_model::{POS, QUAT, State, VEL, quat};
 
@@ -230,6 +230,7 @@ impl Lander {
 
     /// The descent planner's replan to `target`, taken only if it passes
     /// `mjt`'s feasibility check against the vehicle's limits and the deck.
+    /// A refused plan is counted, with its verdict, for the telemetry.
     pub(super) fn replan(
         &mut self,
         now: f64,
@@ -238,9 +239,25 @@ impl Lander {
     ) -> Result<(&Plan, bool), MjtError> {
         let deck = self.deck();
         let limits = self.limits;
-        self.planner.replan_if(now, start, target, |traj| {
-            mjt::check(traj, &limits, deck.as_ref()).is_ok_and(|f| f.verdict.is_feasible())
-        })
+        let mut verdict = None;
+        let result = self.planner.replan_if(now, start, target, |traj| {
+            let v = mjt::check(traj, &limits, deck.as_ref())
+                .ok()
+                .map(|f| f.verdict);
+            verdict = Some(v);
+            v.is_some_and(|v| v.is_feasible())
+        });
+        let f = &mut self.flight;
+        match verdict {
+            Some(Some(Verdict::Feasible)) => f.descent_refusals = 0,
+            Some(refused) => {
+                f.descent_refusals += 1;
+                f.descent_refusal = refused;
+            }
+            // Inside the freeze time nothing was checked.
+            None => {}
+        }
+        result
     }
 
     /// Where the descent must end: the platform at `t_s`, sinking; past

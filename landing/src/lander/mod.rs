@@ -90,6 +90,10 @@ struct Flight {
     /// [`crate::config::AbortConfig::controller_failure_window_s`]).
     nmpc_failure_share: f64,
     estimator_faults: u32,
+    /// Descent plans refused in a row by the feasibility check.
+    descent_refusals: u32,
+    /// The verdict on the last refused plan (`None` if the check failed).
+    descent_refusal: Option<mjt::Verdict>,
     /// Each position sensor's recent noise, against which a burst is judged.
     noise_baseline: NoiseBaseline,
 }
@@ -121,7 +125,7 @@ impl Lander {
         )?;
         let nmpc = controller(&quad, &config)?;
         let planner = descent_planner(&config)?;
-        let limits = descent_limits(&quad, &config);
+        let limits = crate::config::descent_limits(&quad, &config.descent);
         limits.validate().map_err(|_| LanderError::InvalidConfig {
             name: "descent",
             reason: "the descent's vehicle limits leave nothing feasible",
@@ -307,6 +311,10 @@ impl Lander {
             rejected,
             estimator_faults: f.estimator_faults,
             angular_faults: e.angular_faults(),
+            descent_refusals: f.descent_refusals,
+            descent_refusal: (f.descent_refusals > 0)
+                .then_some(f.descent_refusal)
+                .flatten(),
         }
     }
 
@@ -447,6 +455,8 @@ impl Flight {
             nmpc_failures: 0,
             nmpc_failure_share: 0.0,
             estimator_faults: 0,
+            descent_refusals: 0,
+            descent_refusal: None,
             noise_baseline,
         }
     }
@@ -482,24 +492,6 @@ fn descent_planner(config: &LanderConfig) -> Result<FixedTimePlanner, LanderErro
         name: "descent",
         reason: "the planner refused the gear height or freeze time",
     })
-}
-
-/// What the descent may ask of the vehicle.
-fn descent_limits(quad: &Quadrotor, config: &LanderConfig) -> VehicleLimits {
-    let (f_lo, f_hi) = quad.allocation().collective_thrust_range_n();
-    let margin = config.descent.thrust_margin;
-    let mid = 0.5 * (f_lo + f_hi);
-    let p = quad.params();
-    VehicleLimits {
-        mass_kg: p.mass_kg,
-        gravity_mps2: p.gravity_mps2,
-        thrust_min_n: mid - margin * (mid - f_lo),
-        thrust_max_n: mid + margin * (f_hi - mid),
-        tilt_max_rad: config.descent.tilt_max_rad,
-        body_rate_max_radps: config.descent.body_rate_max_radps,
-        torque_max_nm: Vector3::from_fn(|j, _| quad.allocation().torque_authority_nm(mid, j)),
-        torque_model: None,
-    }
 }
 
 fn check(input: &LanderInput) -> Result<(), LanderError> {
