@@ -1,5 +1,7 @@
 //! Collective thrust to the normalised throttle PX4's offboard mode takes.
 
+use quad_model::autopilot::{thrust_curve, thrust_curve_inverse};
+
 use crate::LanderError;
 
 /// Thrust (N) to normalised throttle in [0, 1], in PX4's model
@@ -59,22 +61,11 @@ impl ThrustMap {
 
     /// Throttle for `thrust_n`, clamped to [0, 1] (NaN maps to 0).
     pub fn throttle(&self, thrust_n: f64) -> f64 {
-        let y = (thrust_n / self.max_thrust_n).clamp(0.0, 1.0);
-        if y.is_nan() || y <= 0.0 {
-            return 0.0;
-        }
-        let k = self.model_factor;
-        if k < 1e-9 {
-            return y;
-        }
-        // Positive root of k x^2 + (1 - k) x - y = 0, in the cancellation-free form.
-        let b = 1.0 - k;
-        (2.0 * y / (b + (b * b + 4.0 * k * y).sqrt())).clamp(0.0, 1.0)
+        thrust_curve_inverse(thrust_n / self.max_thrust_n, self.model_factor)
     }
 
     /// Thrust at `throttle` (inverse of [`ThrustMap::throttle`] on [0, 1]), N.
     pub fn thrust_n(&self, throttle: f64) -> f64 {
-        let x = throttle.clamp(0.0, 1.0);
-        self.max_thrust_n * ((1.0 - self.model_factor) * x + self.model_factor * x * x)
+        self.max_thrust_n * thrust_curve(throttle, self.model_factor)
     }
 }

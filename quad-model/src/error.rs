@@ -25,6 +25,18 @@ pub enum ModelError {
         /// The value that was given.
         value: f64,
     },
+    /// A parameter lies outside its range.
+    #[error("{name} must lie in [{min}, {max}], got {value}")]
+    OutOfRange {
+        /// Which parameter.
+        name: &'static str,
+        /// The value that was given.
+        value: f64,
+        /// Smallest allowed value.
+        min: f64,
+        /// Largest allowed value.
+        max: f64,
+    },
     /// The inertia matrix is not symmetric positive definite.
     #[error("inertia must be a symmetric positive definite matrix in kg m^2: {reason}")]
     InvalidInertia {

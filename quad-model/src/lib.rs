@@ -52,6 +52,8 @@
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
 mod allocation;
+pub mod autopilot;
+mod builder;
 mod dynamics;
 mod error;
 mod motor;
@@ -61,6 +63,7 @@ pub mod quat;
 mod rotor_loss;
 
 pub use allocation::{Allocation, Saturation, Wrench, WrenchBox};
+pub use builder::{QuadParamsBuilder, ROTOR_MASS_FRACTION};
 pub use dynamics::{
     Disturbance, INPUT_DIM, Input, InputJacobian, POS, QUAT, Quadrotor, RATE, STATE_DIM, State,
     StateJacobian, StepJacobians, TANGENT_DIM, Tangent, TangentInputJacobian, TangentJacobian,

@@ -5,7 +5,7 @@
 use nalgebra::{ComplexField, RealField};
 use nalgebra::{Matrix3, Vector3};
 
-use crate::ModelError;
+use crate::{ModelError, QuadParamsBuilder};
 
 /// Spin direction of a rotor, seen from above (from body +z, FLU).
 ///
@@ -67,6 +67,14 @@ pub struct QuadParams {
     pub motor_time_constant_s: f64,
     /// Linear drag per inertial axis, N per m/s of air-relative velocity.
     pub drag_coefficient_nspm: Vector3<f64>,
+    /// The motors' thrust curve, PX4's `THR_MDL_FAC` k in [0, 1]: a motor
+    /// commanded a fraction `u` of its range produces `(1 - k) u + k u^2` of
+    /// it (0 linear, 1 quadratic in the command). Used where something
+    /// commands motors in throttle, as an autopilot's mixer does
+    /// ([`crate::autopilot`]); rotor thrusts commanded in newtons do not
+    /// see it. Default 0 where a file leaves it out.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub thrust_model_factor: f64,
 }
 
 /// Rotors of a "quad X" in PX4's numbering, expressed in FLU.
@@ -113,6 +121,7 @@ impl QuadParams {
             rotor_thrust_max_n: 11.5,
             motor_time_constant_s: 0.02,
             drag_coefficient_nspm: Vector3::zeros(),
+            thrust_model_factor: 0.0,
         }
     }
 
@@ -122,7 +131,8 @@ impl QuadParams {
     /// computer, 10-inch propellers on 920 KV motors and 4S: about 10 N per
     /// rotor, thrust-to-weight near 2; J = diag(0.022, 0.022, 0.040) kg m^2;
     /// linear drag 0.25 N s/m horizontally and 0.35 N s/m vertically;
-    /// motor time constant 0.03 s; g = 9.81 m/s^2.
+    /// motor time constant 0.03 s; thrust curve `THR_MDL_FAC` 0.3, typical of
+    /// such motors and propellers; g = 9.81 m/s^2.
     pub fn x500() -> Self {
         let k_t = 1.1e-5;
         Self {
@@ -136,7 +146,49 @@ impl QuadParams {
             rotor_thrust_max_n: 10.0,
             motor_time_constant_s: 0.03,
             drag_coefficient_nspm: Vector3::new(0.25, 0.25, 0.35),
+            thrust_model_factor: 0.3,
         }
+    }
+
+    /// A 0.5 kg vehicle: rotorpy's AscTec Hummingbird preset, the small
+    /// high-thrust end of what this library flies.
+    ///
+    /// m = 0.5 kg, J = diag(3.65e-3, 3.68e-3, 7.03e-3) kg m^2, rotors 0.17 m
+    /// from the centre on the diagonals, k_t = 5.57e-6 N/(rad/s)^2 and
+    /// k_q = 1.36e-7 N m/(rad/s)^2 up to 1500 rad/s: 12.5 N per rotor, a
+    /// thrust-to-weight ratio of 10.2; motor time constant 0.005 s (rotorpy's
+    /// 0.005 s), no idle thrust; drag 0.05 N s/m (rotorpy models drag per
+    /// rotor, quadratic in airspeed; this is its slope near 1 m/s);
+    /// g = 9.81 m/s^2.
+    pub fn hummingbird() -> Self {
+        let k_t = 5.57e-6;
+        Self {
+            mass_kg: 0.5,
+            inertia_kgm2: Matrix3::from_diagonal(&Vector3::new(3.65e-3, 3.68e-3, 7.03e-3)),
+            gravity_mps2: 9.81,
+            rotors: quad_x_rotors(0.17, 45f64.to_radians()),
+            thrust_coefficient: k_t,
+            torque_coefficient: 1.36e-7,
+            rotor_thrust_min_n: 0.0,
+            rotor_thrust_max_n: k_t * 1500.0 * 1500.0,
+            motor_time_constant_s: 0.005,
+            drag_coefficient_nspm: Vector3::repeat(0.05),
+            thrust_model_factor: 0.0,
+        }
+    }
+
+    /// Builds a vehicle from what a user knows of it: mass, arm length (a
+    /// quad X) and the largest thrust of one rotor; the rest has documented
+    /// defaults ([`QuadParamsBuilder`]).
+    ///
+    /// ```
+    /// use quad_model::QuadParams;
+    /// let v = QuadParams::builder(1.2, 0.2, 8.0).thrust_model_factor(0.35).build()?;
+    /// assert!((v.thrust_to_weight() - 2.72).abs() < 0.01);
+    /// # Ok::<(), quad_model::ModelError>(())
+    /// ```
+    pub fn builder(mass_kg: f64, arm_length_m: f64, rotor_thrust_max_n: f64) -> QuadParamsBuilder {
+        QuadParamsBuilder::new(mass_kg, arm_length_m, rotor_thrust_max_n)
     }
 
     /// Hover thrust-to-weight ratio: all rotors at maximum thrust over weight.
@@ -152,6 +204,14 @@ impl QuadParams {
         positive("thrust_coefficient", self.thrust_coefficient)?;
         positive("torque_coefficient", self.torque_coefficient)?;
         positive("motor_time_constant_s", self.motor_time_constant_s)?;
+        if !(0.0..=1.0).contains(&self.thrust_model_factor) {
+            return Err(ModelError::OutOfRange {
+                name: "thrust_model_factor",
+                value: self.thrust_model_factor,
+                min: 0.0,
+                max: 1.0,
+            });
+        }
         finite("rotor_thrust_min_n", self.rotor_thrust_min_n)?;
         finite("rotor_thrust_max_n", self.rotor_thrust_max_n)?;
         if !(self.rotor_thrust_min_n >= 0.0 && self.rotor_thrust_min_n < self.rotor_thrust_max_n) {
