@@ -79,6 +79,32 @@ pub struct LanderConfig {
     /// Collective thrust to the normalised [0, 1] throttle of PX4's offboard
     /// interface. Default: linear up to the vehicle's largest collective thrust.
     pub thrust_map: ThrustMap,
+    /// The autopilot's body-rate loop that the command's rate setpoint
+    /// feeds. Default [`RateLoopModel::default`].
+    pub rate_loop: RateLoopModel,
+}
+
+/// How the vehicle's body rates follow the rate setpoint the lander sends
+/// (an autopilot's rate loop, PX4's `MC_*RATE_*`): the setpoint leads the
+/// planned rates by the loop's lag. Rotor thrusts and torques in the
+/// command do not use it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
+pub struct RateLoopModel {
+    /// Time constant with which the body rates follow their setpoint, s:
+    /// `1 / Kp` for a rate loop with proportional gain `Kp` in rad/s^2 per
+    /// rad/s. Default 0.04 (PX4's default gains on an X500-class vehicle).
+    pub time_constant_s: f64,
+}
+
+impl Default for RateLoopModel {
+    fn default() -> Self {
+        Self {
+            time_constant_s: 0.04,
+        }
+    }
 }
 
 impl Default for LanderConfig {
@@ -103,6 +129,7 @@ impl Default for LanderConfig {
             descent: DescentConfig::default(),
             touchdown: TouchdownConfig::default(),
             abort: AbortConfig::default(),
+            rate_loop: RateLoopModel::default(),
         }
     }
 }
@@ -594,6 +621,7 @@ fn validate(c: &LanderConfig) -> Result<(), LanderError> {
     require!("", c.solver_time_limit_s, positive, POSITIVE);
     require!("", c.tick_time_limit_s, positive, POSITIVE);
     require!("", c.settle_s, not_negative, NOT_NEGATIVE);
+    require!("", c.rate_loop.time_constant_s, not_negative, NOT_NEGATIVE);
     c.estimator.validate()?;
     validate_approach(c)?;
     validate_descent(c)?;

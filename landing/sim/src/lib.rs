@@ -34,13 +34,15 @@ pub mod tracking;
 
 pub use faults::{GustEvent, PlatformEvent, RotorFault};
 pub use platform::{PlatformMotion, PlatformState, PlatformTrack, RAMP_S};
+pub use quad_model::autopilot::RateLoopConfig;
 pub use random::{MotionKind, ScenarioRanges, with_random_faults};
 pub use rng::Rng;
 pub use sensors::{NoiseSigma, SensorSpec};
 
 use nalgebra::{Vector2, Vector3, Vector4};
+use quad_model::autopilot::{Autopilot, RateSetpoint};
 use quad_model::{
-    Disturbance, POS, Plant, PlantConfig, QUAT, QuadParams, Quadrotor, State, VEL, quat,
+    Disturbance, POS, Plant, PlantConfig, QUAT, QuadParams, Quadrotor, RATE, State, VEL, quat,
 };
 
 use faults::WarpedTrack;
@@ -59,6 +61,18 @@ pub struct Wind {
     pub gust_time_constant_s: f64,
 }
 
+/// How the lander's command reaches the motors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Actuation {
+    /// Its rotor thrusts, straight to the motors (the paper's simulation).
+    RotorThrusts,
+    /// Its body-rate setpoint and collective throttle, through an
+    /// autopilot's rate loop, mixer and thrust model
+    /// ([`quad_model::autopilot`]) on the simulated vehicle: what a vehicle
+    /// flown through PX4's offboard mode does.
+    RateLoop(RateLoopConfig),
+}
+
 /// One simulated flight's set-up. Plain data; [`Scenario::paper_like`]
 /// gives the paper's.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,6 +81,8 @@ pub struct Scenario {
     pub seed: u64,
     /// The simulated vehicle (may differ from the lander's model: drag, mass).
     pub vehicle: QuadParams,
+    /// How the command reaches its motors.
+    pub actuation: Actuation,
     /// Vehicle start, ENU, m (at rest, level).
     pub vehicle_start_m: Vector3<f64>,
     /// Platform motion.
@@ -127,6 +143,7 @@ impl Scenario {
         Self {
             seed,
             vehicle: QuadParams::paper(),
+            actuation: Actuation::RotorThrusts,
             vehicle_start_m: Vector3::new(2.0, 2.0, 2.0),
             platform: PlatformMotion::turtle(0.26),
             platform_start_m: Vector3::new(4.0, 6.0, 0.1),
@@ -223,6 +240,17 @@ impl SimResult {
     }
 }
 
+/// The motors' drive over one control tick.
+#[derive(Debug, Clone, Copy)]
+enum Drive {
+    /// Rotor thrust commands, N.
+    Thrusts(Vector4<f64>),
+    /// A setpoint for the autopilot's rate loop.
+    Rates(RateSetpoint),
+    /// Motors stopped.
+    Off,
+}
+
 /// Plant and contact step, s.
 const PHYSICS_STEP_S: f64 = 1e-3;
 
@@ -237,6 +265,8 @@ pub struct Simulation {
     lander: Lander,
     scenario: Scenario,
     plant: Plant,
+    /// The rate loop between command and motors, in rate-loop actuation.
+    autopilot: Option<Autopilot>,
     track: WarpedTrack,
     rng: Rng,
     gust: Vector3<f64>,
@@ -254,6 +284,10 @@ impl Simulation {
     pub fn new(config: LanderConfig, scenario: Scenario) -> Result<Self, LanderError> {
         let lander = Lander::new(config)?;
         let quad = Quadrotor::new(scenario.vehicle.clone())?;
+        let autopilot = match scenario.actuation {
+            Actuation::RotorThrusts => None,
+            Actuation::RateLoop(c) => Some(Autopilot::new(quad.clone(), c)?),
+        };
         let plant = Plant::new(
             quad,
             Quadrotor::hover_state(&scenario.vehicle_start_m),
@@ -281,6 +315,7 @@ impl Simulation {
         Ok(Self {
             lander,
             plant,
+            autopilot,
             track: WarpedTrack::new(track),
             rng: Rng::new(scenario.seed),
             gust: Vector3::zeros(),
@@ -333,7 +368,7 @@ impl Simulation {
                 Ok(o) => o,
                 // Until the first complete set of measurements arrives (latency), hover.
                 Err(LanderError::NotInitialised) => {
-                    self.step_plant(t, h, steps_per_tick, &self.hover_thrusts(), &mut contact);
+                    self.step_plant(t, h, steps_per_tick, &self.hover_drive(), &mut contact);
                     continue;
                 }
                 Err(e) => return Err(e),
@@ -372,12 +407,8 @@ impl Simulation {
             if contact.is_some_and(|c| !c.on_pad) {
                 break;
             }
-            let thrusts = if output.command.motors_off {
-                Vector4::zeros()
-            } else {
-                output.command.rotor_thrusts_n
-            };
-            self.step_plant(t, h, steps_per_tick, &thrusts, &mut contact);
+            let drive = self.drive(&output.command);
+            self.step_plant(t, h, steps_per_tick, &drive, &mut contact);
         }
         Ok(SimResult {
             final_phase: self.lander.phase(),
@@ -389,9 +420,45 @@ impl Simulation {
         })
     }
 
-    fn hover_thrusts(&self) -> Vector4<f64> {
+    /// Hover, level: before the lander's first command.
+    fn hover_drive(&self) -> Drive {
         let q = self.plant.model();
-        q.allocation().thrusts(&q.hover_input())
+        match self.autopilot {
+            None => Drive::Thrusts(q.allocation().thrusts(&q.hover_input())),
+            Some(_) => Drive::Rates(RateSetpoint {
+                body_rate_flu_radps: Vector3::zeros(),
+                thrust: q.hover_thrust_n() / (4.0 * q.params().rotor_thrust_max_n),
+            }),
+        }
+    }
+
+    /// What the command asks of the motors, in this scenario's actuation.
+    fn drive(&self, command: &landing::Command) -> Drive {
+        match (command.motors_off, &self.autopilot) {
+            (true, _) => Drive::Off,
+            (false, None) => Drive::Thrusts(command.rotor_thrusts_n),
+            (false, Some(_)) => Drive::Rates(RateSetpoint {
+                body_rate_flu_radps: command.body_rate_flu_radps,
+                thrust: command.throttle,
+            }),
+        }
+    }
+
+    /// The rotor thrust commands for one physics step of `h` s.
+    fn motor_commands(&mut self, drive: &Drive, h: f64) -> Vector4<f64> {
+        match (drive, &mut self.autopilot) {
+            (Drive::Thrusts(t), _) => *t,
+            (Drive::Rates(sp), Some(ap)) => {
+                let rate = self.plant.state().fixed_rows::<3>(RATE).into_owned();
+                ap.rotor_thrusts_n(sp, &rate, h)
+            }
+            (Drive::Rates(_), None) | (Drive::Off, _) => {
+                if let Some(ap) = &mut self.autopilot {
+                    ap.reset();
+                }
+                Vector4::zeros()
+            }
+        }
     }
 
     fn sense(&mut self, t: f64, truth: &State, pad: &PlatformState) {
@@ -413,12 +480,13 @@ impl Simulation {
         t0: f64,
         h: f64,
         steps: usize,
-        thrusts: &Vector4<f64>,
+        drive: &Drive,
         contact: &mut Option<Contact>,
     ) {
         let w = self.scenario.wind;
         for i in 0..steps {
             let t = t0 + (i + 1) as f64 * h;
+            let thrusts = &self.motor_commands(drive, h);
             if w.gust_time_constant_s > 0.0 && w.gust_sigma_mps > 0.0 {
                 let a = h / w.gust_time_constant_s;
                 let drive = w.gust_sigma_mps * (2.0 * a).sqrt();

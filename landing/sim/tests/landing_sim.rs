@@ -4,7 +4,9 @@
 //! the same flight for the same seed.
 
 use landing::{AbortReason, LanderConfig, Phase};
-use landing_sim::{PlatformMotion, Scenario, SimResult, Simulation, Wind};
+use landing_sim::{
+    Actuation, PlatformMotion, RateLoopConfig, Scenario, SimResult, Simulation, Wind,
+};
 use nalgebra::Vector3;
 
 /// Touchdown bounds every landing here must meet. The pad is 0.5 m square:
@@ -150,6 +152,59 @@ fn the_robust_configuration_lands_on_the_papers_motion_too() {
         "robust turtle",
         &fly_with(robust(), Scenario::paper_like(20)),
     );
+}
+
+/// Through an autopilot's rate loop, mixer and motors instead of rotor
+/// thrusts straight to the motors: PX4's default loop (time constant
+/// 0.04 s, the lander's default model of it) on a circling platform, and
+/// a loop ten times slower than the control period, 0.1 s, told to the
+/// lander, on a driving one.
+#[test]
+fn lands_through_an_autopilots_rate_loop() {
+    let circle = PlatformMotion::Circle {
+        radius_m: 2.0,
+        speed_mps: 0.8,
+    };
+    let mut s = Scenario::with_motion(14, circle);
+    s.actuation = Actuation::RateLoop(RateLoopConfig::default());
+    assert_landed("PX4 default rate loop, circle", &fly_with(robust(), s));
+    let line = PlatformMotion::Line {
+        speed_mps: 0.5,
+        heading_rad: 0.4,
+    };
+    let mut s = Scenario::with_motion(12, line);
+    s.actuation = Actuation::RateLoop(RateLoopConfig::with_time_constant(0.1));
+    let mut c = robust();
+    c.rate_loop.time_constant_s = 0.1;
+    assert_landed("rate loop 0.1 s, line", &fly_with(c, s));
+}
+
+/// A descent the vehicle may not fly (here: a tilt limit no turning
+/// platform can be followed under) is never started, and the telemetry
+/// says which limit refused it.
+#[test]
+fn a_refused_descent_says_why() {
+    let circle = PlatformMotion::Circle {
+        radius_m: 2.0,
+        speed_mps: 0.8,
+    };
+    let mut s = Scenario::with_motion(14, circle);
+    s.max_time_s = 15.0;
+    let mut c = robust();
+    c.descent.tilt_max_rad = 0.01;
+    let r = fly_with(c, s);
+    assert!(
+        r.phases.iter().all(|(_, p)| *p != Phase::Descend),
+        "{:?}",
+        r.phases
+    );
+    let t = r.log.last().expect("a flight").output.telemetry;
+    // Each completed dwell tries once more, and is refused once more.
+    assert!(t.descent_refusals >= 2, "{}", t.descent_refusals);
+    match t.descent_refusal {
+        Some(mjt::Verdict::Infeasible(v)) => assert_eq!(v.limit, mjt::Limit::Tilt),
+        other => panic!("refusal {other:?}"),
+    }
 }
 
 #[test]

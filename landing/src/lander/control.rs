@@ -183,11 +183,7 @@ impl Lander {
         let sat = alloc.saturate(u);
         let w = sat.wrench;
         let torque = Vector3::new(w[1], w[2], w[3]);
-        let rate = self.quad.body_rate_setpoint(
-            &x.fixed_rows::<3>(RATE).into_owned(),
-            &torque,
-            self.config.control_period_s,
-        );
+        let rate = self.rate_setpoint(&torque, x);
         Command {
             thrust_n: w[0],
             torque_nm: torque,
@@ -197,6 +193,23 @@ impl Lander {
             throttle: self.config.thrust_map.throttle(w[0]),
             motors_off: false,
         }
+    }
+}
+
+impl Lander {
+    /// The body-rate setpoint for the autopilot's rate loop
+    /// ([`crate::config::RateLoopModel`]): `w + J^-1 (tau - w x J w) tau_r`,
+    /// the paper's `w_d` with the loop's time constant `tau_r` for its
+    /// control period. A loop `J dw/dt = J (w_sp - w) / tau_r` (plus the
+    /// gyroscopic term) then applies the planned torque `tau` at once: the
+    /// exact inverse of a first-order loop, so the NMPC keeps its torque
+    /// model. Leading the planned rates by `tau_r` instead (the rate the
+    /// plan reaches that much later) asks for the plan's later torques too
+    /// early, and measured worse (`docs/rate_loop.md`).
+    fn rate_setpoint(&self, torque: &Vector3<f64>, x: &State) -> Vector3<f64> {
+        let w = x.fixed_rows::<3>(RATE).into_owned();
+        self.quad
+            .body_rate_setpoint(&w, torque, self.config.rate_loop.time_constant_s)
     }
 }
 
