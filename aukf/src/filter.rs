@@ -139,6 +139,12 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         &self.model
     }
 
+    /// The process model, to change its parameters between steps (a
+    /// contact that begins, a mass that changes).
+    pub fn model_mut(&mut self) -> &mut P {
+        &mut self.model
+    }
+
     /// Accepted measurement updates so far.
     pub fn updates(&self) -> u64 {
         self.updates
@@ -210,6 +216,25 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         self.x = x;
         self.p = p;
         self.p_sqrt = p_sqrt;
+        Ok(())
+    }
+
+    /// Moves the mean onto a constraint the model cannot express (a
+    /// surface the state cannot pass): `project` changes the mean in
+    /// place, the covariance is kept (estimate projection; projecting the
+    /// sigma points instead would collapse the covariance along the
+    /// constraint and bias the mean near it). A projection to a non-finite
+    /// mean is refused and changes nothing.
+    pub fn project(
+        &mut self,
+        project: impl FnOnce(&mut SVector<f64, X>),
+    ) -> Result<(), FilterError> {
+        let mut x = self.x;
+        project(&mut x);
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(FilterError::ModelDiverged("projection"));
+        }
+        self.x = x;
         Ok(())
     }
 

@@ -191,3 +191,16 @@ fn typed_errors_for_each_kind_of_bad_input() {
         Err(FilterError::MissingJacobian("process"))
     );
 }
+
+/// A projection moves the mean and keeps the covariance; one to a
+/// non-finite mean is refused and changes nothing.
+#[test]
+fn a_projection_moves_the_mean_only_and_refuses_nan() {
+    let mut f = filter(Method::Unscented(SigmaParams::default()), Adaptation::None);
+    let p = *f.covariance();
+    f.project(|x| x[1] = x[1].max(2.0)).unwrap();
+    assert_eq!(*f.state(), V2::new(0.0, 2.0));
+    assert_eq!(*f.covariance(), p);
+    assert!(f.project(|x| x[0] = f64::NAN).is_err());
+    assert_eq!(*f.state(), V2::new(0.0, 2.0));
+}

@@ -28,7 +28,15 @@
 //! and with `--json PATH` the report (`examples::campaign::Report`).
 
 use clap::{Parser, ValueEnum};
-use examples::campaign::{Campaign, Report, Trial};
+use examples::campaign::{Campaign, Drive, Report, Trial};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ActuationArg {
+    /// Body rate and throttle through PX4's default rate loop, mixer and motors.
+    RateLoop,
+    /// Rotor thrusts straight to the motors.
+    RotorThrusts,
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Ranges {
@@ -64,6 +72,14 @@ struct Args {
     #[arg(long = "qp-time-limit-ms", value_name = "MS", conflicts_with = "no_deadline",
           value_parser = positive_ms)]
     qp_time_limit_ms: Option<f64>,
+    /// How the command reaches the motors (default: the scenario ranges'
+    /// own: rate loop for full, rotor thrusts for paper).
+    #[arg(long, value_enum)]
+    actuation: Option<ActuationArg>,
+    /// Fly the vehicle exactly as the lander's model of it (full draws it
+    /// apart: mass, inertia, thrust curve, motors, centre of mass, rate gains).
+    #[arg(long = "nominal-vehicle")]
+    nominal_vehicle: bool,
     /// Write the report as JSON to this path.
     #[arg(long, value_name = "PATH")]
     json: Option<std::path::PathBuf>,
@@ -94,6 +110,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         platform_velocity_sigma_mps: a.platform_velocity,
         no_deadline: a.no_deadline,
         qp_time_limit_s: a.qp_time_limit_ms.map(|ms| ms * 1e-3),
+        actuation: a.actuation.map(|d| match d {
+            ActuationArg::RateLoop => Drive::RateLoop,
+            ActuationArg::RotorThrusts => Drive::RotorThrusts,
+        }),
+        nominal_vehicle: a.nominal_vehicle,
     };
     eprintln!(
         "{} trials, scenario {}, {} threads",

@@ -1,34 +1,44 @@
 //! Writes `docs/results.md`, and the short table between the
 //! `<!-- results -->` markers of the root README, from the Monte Carlo
-//! campaigns' JSON reports: the full range (200 trials), the paper's
-//! conditions (200) and the fault campaign (500), each flown without the
-//! wall-clock deadline so that the figures are the same on any machine.
+//! campaigns' JSON reports: the full range (200 trials) through PX4's
+//! default rate loop and again with rotor thrusts, the paper's conditions
+//! (200) and the fault campaign (500), each flown without the wall-clock
+//! deadline so that the figures are the same on any machine.
 //!
 //! Run: `cargo run --release --example results` (flies the campaigns, writes
 //! their reports to `out/results/`, then the documents), or
 //! `cargo run --release --example results -- --from DIR` to write the
-//! documents from reports already in DIR (`full.json`, `paper.json`,
-//! `faults.json`, as `monte_carlo --json` writes them).
+//! documents from reports already in DIR (`full.json`, `full_thrusts.json`,
+//! `paper.json`, `faults.json`, as `monte_carlo --json` writes them).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use examples::campaign::{Campaign, Report, num};
+use examples::campaign::{Campaign, Drive, Report, num};
 
 /// The campaigns: file stem, title, and what flies it (without the
 /// deadline, so that the outcomes are the same on any machine).
-const CAMPAIGNS: [(&str, &str, Campaign); 3] = [
-    ("full", "Full range", campaign(200, false, false)),
+const CAMPAIGNS: [(&str, &str, Campaign); 4] = [
+    (
+        "full",
+        "Full range, through a rate loop",
+        campaign(200, false, false, None),
+    ),
+    (
+        "full_thrusts",
+        "Full range, rotor thrusts",
+        campaign(200, false, false, Some(Drive::RotorThrusts)),
+    ),
     (
         "paper",
         "The paper's conditions",
-        campaign(200, true, false),
+        campaign(200, true, false, None),
     ),
-    ("faults", "Faults", campaign(500, false, true)),
+    ("faults", "Faults", campaign(500, false, true, None)),
 ];
 
-const fn campaign(trials: usize, paper: bool, faults: bool) -> Campaign {
+const fn campaign(trials: usize, paper: bool, faults: bool, actuation: Option<Drive>) -> Campaign {
     Campaign {
         trials,
         seed: 1,
@@ -37,6 +47,8 @@ const fn campaign(trials: usize, paper: bool, faults: bool) -> Campaign {
         platform_velocity_sigma_mps: None,
         no_deadline: true,
         qp_time_limit_s: None,
+        actuation,
+        nominal_vehicle: false,
     }
 }
 const README_BEGIN: &str =

@@ -4,7 +4,10 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use landing::{LanderConfig, Phase};
-use landing_sim::{Contact, Scenario, ScenarioRanges, SimResult, Simulation};
+use landing_sim::{
+    Actuation, Contact, RateLoopConfig, Scenario, ScenarioRanges, SimResult, Simulation,
+    VehicleMismatch,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -41,6 +44,29 @@ pub struct Campaign {
     /// The NMPC's QP time limit, s, instead of the default: a tighter one
     /// stands for a slower computer.
     pub qp_time_limit_s: Option<f64>,
+    /// How the command reaches the motors, instead of the ranges' own.
+    pub actuation: Option<Drive>,
+    /// The simulated vehicle exactly as the lander's model of it.
+    pub nominal_vehicle: bool,
+}
+
+/// How a campaign's command reaches the motors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Drive {
+    /// Through PX4's default rate loop (`RateLoopConfig::default`).
+    RateLoop,
+    /// Rotor thrusts straight to the motors.
+    RotorThrusts,
+}
+
+impl Drive {
+    /// Its `--actuation` value.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Drive::RateLoop => "rate-loop",
+            Drive::RotorThrusts => "rotor-thrusts",
+        }
+    }
 }
 
 impl Campaign {
@@ -64,6 +90,12 @@ impl Campaign {
         }
         if let Some(limit) = self.qp_time_limit_s {
             f += &format!(" --qp-time-limit-ms {}", limit * 1e3);
+        }
+        if let Some(d) = self.actuation {
+            f += &format!(" --actuation {}", d.name());
+        }
+        if self.nominal_vehicle {
+            f += " --nominal-vehicle";
         }
         f
     }
@@ -207,11 +239,19 @@ pub fn fly(c: &Campaign) -> Vec<Trial> {
 
 /// One trial: its scenario drawn from `seed`, flown and judged.
 pub fn fly_one(c: &Campaign, seed: u64) -> Trial {
-    let ranges = if c.paper {
+    let mut ranges = if c.paper {
         ScenarioRanges::paper()
     } else {
         ScenarioRanges::full()
     };
+    match c.actuation {
+        Some(Drive::RateLoop) => ranges.actuation = Actuation::RateLoop(RateLoopConfig::default()),
+        Some(Drive::RotorThrusts) => ranges.actuation = Actuation::RotorThrusts,
+        None => {}
+    }
+    if c.nominal_vehicle {
+        ranges.mismatch = VehicleMismatch::none();
+    }
     let mut scenario = ranges.sample(seed);
     let mut faults = Vec::new();
     if c.faults {
@@ -324,13 +364,18 @@ pub fn describe(s: &Scenario) -> String {
         } => format!("{base:.3} m, x{factor:.0} over {from_s:.1}-{to_s:.1} s"),
         N::DistanceRamp { near, far, .. } => format!("{near:.3}-{far:.3} m with distance"),
     };
+    let actuation = match s.actuation {
+        Actuation::RotorThrusts => String::from("rotor thrusts"),
+        Actuation::RateLoop(c) => format!("rate loop {:.0} ms", c.time_constant_s() * 1e3),
+    };
     format!(
-        "{} {:.2} m/s, sigma {}, wind {:.1} m/s, latency {:.0} ms",
+        "{} {:.2} m/s, sigma {}, wind {:.1} m/s, latency {:.0} ms, {actuation}, mass {:.2} kg",
         s.platform.name(),
         speed,
         sigma,
         s.wind.steady_mps.norm(),
-        s.vehicle_position.latency_s * 1e3
+        s.vehicle_position.latency_s * 1e3,
+        s.vehicle.mass_kg,
     )
 }
 

@@ -68,6 +68,11 @@ pub struct LanderConfig {
     /// first ticks, and a controller chasing that would jerk the vehicle.
     /// Default 0.3.
     pub settle_s: f64,
+    /// Bandwidth of the attitude hold while settling, rad/s: a PD on the
+    /// estimated attitude and rates that levels the vehicle. Default 10
+    /// (about 0.2 s to level; an offset centre of mass of 2 cm tilts the
+    /// paper's vehicle by under 10 degrees meanwhile).
+    pub settle_attitude_bandwidth_radps: f64,
     /// Approach and tracking.
     pub approach: ApproachConfig,
     /// The fixed-time descent.
@@ -125,6 +130,7 @@ impl Default for LanderConfig {
             input_weight: SMatrix::identity() * 100.0,
             estimator: EstimatorConfig::default(),
             settle_s: 0.3,
+            settle_attitude_bandwidth_radps: 10.0,
             approach: ApproachConfig::default(),
             descent: DescentConfig::default(),
             touchdown: TouchdownConfig::default(),
@@ -339,6 +345,12 @@ pub struct TouchdownConfig {
     /// presumed, m. Default 0. The motors stop only once it has been
     /// presumed for [`Self::confirm_s`].
     pub clearance_m: f64,
+    /// ... plus this many standard deviations of the estimated height over
+    /// the pad. Default 1: a vehicle standing on the pad is estimated on it
+    /// only to within that uncertainty, and the pad's support
+    /// ([`crate::estimator::PadSupport`]), which stops a sinking estimate
+    /// but not a rising one, holds it about that much above the pad.
+    pub clearance_sigmas: f64,
     /// How long contact must stay presumed before the motors stop, s.
     /// Default 0.4: a vehicle still sinking at the sink rate covers 8 cm in
     /// that time, more than the estimated clearance is uncertain by, and is on
@@ -390,6 +402,7 @@ impl Default for TouchdownConfig {
     fn default() -> Self {
         Self {
             clearance_m: 0.0,
+            clearance_sigmas: 1.0,
             confirm_s: 0.4,
             confirm_hysteresis_m: 0.03,
             confirm_thrust_ratio: 1.0,
@@ -621,6 +634,7 @@ fn validate(c: &LanderConfig) -> Result<(), LanderError> {
     require!("", c.solver_time_limit_s, positive, POSITIVE);
     require!("", c.tick_time_limit_s, positive, POSITIVE);
     require!("", c.settle_s, not_negative, NOT_NEGATIVE);
+    require!("", c.settle_attitude_bandwidth_radps, positive, POSITIVE);
     require!("", c.rate_loop.time_constant_s, not_negative, NOT_NEGATIVE);
     c.estimator.validate()?;
     validate_approach(c)?;
@@ -718,6 +732,7 @@ fn validate_touchdown(c: &LanderConfig) -> Result<(), LanderError> {
     require!("", c.touchdown.noise_baseline_floor_m, positive, POSITIVE);
     require!("", c.touchdown.settle_s, not_negative, NOT_NEGATIVE);
     require!("", c.touchdown.confirm_s, not_negative, NOT_NEGATIVE);
+    require!("", c.touchdown.clearance_sigmas, not_negative, NOT_NEGATIVE);
     require!(
         "",
         c.touchdown.confirm_hysteresis_m,

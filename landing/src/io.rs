@@ -34,8 +34,9 @@ pub struct LanderInput {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Phase {
     /// The estimator converges from its first measurements for
-    /// [`crate::LanderConfig::settle_s`]: the command is hover thrust, zero
-    /// torque and a zero body-rate setpoint (hold the attitude).
+    /// [`crate::LanderConfig::settle_s`]: the command is hover thrust and
+    /// the torque (and body-rate setpoint) that levels the vehicle and
+    /// stops its rates ([`crate::LanderConfig::settle_attitude_bandwidth_radps`]).
     Settle,
     /// Flying to the tracking point above the platform.
     Approach,

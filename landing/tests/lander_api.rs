@@ -180,8 +180,30 @@ fn first_tick_needs_all_three_measurements() {
     let out = lander.tick(&input(0.0)).unwrap();
     assert_eq!(out.phase, Phase::Settle);
     assert_finite(&out);
-    // Settling holds the attitude at hover thrust.
+    // Settling, level and at rest: hover thrust, nothing to correct.
     assert_relative_eq!(out.command.body_rate_flu_radps.norm(), 0.0);
+    assert_relative_eq!(out.command.torque_nm.norm(), 0.0);
+}
+
+/// A vehicle rolled and yawed while settling is levelled, its yaw kept:
+/// torque and rate setpoint about body x against the roll, none about z.
+#[test]
+fn settling_levels_the_vehicle_and_keeps_its_yaw() {
+    let mut lander = Lander::new(config()).unwrap();
+    let rolled = quat::from_euler(0.1, 0.0, 1.0);
+    let out = lander
+        .tick(&LanderInput {
+            vehicle_attitude: Some(rolled),
+            ..input(0.0)
+        })
+        .unwrap();
+    assert_eq!(out.phase, Phase::Settle);
+    let (t, w) = (out.command.torque_nm, out.command.body_rate_flu_radps);
+    assert!(t.x < 0.0 && w.x < 0.0, "torque {t:?}, rate {w:?}");
+    assert!(
+        t.y.abs() < 1e-3 * t.x.abs() && t.z.abs() < 1e-3 * t.x.abs(),
+        "{t:?}"
+    );
 }
 
 #[test]

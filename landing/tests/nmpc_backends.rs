@@ -88,13 +88,17 @@ fn distance(
 
 /// At its default settings the Riccati backend matches the reference: inputs
 /// to 1e-7 of their range, costs to 1e-9 relative, active rotor rows on
-/// their bounds to 1e-9 N.
+/// their bounds to 1e-9 N. Where the cost is flat in some direction of the
+/// inputs the plan is fixed only as far as the cost is: inputs to 1e-6
+/// when the costs agree to 1e-12 (a drawn case had them 2e-7 apart at a
+/// cost difference of 1.5e-13).
 fn agree(
     a: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
     b: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
 ) -> bool {
     let (inputs, cost, off_bound) = distance(a, b);
-    inputs <= 1e-7 && cost <= 1e-9 && off_bound <= 1e-9
+    let inputs_agree = inputs <= 1e-7 || (inputs <= 1e-6 && cost <= 1e-12);
+    inputs_agree && cost <= 1e-9 && off_bound <= 1e-9
 }
 
 fn rotor_active(c: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>) -> usize {

@@ -26,6 +26,7 @@
 #![deny(missing_docs)]
 
 mod faults;
+mod mismatch;
 mod platform;
 mod random;
 mod rng;
@@ -33,6 +34,7 @@ mod sensors;
 pub mod tracking;
 
 pub use faults::{GustEvent, PlatformEvent, RotorFault};
+pub use mismatch::VehicleMismatch;
 pub use platform::{PlatformMotion, PlatformState, PlatformTrack, RAMP_S};
 pub use quad_model::autopilot::RateLoopConfig;
 pub use random::{MotionKind, ScenarioRanges, with_random_faults};

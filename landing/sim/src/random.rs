@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 use quad_model::QuadParams;
 
-use super::{PlatformMotion, Rng, Scenario, SensorSpec, Wind};
+use super::{Actuation, PlatformMotion, Rng, Scenario, SensorSpec, VehicleMismatch, Wind};
 
 /// The ranges a random scenario is drawn from (uniformly unless said
 /// otherwise). Plain data; [`ScenarioRanges::full`] and
@@ -28,6 +28,14 @@ pub struct ScenarioRanges {
     pub latency_s: (f64, f64),
     /// Linear drag of the simulated airframe (what the wind acts through), N s/m.
     pub drag_nspm: Vector3<f64>,
+    /// The vehicle's nominal parameters (what the lander is configured
+    /// with), drag aside.
+    pub vehicle: QuadParams,
+    /// The simulated vehicle drawn apart from [`Self::vehicle`].
+    pub mismatch: VehicleMismatch,
+    /// How the command reaches the motors (a rate loop's gains drawn apart
+    /// by [`VehicleMismatch::rate_gain_scale`]).
+    pub actuation: Actuation,
 }
 
 /// A kind of platform motion, before its parameters are drawn.
@@ -49,7 +57,9 @@ impl ScenarioRanges {
     /// Everything the simulator's library offers: all five motions at 0.1
     /// to 1.5 m/s, starts 2 to 6 m away at 1.5 to 3 m, sigma 0.01 to 0.1 m,
     /// wind up to 3 m/s with gusts up to 1 m/s on an airframe with drag,
-    /// latency up to 30 ms.
+    /// latency up to 30 ms; the paper's vehicle drawn apart from its
+    /// parameters ([`VehicleMismatch::typical`]), flown through PX4's default
+    /// rate loop ([`quad_model::autopilot::RateLoopConfig::default`]).
     pub fn full() -> Self {
         Self {
             motions: vec![
@@ -67,13 +77,17 @@ impl ScenarioRanges {
             gust_sigma_mps: (0.0, 1.0),
             latency_s: (0.0, 0.03),
             drag_nspm: Vector3::new(0.25, 0.25, 0.35),
+            vehicle: QuadParams::paper(),
+            mismatch: VehicleMismatch::typical(),
+            actuation: Actuation::RateLoop(Default::default()),
         }
     }
 
     /// The paper's conditions: the TurtleBot-like motion at up to 0.26 m/s,
     /// sigma = 0.1 m, no wind, no latency, the start 4 to 5 m away at 1.5 to
     /// 2.5 m (the paper's (2, 2, 2) from (4, 6, 0.1) is 4.5 m at 2 m), the
-    /// paper's vehicle without drag.
+    /// paper's vehicle without drag, exactly as modelled, its rotor thrusts
+    /// commanded directly.
     pub fn paper() -> Self {
         Self {
             motions: vec![MotionKind::Turtle],
@@ -85,6 +99,9 @@ impl ScenarioRanges {
             gust_sigma_mps: (0.0, 0.0),
             latency_s: (0.0, 0.0),
             drag_nspm: Vector3::zeros(),
+            vehicle: QuadParams::paper(),
+            mismatch: VehicleMismatch::none(),
+            actuation: Actuation::RotorThrusts,
         }
     }
 
@@ -144,11 +161,17 @@ impl ScenarioRanges {
             gust_sigma_mps: draw(&mut r, self.gust_sigma_mps),
             gust_time_constant_s: 2.0,
         };
-        let mut vehicle = QuadParams::paper();
-        vehicle.drag_coefficient_nspm = self.drag_nspm;
+        let mut nominal = self.vehicle.clone();
+        nominal.drag_coefficient_nspm = self.drag_nspm;
+        let vehicle = self.mismatch.draw(&nominal, &mut r);
+        let actuation = match self.actuation {
+            Actuation::RotorThrusts => Actuation::RotorThrusts,
+            Actuation::RateLoop(c) => Actuation::RateLoop(self.mismatch.draw_rate_loop(&c, &mut r)),
+        };
         Scenario {
             seed,
             vehicle,
+            actuation,
             vehicle_start_m: vehicle_start,
             platform,
             platform_start_m: platform_start,

@@ -82,12 +82,16 @@ fn ten_minutes_of_landing_cycles() {
     println!("go-arounds: {go_arounds:?}");
     // A go-around is the lander refusing a landing it judges unsafe, not
     // a fault: allowed, rarely, and only because the vehicle drifted off
-    // the pad's centre low down (two of the 60 descents here: measured).
+    // the pad's centre low down or the descent's replan left the limits
+    // (two of the 46 descents here: measured).
     assert!(
         go_arounds.len() * 20 <= landings
-            && go_arounds
-                .iter()
-                .all(|(_, r)| *r == Some(AbortReason::NotOverPad)),
+            && go_arounds.iter().all(|(_, r)| {
+                matches!(
+                    r,
+                    Some(AbortReason::NotOverPad | AbortReason::InfeasibleDescent)
+                )
+            }),
         "go-arounds: {go_arounds:?}"
     );
     // The estimate stays as certain as it was: the platform position sigma

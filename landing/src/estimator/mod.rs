@@ -5,7 +5,8 @@ mod model;
 
 pub use fault::AngularFaultDetection;
 pub use model::{
-    JointLayout, JointModel, PlatformPosition, PlatformVelocity, VehicleAttitude, VehiclePosition,
+    JointLayout, JointModel, PadSupport, PlatformPosition, PlatformVelocity, VehicleAttitude,
+    VehiclePosition,
 };
 
 use aukf::{
@@ -83,7 +84,11 @@ pub struct EstimatorConfig {
     /// horizon the controller lets the loss follow that rotor's thrust
     /// ([`quad_model::WeakRotor`]).
     pub rotor_loss_thrust: bool,
-    /// Initial uncertainty of the unmodelled angular acceleration, rad/s^2. Default 0.2.
+    /// Initial uncertainty of the unmodelled angular acceleration, rad/s^2.
+    /// Default 5: a centre of mass 1 cm off the rotors' centre is 5 to 10
+    /// rad/s^2 on a 0.5 to 2.5 kg vehicle, and a filter sure of less takes
+    /// so long to see it, attitude alone, that a vehicle whose rotors are
+    /// commanded directly has tipped over by then.
     pub initial_angular_disturbance_sigma_radps2: f64,
     /// Re-open the angular disturbance's uncertainty when the attitude
     /// innovations say a torque appeared (a rotor lost thrust), while
@@ -150,6 +155,11 @@ pub struct EstimatorConfig {
     /// it hands out is predicted to the present through the inputs applied
     /// since. At most [`MAX_MEASUREMENT_DELAY_S`].
     pub measurement_delay_s: f64,
+    /// Within this horizontal distance of the platform's centre the pad
+    /// holds the vehicle's prediction up ([`PadSupport`]; the lander sets
+    /// it with its gear height), m. Default 0.25, the half size of the
+    /// paper's pad; 0 switches it off.
+    pub pad_support_radius_m: f64,
 }
 
 /// The largest [`EstimatorConfig::measurement_delay_s`], s.
@@ -166,7 +176,7 @@ impl Default for EstimatorConfig {
             initial_disturbance_sigma_mps2: 0.5,
             angular_disturbance_drift_sigma: 1.0,
             rotor_loss_thrust: true,
-            initial_angular_disturbance_sigma_radps2: 0.2,
+            initial_angular_disturbance_sigma_radps2: 5.0,
             angular_fault_detection: Some(AngularFaultDetection::default()),
             nominal_dt_s: 0.01,
             vehicle_position_sigma_m: 0.1,
@@ -184,6 +194,7 @@ impl Default for EstimatorConfig {
             gate_probability: Some(0.9999),
             gate_reopen_after: 5,
             measurement_delay_s: 0.0,
+            pad_support_radius_m: 0.25,
         }
     }
 }
@@ -242,6 +253,8 @@ pub struct NoiseEstimates {
 
 struct Joint<const X: usize, const D: usize> {
     layout: JointLayout,
+    /// The pad's support of the vehicle's estimate.
+    support: PadSupport,
     filter: Filter<JointModel, X, D, 4>,
     /// The filter's state predicted to the present through the delay
     /// (computed when first asked for after a change).
@@ -386,6 +399,15 @@ impl Estimator {
     /// The configuration.
     pub fn config(&self) -> &EstimatorConfig {
         &self.config
+    }
+
+    /// Holds the vehicle's prediction above the pad ([`PadSupport`]); none
+    /// until set.
+    pub fn set_pad_support(&mut self, support: PadSupport) {
+        with_joint!(&mut self.inner, j => {
+            j.support = support;
+            j.now.set(None);
+        });
     }
 
     /// Propagates over `dt_s` with the input last applied to the vehicle.
@@ -662,6 +684,7 @@ where
         let r = |s: f64| SMatrix::<f64, 3, 3>::identity() * (s * s);
         Ok(Self {
             layout,
+            support: PadSupport::NONE,
             filter,
             now: Cell::new(None),
             vehicle_position: Sensor::new(VehiclePosition, r(c.vehicle_position_sigma_m), gate)?
@@ -728,7 +751,9 @@ where
 
     fn predict(&mut self, u: &Input, dt_s: f64) -> Result<(), FilterError> {
         self.now.set(None);
-        self.filter.predict(u, dt_s)
+        self.filter.predict(u, dt_s)?;
+        let (support, layout) = (self.support, self.layout);
+        self.filter.project(|x| support.hold_joint(x, &layout))
     }
 
     /// The state predicted to the present through the held inputs.
@@ -739,6 +764,7 @@ where
         let mut x = *self.filter.state();
         for (dt, u) in history {
             x = self.filter.model().propagate(&x, u, *dt);
+            self.support.hold_joint(&mut x, &self.layout);
         }
         self.now.set(Some(x));
         x
@@ -941,6 +967,12 @@ impl EstimatorConfig {
         require!(
             "estimator.",
             c.platform_vertical_manoeuvre_sigma,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.pad_support_radius_m,
             not_negative,
             NOT_NEGATIVE
         );

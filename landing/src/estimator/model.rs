@@ -13,7 +13,7 @@
 
 use aukf::{MeasurementModel, ProcessModel};
 use nalgebra::{SMatrix, SVector, Vector3};
-use quad_model::{Disturbance, Input, Quadrotor, State, Tangent, quat};
+use quad_model::{Disturbance, Input, POS, Quadrotor, State, Tangent, VEL, quat};
 
 /// Where the blocks after the vehicle sit, in storage and in the tangent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,6 +52,58 @@ pub struct JointModel {
     /// that thrust off the collective
     /// ([`crate::estimator::EstimatorConfig::rotor_loss_thrust`]).
     pub rotor_loss: bool,
+}
+
+/// The pad as a surface that stops the vehicle: a predicted estimate whose
+/// skids are at or below the pad, within a radius of its centre, sinks no
+/// faster than the pad (an inelastic contact). Without it the prediction
+/// sinks on through the pad under the thrust the vehicle lands with, and
+/// after contact the estimated sink rate runs away from a vehicle that is
+/// standing still. It acts on the estimate's mean
+/// ([`aukf::Filter::project`]), after each prediction: on the sigma points
+/// it would bias the mean upwards whenever the vehicle is within its
+/// uncertainty of the pad, and the vehicle would trail its descent.
+/// Positions are left to the measurements.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PadSupport {
+    /// Horizontal distance from the platform's centre within which the
+    /// pad holds the vehicle, m (0: never).
+    pub radius_m: f64,
+    /// Height of the vehicle's centre of mass above its skids, m.
+    pub gear_height_m: f64,
+}
+
+impl PadSupport {
+    /// No pad.
+    pub const NONE: Self = Self {
+        radius_m: 0.0,
+        gear_height_m: 0.0,
+    };
+
+    /// Gives a vehicle at `(p, v)` that is at or below the pad at `(pad_p,
+    /// pad_v)` the pad's vertical velocity if it was sinking faster.
+    /// (`v` is the velocity of the state `p` belongs to.)
+    /// [`Self::hold`] on the vehicle of a joint state.
+    pub(crate) fn hold_joint<const X: usize>(&self, x: &mut SVector<f64, X>, layout: &JointLayout) {
+        let (pad_p, pad_v, _) = platform(x, layout);
+        let p = x.fixed_rows::<3>(POS).into_owned();
+        let mut v = x.fixed_rows::<3>(VEL).into_owned();
+        self.hold(&p, &mut v, &pad_p, &pad_v);
+        x.fixed_rows_mut::<3>(VEL).copy_from(&v);
+    }
+
+    pub(crate) fn hold(
+        &self,
+        p: &Vector3<f64>,
+        v: &mut Vector3<f64>,
+        pad_p: &Vector3<f64>,
+        pad_v: &Vector3<f64>,
+    ) {
+        let surface = pad_p[2] + self.gear_height_m;
+        if p[2] <= surface && (p - pad_p).xy().norm() < self.radius_m {
+            v[2] = v[2].max(pad_v[2]);
+        }
+    }
 }
 
 impl JointModel {
@@ -357,3 +409,36 @@ joint_sensors!(19, 18);
 joint_sensors!(22, 21);
 joint_sensors!(25, 24);
 joint_sensors!(28, 27);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Below the pad and over it, the vehicle sinks no faster than the
+    /// pad, where it is; beside it, or above it, nothing changes.
+    #[test]
+    fn the_pad_stops_a_vehicle_only_over_it() {
+        let s = PadSupport {
+            radius_m: 0.25,
+            gear_height_m: 0.1,
+        };
+        let pad_p = Vector3::new(1.0, 2.0, 0.5);
+        let pad_v = Vector3::new(0.3, 0.0, 0.05);
+        let run = |s: &PadSupport, p: Vector3<f64>, v: Vector3<f64>| {
+            let mut v = v;
+            s.hold(&p, &mut v, &pad_p, &pad_v);
+            v
+        };
+        let sinking = Vector3::new(0.3, 0.0, -0.4);
+        let below = Vector3::new(1.1, 2.0, 0.55);
+        assert_eq!(run(&s, below, sinking), Vector3::new(0.3, 0.0, 0.05));
+        // Rising off the pad faster than it rises: kept.
+        let rising = Vector3::new(0.0, 0.0, 0.4);
+        assert_eq!(run(&s, below, rising), rising);
+        // Beside the pad, above it, or without a pad: free.
+        for p in [Vector3::new(1.3, 2.0, 0.55), Vector3::new(1.1, 2.0, 0.65)] {
+            assert_eq!(run(&s, p, sinking), sinking);
+        }
+        assert_eq!(run(&PadSupport::NONE, below, sinking), sinking);
+    }
+}

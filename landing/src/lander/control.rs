@@ -23,10 +23,7 @@ impl Lander {
         if matches!(self.mode, Mode::Settle) {
             self.ref_states
                 .fill(reference_state(&here, &Vector3::zeros()));
-            let mut hold = self.command(&self.hover, &x);
-            hold.body_rate_flu_radps = Vector3::zeros();
-            hold.body_rate_frd_radps = Vector3::zeros();
-            return (hold, idle);
+            return (self.command(&self.levelling_input(&x), &x), idle);
         }
         let trim = self.fill_references();
         // Offset-free control: the controller predicts with the
@@ -71,6 +68,27 @@ impl Lander {
             warm_up,
         };
         (self.command(&u, &x), report)
+    }
+
+    /// While settling: hover thrust and a PD torque that levels the vehicle
+    /// (its yaw kept) and stops its rates, against the estimated angular
+    /// disturbance ([`crate::LanderConfig::settle_attitude_bandwidth_radps`]).
+    /// The NMPC waits for the filter to converge, but a vehicle nothing
+    /// else stabilises (rotor thrusts commanded directly) whose centre of
+    /// mass is off its rotors' centre tips over within the settling time.
+    fn levelling_input(&self, x: &State) -> Input {
+        let q = x.fixed_rows::<4>(QUAT).into_owned();
+        let w = x.fixed_rows::<3>(RATE).into_owned();
+        let forward = quat::rotation_matrix(&q).column(0).into_owned();
+        let level = quat::from_euler(0.0, 0.0, forward[1].atan2(forward[0]));
+        let error = quat::boxminus(&q, &level);
+        let wn = self.config.settle_attitude_bandwidth_radps;
+        let alpha = -error * (wn * wn)
+            - w * (2.0 * SETTLE_DAMPING * wn)
+            - self.estimator.angular_disturbance_radps2();
+        let j = self.quad.params().inertia_kgm2;
+        let torque = j * alpha + w.cross(&(j * w));
+        Input::new(self.hover[0], torque[0], torque[1], torque[2])
     }
 
     /// Counts a tick that fell back (or not): in a row, and as a share of
@@ -212,6 +230,9 @@ impl Lander {
             .body_rate_setpoint(&w, torque, self.config.rate_loop.time_constant_s)
     }
 }
+
+/// Damping ratio of the settling attitude hold: no overshoot to speak of.
+const SETTLE_DAMPING: f64 = 0.7;
 
 /// The disturbances the references cancel: linear acceleration (ENU,
 /// m/s^2), the torque against the angular one (body FLU, N m) and the

@@ -209,7 +209,12 @@ impl Lander {
         } else {
             0.0
         };
-        let on_pad = self.clearance_m(x) <= td.clearance_m + slack && !self.noise_too_high();
+        // A vehicle standing on the pad is estimated there only to within
+        // its uncertainty, and the pad's support, which stops a sinking
+        // estimate but not a rising one, biases it up by about as much.
+        let sigma = self.estimator.relative_position_sigma_m()[2];
+        let threshold = td.clearance_m + td.clearance_sigmas * sigma + slack;
+        let on_pad = self.clearance_m(x) <= threshold && !self.noise_too_high();
         let confirmed = d.contact.held_for(on_pad, now, td.confirm_s);
         let confirming_s = if d.contact.holding() {
             td.confirm_s

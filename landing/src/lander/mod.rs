@@ -123,6 +123,11 @@ impl Lander {
             &Vector4::new(1.0, 0.0, 0.0, 0.0),
             &Vector3::zeros(),
         )?;
+        let mut estimator = estimator;
+        estimator.set_pad_support(crate::estimator::PadSupport {
+            radius_m: config.estimator.pad_support_radius_m,
+            gear_height_m: config.descent.gear_height_m,
+        });
         let nmpc = controller(&quad, &config)?;
         let planner = descent_planner(&config)?;
         let limits = crate::config::descent_limits(&quad, &config.descent);
