@@ -192,10 +192,29 @@ impl LanderConfig {
 
     /// The default configuration for another vehicle (its thrust map too).
     pub fn for_vehicle(vehicle: QuadParams) -> Self {
+        Self::default().with_vehicle(vehicle)
+    }
+
+    /// This configuration for another vehicle: the vehicle and the thrust
+    /// map derived from it (linear to its largest collective thrust); the
+    /// rest is relative to the vehicle already (the descent's thrust band,
+    /// the rate setpoint). From 0.5 to 2.3 kg and thrust-to-weight 1.5 to
+    /// 12, `LanderConfig::robust().with_vehicle(v)` lands through a rate
+    /// loop (`landing-sim`'s `lands_vehicles_of_any_thrust_to_weight`).
+    ///
+    /// ```
+    /// use landing::LanderConfig;
+    /// use quad_model::QuadParams;
+    /// let c = LanderConfig::robust().with_vehicle(QuadParams::hummingbird());
+    /// assert_eq!(c.thrust_map.max_thrust_n, 4.0 * QuadParams::hummingbird().rotor_thrust_max_n);
+    /// c.validate()?;
+    /// # Ok::<(), landing::LanderError>(())
+    /// ```
+    pub fn with_vehicle(self, vehicle: QuadParams) -> Self {
         Self {
             thrust_map: ThrustMap::linear(4.0 * vehicle.rotor_thrust_max_n),
             vehicle,
-            ..Self::default()
+            ..self
         }
     }
 }

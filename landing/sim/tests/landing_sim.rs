@@ -179,6 +179,29 @@ fn lands_through_an_autopilots_rate_loop() {
     assert_landed("rate loop 0.1 s, line", &fly_with(c, s));
 }
 
+/// A 0.5 kg vehicle built from its mass, arm length and rotor thrust, at
+/// thrust-to-weight 1.5 (barely more than it needs to descend) and 12
+/// (hovering at an eighth of its range), lands through PX4's default rate
+/// loop with the robust configuration for that vehicle and nothing else
+/// changed.
+#[test]
+fn lands_vehicles_of_any_thrust_to_weight() {
+    let line = PlatformMotion::Line {
+        speed_mps: 0.5,
+        heading_rad: 0.3,
+    };
+    for tw in [1.5, 12.0] {
+        let v = quad_model::QuadParams::builder(0.5, 0.17, tw * 0.5 * 9.81 / 4.0)
+            .build()
+            .expect("a vehicle");
+        let mut s = Scenario::with_motion(31, line);
+        s.vehicle = v.clone();
+        s.actuation = Actuation::RateLoop(RateLoopConfig::default());
+        let c = robust().with_vehicle(v);
+        assert_landed(&format!("thrust-to-weight {tw}"), &fly_with(c, s));
+    }
+}
+
 /// A descent the vehicle may not fly (here: a tilt limit no turning
 /// platform can be followed under) is never started, and the telemetry
 /// says which limit refused it.

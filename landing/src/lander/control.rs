@@ -223,7 +223,7 @@ impl Lander {
     /// exact inverse of a first-order loop, so the NMPC keeps its torque
     /// model. Leading the planned rates by `tau_r` instead (the rate the
     /// plan reaches that much later) asks for the plan's later torques too
-    /// early, and measured worse (`docs/rate_loop.md`).
+    /// early, and landed fewer flights (see the changelog).
     fn rate_setpoint(&self, torque: &Vector3<f64>, x: &State) -> Vector3<f64> {
         let w = x.fixed_rows::<3>(RATE).into_owned();
         self.quad
