@@ -115,7 +115,9 @@ pub struct Command {
     pub torque_nm: Vector3<f64>,
     /// Rotor thrusts (quad-model's rotor order), N, inside the rotor limits.
     pub rotor_thrusts_n: Vector4<f64>,
-    /// Body-rate setpoint, FLU, rad/s (the paper's `w_d = w + J^-1 (tau - w x J w) Ts`).
+    /// Body-rate setpoint, FLU, rad/s: `w + J^-1 (tau - w x J w) tau_r`, the
+    /// paper's `w_d` with the rate loop's time constant `tau_r`
+    /// ([`crate::config::RateLoopModel`]) for its control period.
     pub body_rate_flu_radps: Vector3<f64>,
     /// The same setpoint in PX4's FRD body frame, rad/s.
     pub body_rate_frd_radps: Vector3<f64>,

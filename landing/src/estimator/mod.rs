@@ -156,8 +156,8 @@ pub struct EstimatorConfig {
     /// since. At most [`MAX_MEASUREMENT_DELAY_S`].
     pub measurement_delay_s: f64,
     /// Within this horizontal distance of the platform's centre the pad
-    /// holds the vehicle's prediction up ([`PadSupport`]; the lander sets
-    /// it with its gear height), m. Default 0.25, the half size of the
+    /// stops the vehicle's estimate sinking ([`PadSupport`]; the lander
+    /// sets it with its gear height), m. Default 0.25, the half size of the
     /// paper's pad; 0 switches it off.
     pub pad_support_radius_m: f64,
 }
@@ -401,8 +401,8 @@ impl Estimator {
         &self.config
     }
 
-    /// Holds the vehicle's prediction above the pad ([`PadSupport`]); none
-    /// until set.
+    /// Lets the pad stop the vehicle's estimate sinking ([`PadSupport`]);
+    /// no pad until set.
     pub fn set_pad_support(&mut self, support: PadSupport) {
         with_joint!(&mut self.inner, j => {
             j.support = support;

@@ -212,9 +212,7 @@ impl Lander {
             motors_off: false,
         }
     }
-}
 
-impl Lander {
     /// The body-rate setpoint for the autopilot's rate loop
     /// ([`crate::config::RateLoopModel`]): `w + J^-1 (tau - w x J w) tau_r`,
     /// the paper's `w_d` with the loop's time constant `tau_r` for its
