@@ -209,11 +209,7 @@ impl Lander {
         } else {
             0.0
         };
-        // A vehicle standing on the pad is estimated there only to within
-        // its uncertainty, and the pad's support, which stops a sinking
-        // estimate but not a rising one, biases it up by about as much.
-        let sigma = self.estimator.relative_position_sigma_m()[2];
-        let threshold = td.clearance_m + td.clearance_sigmas * sigma + slack;
+        let threshold = self.contact_clearance_m() + slack;
         let on_pad = self.clearance_m(x) <= threshold && !self.noise_too_high();
         let confirmed = d.contact.held_for(on_pad, now, td.confirm_s);
         let confirming_s = if d.contact.holding() {

@@ -194,7 +194,19 @@ impl Lander {
     /// is presumed: the vehicle may be on the pad.
     pub(super) fn within_reach_of_pad(&self) -> bool {
         let td = self.config.touchdown;
-        self.clearance_m(&self.estimator.vehicle()) <= td.clearance_m + td.confirm_hysteresis_m
+        self.clearance_m(&self.estimator.vehicle())
+            <= self.contact_clearance_m() + td.confirm_hysteresis_m
+    }
+
+    /// The estimated clearance at or under which contact is presumed, m:
+    /// [`crate::config::TouchdownConfig::clearance_m`] plus
+    /// `clearance_sigmas` standard deviations of the estimated height over
+    /// the pad. A vehicle standing on the pad is estimated on it only to
+    /// within that uncertainty, and the pad's support, which stops a
+    /// sinking estimate but not a rising one, holds it about that high.
+    pub(super) fn contact_clearance_m(&self) -> f64 {
+        let td = self.config.touchdown;
+        td.clearance_m + td.clearance_sigmas * self.estimator.relative_position_sigma_m()[2]
     }
 
     /// The clearance of the skids of a vehicle at `x` over the estimated
