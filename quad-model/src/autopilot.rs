@@ -124,14 +124,7 @@ impl RateLoopConfig {
                 value: self.derivative_cutoff_hz,
             });
         }
-        if !(0.0..=1.0).contains(&self.thrust_model_factor) {
-            return Err(ModelError::OutOfRange {
-                name: "thrust_model_factor",
-                value: self.thrust_model_factor,
-                min: 0.0,
-                max: 1.0,
-            });
-        }
+        crate::params::in_unit_interval("thrust_model_factor", self.thrust_model_factor)?;
         Ok(())
     }
 }

@@ -204,14 +204,7 @@ impl QuadParams {
         positive("thrust_coefficient", self.thrust_coefficient)?;
         positive("torque_coefficient", self.torque_coefficient)?;
         positive("motor_time_constant_s", self.motor_time_constant_s)?;
-        if !(0.0..=1.0).contains(&self.thrust_model_factor) {
-            return Err(ModelError::OutOfRange {
-                name: "thrust_model_factor",
-                value: self.thrust_model_factor,
-                min: 0.0,
-                max: 1.0,
-            });
-        }
+        in_unit_interval("thrust_model_factor", self.thrust_model_factor)?;
         finite("rotor_thrust_min_n", self.rotor_thrust_min_n)?;
         finite("rotor_thrust_max_n", self.rotor_thrust_max_n)?;
         if !(self.rotor_thrust_min_n >= 0.0 && self.rotor_thrust_min_n < self.rotor_thrust_max_n) {
@@ -235,6 +228,20 @@ impl QuadParams {
             }
         }
         validate_inertia(&self.inertia_kgm2)
+    }
+}
+
+/// `value` in [0, 1], or [`ModelError::OutOfRange`] naming it.
+pub(crate) fn in_unit_interval(name: &'static str, value: f64) -> Result<(), ModelError> {
+    if (0.0..=1.0).contains(&value) {
+        Ok(())
+    } else {
+        Err(ModelError::OutOfRange {
+            name,
+            value,
+            min: 0.0,
+            max: 1.0,
+        })
     }
 }
 

@@ -107,13 +107,8 @@ impl Plant {
 
     /// Sets each rotor's thrust efficiency in [0, 1] (0.8 = lost 20 %).
     pub fn set_rotor_efficiency(&mut self, efficiency: Vector4<f64>) -> Result<(), ModelError> {
-        if let Some(&e) = efficiency.iter().find(|e| !(0.0..=1.0).contains(*e)) {
-            return Err(ModelError::OutOfRange {
-                name: "rotor efficiency",
-                value: e,
-                min: 0.0,
-                max: 1.0,
-            });
+        for &e in efficiency.iter() {
+            crate::params::in_unit_interval("rotor efficiency", e)?;
         }
         self.efficiency = efficiency;
         Ok(())
