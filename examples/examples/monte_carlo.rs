@@ -6,7 +6,7 @@
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
 //! [--scenario full|paper] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--json PATH]`
 //!
-//! `--no-deadline` lifts the NMPC's wall-clock time limit (to `NO_DEADLINE_S`),
+//! `--no-deadline` lifts the NMPC's wall-clock time limit (to `landing_sim::trial::NO_DEADLINE_S`),
 //! so that the outcomes do not depend on the machine's load: two builds are
 //! compared trial by trial with it.
 //!
@@ -28,7 +28,7 @@
 //! and with `--json PATH` the report (`examples::campaign::Report`).
 
 use clap::{Parser, ValueEnum};
-use examples::campaign::{Campaign, Drive, Report, Trial};
+use examples::campaign::{Campaign, Drive, Report, Trial, TrialSpec};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ActuationArg {
@@ -105,16 +105,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let campaign = Campaign {
         trials: a.trials,
         seed: a.seed,
-        paper,
-        faults: a.faults,
-        platform_velocity_sigma_mps: a.platform_velocity,
-        no_deadline: a.no_deadline,
-        qp_time_limit_s: a.qp_time_limit_ms.map(|ms| ms * 1e-3),
-        actuation: a.actuation.map(|d| match d {
-            ActuationArg::RateLoop => Drive::RateLoop,
-            ActuationArg::RotorThrusts => Drive::RotorThrusts,
-        }),
-        nominal_vehicle: a.nominal_vehicle,
+        trial: TrialSpec {
+            paper,
+            faults: a.faults,
+            platform_velocity_sigma_mps: a.platform_velocity,
+            no_deadline: a.no_deadline,
+            qp_time_limit_s: a.qp_time_limit_ms.map(|ms| ms * 1e-3),
+            actuation: a.actuation.map(|d| match d {
+                ActuationArg::RateLoop => Drive::RateLoop,
+                ActuationArg::RotorThrusts => Drive::RotorThrusts,
+            }),
+            nominal_vehicle: a.nominal_vehicle,
+        },
     };
     eprintln!(
         "{} trials, scenario {}, {} threads",

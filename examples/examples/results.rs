@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use examples::campaign::{Campaign, Drive, Report, num};
+use examples::campaign::{Campaign, Drive, Report, TrialSpec, num};
 
 /// The campaigns: file stem, title, and what flies it (without the
 /// deadline, so that the outcomes are the same on any machine).
@@ -42,13 +42,15 @@ const fn campaign(trials: usize, paper: bool, faults: bool, actuation: Option<Dr
     Campaign {
         trials,
         seed: 1,
-        paper,
-        faults,
-        platform_velocity_sigma_mps: None,
-        no_deadline: true,
-        qp_time_limit_s: None,
-        actuation,
-        nominal_vehicle: false,
+        trial: TrialSpec {
+            paper,
+            faults,
+            platform_velocity_sigma_mps: None,
+            no_deadline: true,
+            qp_time_limit_s: None,
+            actuation,
+            nominal_vehicle: false,
+        },
     }
 }
 const README_BEGIN: &str =

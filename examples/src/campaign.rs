@@ -1,72 +1,25 @@
-//! Monte Carlo campaigns: seeded trials drawn from `ScenarioRanges`, flown
-//! in parallel with `LanderConfig::robust()`, judged, summarised, and
-//! written as the JSON report that `monte_carlo --json` and `results` share.
+//! Monte Carlo campaigns: seeded trials (`landing_sim::trial`) flown in
+//! parallel, summarised, and written as the JSON report that `monte_carlo
+//! --json` and `results` share.
 
 use indicatif::{ProgressBar, ProgressStyle};
-use landing::{LanderConfig, Phase};
-use landing_sim::{
-    Actuation, Contact, RateLoopConfig, Scenario, ScenarioRanges, SimResult, Simulation,
-    VehicleMismatch,
-};
+pub use landing_sim::trial::{Drive, Trial, TrialSpec};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::stats::{max, mean, quantile};
 use crate::svg::{Chart, Series};
 
-/// Largest relative speed at contact of a success, m/s: a firm landing on skids.
-pub const MAX_SPEED_MPS: f64 = 1.0;
-/// Largest tilt at contact of a success, deg.
-pub const MAX_TILT_DEG: f64 = 10.0;
-/// With faults: vertical speed relative to the pad above which a contact is unsafe, m/s.
-pub const UNSAFE_VERTICAL_MPS: f64 = 0.5;
-/// With faults: tilt above which a contact is unsafe, deg.
-pub const UNSAFE_TILT_DEG: f64 = 30.0;
-/// Without a deadline: the NMPC's time limit, s (no tick comes near it).
-pub const NO_DEADLINE_S: f64 = 1e3;
-
-/// What a campaign flies.
+/// What a campaign flies: `trials` trials of one specification, seeds
+/// `seed`, `seed + 1`, ...
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Campaign {
     /// Number of trials.
     pub trials: usize,
     /// Seed of the first trial; trial `i` has seed `seed + i`.
     pub seed: u64,
-    /// The paper's conditions (`ScenarioRanges::paper`) instead of the full range.
-    pub paper: bool,
-    /// A random mix of faults on every trial (`with_random_faults`).
-    pub faults: bool,
-    /// A platform velocity sensor of this sigma (m/s) on every trial.
-    pub platform_velocity_sigma_mps: Option<f64>,
-    /// Lift the NMPC's wall-clock limit, so that outcomes do not depend on
-    /// the machine's load.
-    pub no_deadline: bool,
-    /// The NMPC's QP time limit, s, instead of the default: a tighter one
-    /// stands for a slower computer.
-    pub qp_time_limit_s: Option<f64>,
-    /// How the command reaches the motors, instead of the ranges' own.
-    pub actuation: Option<Drive>,
-    /// The simulated vehicle exactly as the lander's model of it.
-    pub nominal_vehicle: bool,
-}
-
-/// How a campaign's command reaches the motors.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Drive {
-    /// Through PX4's default rate loop (`RateLoopConfig::default`).
-    RateLoop,
-    /// Rotor thrusts straight to the motors.
-    RotorThrusts,
-}
-
-impl Drive {
-    /// Its `--actuation` value.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Drive::RateLoop => "rate-loop",
-            Drive::RotorThrusts => "rotor-thrusts",
-        }
-    }
+    /// What each trial flies.
+    pub trial: TrialSpec,
 }
 
 impl Campaign {
@@ -76,67 +29,7 @@ impl Campaign {
         if self.seed != 1 {
             f += &format!(" --seed {}", self.seed);
         }
-        if self.paper {
-            f += " --scenario paper";
-        }
-        if self.faults {
-            f += " --faults";
-        }
-        if let Some(sigma) = self.platform_velocity_sigma_mps {
-            f += &format!(" --platform-velocity {sigma}");
-        }
-        if self.no_deadline {
-            f += " --no-deadline";
-        }
-        if let Some(limit) = self.qp_time_limit_s {
-            f += &format!(" --qp-time-limit-ms {}", limit * 1e3);
-        }
-        if let Some(d) = self.actuation {
-            f += &format!(" --actuation {}", d.name());
-        }
-        if self.nominal_vehicle {
-            f += " --nominal-vehicle";
-        }
-        f
-    }
-}
-
-/// One trial's outcome and figures.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Trial {
-    /// Its seed.
-    pub seed: u64,
-    /// What was flown, in words.
-    pub scenario: String,
-    /// `success`, `hard`, `tilted`, `off-pad`, `not-landed`, `aborted`,
-    /// `timeout`, `error`; with faults `landed`, `aborted safely`, `unsafe`.
-    pub outcome: String,
-    /// Distance from the pad's centre at contact, m.
-    pub touchdown_error_m: Option<f64>,
-    /// Relative speed at contact, m/s.
-    pub rel_speed_mps: Option<f64>,
-    /// Tilt at contact, deg.
-    pub tilt_deg: Option<f64>,
-    /// Contact time less the prescribed touchdown time, s.
-    pub time_error_s: Option<f64>,
-    /// Vertical speed relative to the pad at contact, m/s.
-    pub vertical_speed_mps: Option<f64>,
-    /// Go-arounds flown.
-    pub go_arounds: u32,
-    /// The faults injected.
-    pub faults: Vec<String>,
-    /// Contact point on the pad (forward, left), m.
-    #[serde(default)]
-    pub offset_m: Option<(f64, f64)>,
-    /// Every NMPC tick's time, ms.
-    #[serde(skip)]
-    pub solve_ms: Vec<f64>,
-}
-
-impl Trial {
-    /// Whether the vehicle landed.
-    pub fn landed(&self) -> bool {
-        self.outcome == "success" || self.outcome == "landed"
+        f + &self.trial.flags()
     }
 }
 
@@ -227,7 +120,7 @@ pub fn fly(c: &Campaign) -> Vec<Trial> {
     let mut trials: Vec<Trial> = (0..c.trials)
         .into_par_iter()
         .map(|i| {
-            let trial = fly_one(c, c.seed + i as u64);
+            let trial = c.trial.fly(c.seed + i as u64);
             bar.inc(1);
             trial
         })
@@ -235,148 +128,6 @@ pub fn fly(c: &Campaign) -> Vec<Trial> {
     bar.finish();
     trials.sort_by_key(|t| t.seed);
     trials
-}
-
-/// One trial: its scenario drawn from `seed`, flown and judged.
-pub fn fly_one(c: &Campaign, seed: u64) -> Trial {
-    let mut ranges = if c.paper {
-        ScenarioRanges::paper()
-    } else {
-        ScenarioRanges::full()
-    };
-    match c.actuation {
-        Some(Drive::RateLoop) => ranges.actuation = Actuation::RateLoop(RateLoopConfig::default()),
-        Some(Drive::RotorThrusts) => ranges.actuation = Actuation::RotorThrusts,
-        None => {}
-    }
-    if c.nominal_vehicle {
-        ranges.mismatch = VehicleMismatch::none();
-    }
-    let mut scenario = ranges.sample(seed);
-    let mut faults = Vec::new();
-    if c.faults {
-        let (s, f) = landing_sim::with_random_faults(scenario, seed);
-        scenario = s;
-        faults = f.into_iter().map(String::from).collect();
-    }
-    let mut config = LanderConfig::robust();
-    if c.no_deadline {
-        config.solver_time_limit_s = NO_DEADLINE_S;
-        config.tick_time_limit_s = NO_DEADLINE_S;
-    }
-    if let Some(limit) = c.qp_time_limit_s {
-        config.solver_time_limit_s = limit;
-    }
-    if let Some(sigma) = c.platform_velocity_sigma_mps {
-        scenario.platform_velocity = Some(scenario.platform_velocity_sensor(sigma));
-        config.estimator.platform_velocity_sigma_mps = sigma;
-    }
-    // The delay is a calibrated property of the sensor link (as PX4's
-    // EKF2_EV_DELAY): the lander is told it.
-    config.estimator.measurement_delay_s = scenario.vehicle_position.latency_s;
-    let name = describe(&scenario);
-    match Simulation::new(config, scenario).and_then(|sim| sim.run()) {
-        Ok(r) => judge(seed, name, &r, faults),
-        Err(e) => Trial {
-            seed,
-            scenario: format!("{name} (error: {e})"),
-            outcome: "error".into(),
-            touchdown_error_m: None,
-            rel_speed_mps: None,
-            tilt_deg: None,
-            time_error_s: None,
-            vertical_speed_mps: None,
-            go_arounds: 0,
-            faults,
-            offset_m: None,
-            solve_ms: Vec::new(),
-        },
-    }
-}
-
-/// The outcome of a flight. Every contact counts, not only the last: a
-/// hard first contact that bounces and settles is still a hard contact.
-/// The figures are the unsafe contact's, or the final landing's.
-fn judge(seed: u64, scenario: String, r: &SimResult, faults: Vec<String>) -> Trial {
-    let unsafe_contact = |c: &Contact| {
-        !c.on_pad
-            || c.relative_velocity_mps.z.abs() > UNSAFE_VERTICAL_MPS
-            || c.tilt_rad.to_degrees() > UNSAFE_TILT_DEG
-    };
-    let first_unsafe = r.contacts.iter().copied().find(|c| unsafe_contact(c));
-    let c = first_unsafe.or(r.contact);
-    let fault_outcome = match c {
-        Some(_) if first_unsafe.is_some() => "unsafe",
-        Some(_) if r.final_phase == Phase::Landed => "landed",
-        _ => "aborted safely",
-    };
-    let outcome = match c {
-        _ if !faults.is_empty() => fault_outcome,
-        None if r.final_phase == Phase::Hold => "aborted",
-        None => "timeout",
-        Some(c) if !c.on_pad => "off-pad",
-        Some(c) if c.relative_velocity_mps.norm() > MAX_SPEED_MPS => "hard",
-        Some(c) if c.tilt_rad.to_degrees() > MAX_TILT_DEG => "tilted",
-        Some(_) if r.final_phase != Phase::Landed => "not-landed",
-        Some(_) => "success",
-    };
-    Trial {
-        seed,
-        scenario,
-        outcome: outcome.into(),
-        touchdown_error_m: c.map(|c| c.distance_m),
-        rel_speed_mps: c.map(|c| c.relative_velocity_mps.norm()),
-        tilt_deg: c.map(|c| c.tilt_rad.to_degrees()),
-        time_error_s: c.zip(r.prescribed_touchdown_s).map(|(c, t)| c.time_s - t),
-        vertical_speed_mps: c.map(|c| c.relative_velocity_mps.z),
-        go_arounds: r.log.last().map_or(0, |x| x.output.telemetry.go_arounds),
-        faults,
-        offset_m: c.map(|c| (c.offset_on_pad_m.x, c.offset_on_pad_m.y)),
-        solve_ms: r.solve_times_s().iter().map(|s| s * 1e3).collect(),
-    }
-}
-
-/// The scenario in words: platform motion and speed, noise, wind, latency.
-pub fn describe(s: &Scenario) -> String {
-    use landing_sim::NoiseSigma as N;
-    use landing_sim::PlatformMotion as M;
-    let speed = match s.platform {
-        M::Stationary => 0.0,
-        M::Line { speed_mps, .. } | M::Circle { speed_mps, .. } | M::Turtle { speed_mps, .. } => {
-            speed_mps
-        }
-        M::FigureEight { size_m, period_s } => {
-            0.5 * size_m * 2f64.sqrt() * std::f64::consts::TAU / period_s
-        }
-    };
-    let sigma = match s.vehicle_position.sigma {
-        N::Constant(v) => format!("{v:.3} m"),
-        N::Step {
-            before,
-            at_s,
-            after,
-        } => format!("{before:.3} m, {after:.3} from {at_s:.1} s"),
-        N::Burst {
-            base,
-            factor,
-            from_s,
-            to_s,
-        } => format!("{base:.3} m, x{factor:.0} over {from_s:.1}-{to_s:.1} s"),
-        N::DistanceRamp { near, far, .. } => format!("{near:.3}-{far:.3} m with distance"),
-    };
-    let actuation = match s.actuation {
-        Actuation::RotorThrusts => String::from("rotor thrusts"),
-        Actuation::RateLoop(c) => format!("rate loop {:.0} ms", c.time_constant_s() * 1e3),
-    };
-    format!(
-        "{} {:.2} m/s, sigma {}, wind {:.1} m/s, latency {:.0} ms, {actuation}, mass {:.2} kg",
-        s.platform.name(),
-        speed,
-        sigma,
-        s.wind.steady_mps.norm(),
-        s.vehicle_position.latency_s * 1e3,
-        s.vehicle.mass_kg,
-    )
 }
 
 /// `f(values)`, or `None` (null in JSON) when there are none.

@@ -32,6 +32,7 @@ mod random;
 mod rng;
 mod sensors;
 pub mod tracking;
+pub mod trial;
 
 pub use faults::{GustEvent, PlatformEvent, RotorFault};
 pub use mismatch::VehicleMismatch;

@@ -1,0 +1,115 @@
+//! `Lander`: the state machine, called once per tick.
+
+use std::sync::{Mutex, MutexGuard};
+
+use landing::{Lander, LanderInput};
+use nalgebra::{Vector3, Vector4};
+use pyo3::prelude::*;
+
+use crate::config::PyLanderConfig;
+use crate::errors::to_py;
+
+/// The lander (`landing::Lander`): built once, ticked at the control
+/// period with whatever measurements arrived.
+#[pyclass(name = "Lander", module = "dynamic_landing")]
+pub struct PyLander {
+    // A lander is Send, not Sync (the filter caches in Cells); Python
+    // objects may be reached from any thread.
+    inner: Mutex<Lander>,
+}
+
+impl PyLander {
+    fn lander(&self) -> MutexGuard<'_, Lander> {
+        // Nothing panics while the lock is held; a poisoned lock still holds a whole lander.
+        self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+#[pymethods]
+impl PyLander {
+    /// Validates `config` (default `LanderConfig()`, the robust preset) and
+    /// allocates everything the ticks need.
+    #[new]
+    #[pyo3(signature = (config=None))]
+    fn new(config: Option<PyRef<'_, PyLanderConfig>>) -> PyResult<Self> {
+        let config = config.map_or_else(landing::LanderConfig::robust, |c| c.inner.clone());
+        Ok(Self {
+            inner: Mutex::new(Lander::new(config).map_err(to_py)?),
+        })
+    }
+
+    /// One control tick. Positions ENU in m, velocity in m/s, attitude the
+    /// Hamilton quaternion (w, x, y, z) from body FLU to ENU; each a
+    /// sequence or numpy array, or None when that sensor sent nothing this
+    /// tick. Returns the output as a dict (`command`, `phase`, `telemetry`).
+    /// On an exception the lander is as it was before the call.
+    #[pyo3(signature = (time_s, vehicle_position_m=None, vehicle_attitude=None,
+        platform_position_m=None, platform_velocity_mps=None))]
+    fn tick<'py>(
+        &mut self,
+        py: Python<'py>,
+        time_s: f64,
+        vehicle_position_m: Option<[f64; 3]>,
+        vehicle_attitude: Option<[f64; 4]>,
+        platform_position_m: Option<[f64; 3]>,
+        platform_velocity_mps: Option<[f64; 3]>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let input = LanderInput {
+            time_s,
+            vehicle_position_m: vehicle_position_m.map(Vector3::from),
+            vehicle_attitude: vehicle_attitude.map(Vector4::from),
+            platform_position_m: platform_position_m.map(Vector3::from),
+            platform_velocity_mps: platform_velocity_mps.map(Vector3::from),
+        };
+        let out = self.lander().tick(&input).map_err(to_py)?;
+        Ok(pythonize::pythonize(py, &out)?)
+    }
+
+    /// The phase: "Settle", "Approach", "Track", "Descend", "Touchdown",
+    /// "Landed", "GoAround", "Hold", "TakeOff" or "MotorsOff".
+    #[getter]
+    fn phase(&self) -> String {
+        format!("{:?}", self.lander().phase())
+    }
+
+    /// The configuration it was built with.
+    #[getter]
+    fn config(&self) -> PyLanderConfig {
+        PyLanderConfig {
+            inner: self.lander().config().clone(),
+        }
+    }
+
+    /// Abandons the descent now: the vehicle goes around. Only while
+    /// descending; elsewhere `CommandRefused`.
+    fn abort(&mut self) -> PyResult<()> {
+        self.lander().abort().map_err(to_py)
+    }
+
+    /// Holds from the next tick (brakes, climbs to the tracking height over
+    /// the platform) until `resume()`. In the air only; on the pad `CommandRefused`.
+    fn hold(&mut self) -> PyResult<()> {
+        self.lander().hold().map_err(to_py)
+    }
+
+    /// Leaves a hold for the approach. Only in "Hold"; elsewhere `CommandRefused`.
+    fn resume(&mut self) -> PyResult<()> {
+        self.lander().resume().map_err(to_py)
+    }
+
+    /// Emergency stop: every command from the next tick has its motors off,
+    /// whatever the phase, until `take_off()`. A vehicle in the air falls.
+    fn motors_off(&mut self) {
+        self.lander().motors_off();
+    }
+
+    /// Lifts off again after a landing (from "Landed" or "MotorsOff";
+    /// elsewhere `CommandRefused`), to track the platform and land again.
+    fn take_off(&mut self) -> PyResult<()> {
+        self.lander().take_off().map_err(to_py)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Lander(phase {:?})", self.lander().phase())
+    }
+}
