@@ -21,6 +21,30 @@ fn check_jacobian<const X: usize, const D: usize>(layout: JointLayout)
 where
     JointModel: ProcessModel<X, D, 4>,
 {
+    check_jacobian_with::<X, D>(layout, |_| {});
+}
+
+/// The coordinated turn's Jacobian with the platform driving a curve at
+/// 1.4 m/s, where its tangential acceleration acts in full.
+fn check_turn_jacobian_at_speed() {
+    let layout = JointLayout {
+        disturbance: true,
+        turn: true,
+    };
+    check_jacobian_with::<28, 27>(layout, |x| {
+        let o = 13 + 6;
+        x.fixed_rows_mut::<6>(o + 3)
+            .copy_from_slice(&[1.2, -0.7, 0.1, 0.4, 0.3, 0.05]);
+    });
+}
+
+/// [`check_jacobian`] at the state `set` makes of the default one.
+fn check_jacobian_with<const X: usize, const D: usize>(
+    layout: JointLayout,
+    set: impl Fn(&mut SVector<f64, X>),
+) where
+    JointModel: ProcessModel<X, D, 4>,
+{
     let q = quad();
     // With a rotor's loss read from the angular disturbance: the state's
     // alpha below fits one rotor, so its thrust term is checked too.
@@ -32,6 +56,7 @@ where
     let mut x = SVector::<f64, X>::from_fn(|i, _| 0.1 * ((i * 7 % 5) as f64 - 2.0));
     x.fixed_rows_mut::<4>(3)
         .copy_from(&quat::from_euler(0.2, -0.1, 0.7));
+    set(&mut x);
     let u = q.hover_input() + nalgebra::Vector4::new(1.0, 0.02, -0.01, 0.005);
     let dt = 0.01;
     let analytic = model.jacobian(&x, &u, dt).expect("the model has Jacobians");
@@ -58,10 +83,16 @@ where
 
 #[test]
 fn jacobians_match_finite_differences_in_every_layout() {
-    check_jacobian::<19, 18>(JointLayout { disturbance: false });
-    check_jacobian::<22, 21>(JointLayout { disturbance: false });
-    check_jacobian::<25, 24>(JointLayout { disturbance: true });
-    check_jacobian::<28, 27>(JointLayout { disturbance: true });
+    let layout = |disturbance, turn| JointLayout { disturbance, turn };
+    check_jacobian::<19, 18>(layout(false, false));
+    check_jacobian::<22, 21>(layout(false, false));
+    check_jacobian::<25, 24>(layout(true, false));
+    check_jacobian::<28, 27>(layout(true, false));
+    // The coordinated turn, below and above the speed at which its
+    // tangential acceleration stops fading.
+    check_jacobian::<22, 21>(layout(false, true));
+    check_jacobian::<28, 27>(layout(true, true));
+    check_turn_jacobian_at_speed();
 }
 
 /// A vehicle at hover thrust pushed by a constant, unmodelled 0.22 m/s^2,
@@ -421,4 +452,61 @@ fn a_platform_velocity_measurement_shows_a_manoeuvre_at_once() {
     let told = velocity_error_after_a_step(Some(0.05));
     assert!(blind > 0.3, "position only: {blind} m/s behind");
     assert!(told < 0.15, "with velocity: {told} m/s behind");
+}
+
+/// The mean platform acceleration error over the last 5 s of 15 s on a
+/// 1.4 m/s circle of radius 2.1 m (a turn rate of 0.67 rad/s), positions
+/// under 0.07 m of noise at 100 Hz: `model` with its own noise figures.
+fn acceleration_error_on_a_circle(model: PlatformModel, manoeuvre_sigma: f64) -> f64 {
+    let q = quad();
+    let mut rng = Rng::new(17);
+    let config = {
+        let mut c = EstimatorConfig::default();
+        c.platform_model = model;
+        c.platform_manoeuvre_sigma = manoeuvre_sigma;
+        c.platform_position_sigma_m = 0.07;
+        c
+    };
+    let (radius, speed, dt) = (2.1, 1.4, 0.01);
+    let w = speed / radius;
+    let truth = |t: f64| {
+        let (s, c) = (w * t).sin_cos();
+        let p = Vector3::new(radius * c, radius * s, 0.1);
+        (p, Vector3::new(-c, -s, 0.0) * (speed * w))
+    };
+    let hover = Vector3::new(0.0, 0.0, 2.0);
+    let mut e = Estimator::new(&q, &config, &hover, &quat::identity(), &truth(0.0).0).unwrap();
+    let noisy = |s: f64, rng: &mut Rng| Vector3::from_fn(|_, _| s * rng.normal());
+    let (mut sum, mut n) = (0.0, 0);
+    for k in 1..=1500 {
+        let t = k as f64 * dt;
+        e.predict(&q.hover_input(), dt).unwrap();
+        e.update_vehicle_position(&(hover + noisy(0.1, &mut rng)))
+            .unwrap();
+        e.update_vehicle_attitude(&quat::identity()).unwrap();
+        let (p, a) = truth(t);
+        e.update_platform_position(&(p + noisy(0.07, &mut rng)))
+            .unwrap();
+        if t > 10.0 {
+            sum += (e.platform().acceleration_mps2 - a).norm();
+            n += 1;
+        }
+    }
+    sum / n as f64
+}
+
+#[test]
+fn a_coordinated_turn_follows_a_circle_the_acceleration_model_trails() {
+    // The centripetal acceleration is 0.93 m/s^2. The constant-acceleration
+    // model (robust's former jerk of 2 m/s^3) sees its direction turn only
+    // through noisy positions and trails it by about half its size; the
+    // turn model holds the turn rate, and the acceleration turns with the
+    // velocity.
+    let trailing = acceleration_error_on_a_circle(PlatformModel::ConstantAcceleration, 2.0);
+    let turning = acceleration_error_on_a_circle(PlatformModel::CoordinatedTurn, 0.5);
+    assert!(turning < 0.25, "coordinated turn: {turning} m/s^2 off");
+    assert!(
+        turning < 0.5 * trailing,
+        "turn {turning}, acceleration {trailing} m/s^2 off"
+    );
 }

@@ -35,6 +35,17 @@ pub enum PlatformModel {
     /// Constant acceleration, driven by white jerk (21-dim joint covariance):
     /// follows turning platforms with less lag, at more noise.
     ConstantAcceleration,
+    /// Coordinated turn (21-dim joint covariance): the velocity turns at an
+    /// estimated turn rate, a random walk
+    /// ([`EstimatorConfig::platform_turn_rate_sigma_radps2`]), and changes
+    /// speed and height at estimated tangential and vertical accelerations
+    /// (white jerk, [`EstimatorConfig::platform_manoeuvre_sigma`]), plus a
+    /// small white acceleration
+    /// ([`EstimatorConfig::platform_residual_acceleration_sigma_mps2`]). A
+    /// vehicle or ship that drives a curve turns at a rate that changes
+    /// slowly; its acceleration vector turns with it, which the
+    /// constant-acceleration model sees only late, through noisy positions.
+    CoordinatedTurn,
 }
 
 /// The estimator's settings. Noise figures are standard deviations; the
@@ -128,9 +139,11 @@ pub struct EstimatorConfig {
     pub vehicle_angular_acceleration_sigma_radps2: f64,
     /// Platform manoeuvre noise, horizontal: white acceleration (m/s^2)
     /// for the constant-velocity model, white jerk (m/s^3) for constant
+    /// acceleration and for the coordinated turn's tangential
     /// acceleration. Default 0.5.
     pub platform_manoeuvre_sigma: f64,
-    /// Platform manoeuvre noise, vertical, same units. Default 0.05: a
+    /// Platform manoeuvre noise, vertical, same units (white jerk for the
+    /// coordinated turn). Default 0.05: a
     /// ground robot or a truck hardly moves vertically, and a loose
     /// vertical model lets the pad's estimated height wander by centimetres
     /// under 0.1 m measurement noise. Raise it for a heaving deck.
@@ -139,6 +152,16 @@ pub struct EstimatorConfig {
     pub initial_velocity_sigma_mps: f64,
     /// Initial uncertainty of the platform acceleration, m/s^2. Default 1.
     pub initial_acceleration_sigma_mps2: f64,
+    /// Coordinated-turn model: white noise of the turn rate's change,
+    /// rad/s^2. Default 0.3: a figure-eight's turn rate swings by about a
+    /// radian per second within a few seconds; a circle's holds still.
+    pub platform_turn_rate_sigma_radps2: f64,
+    /// Coordinated-turn model: initial uncertainty of the turn rate, rad/s. Default 0.5.
+    pub initial_turn_rate_sigma_radps: f64,
+    /// Coordinated-turn model: white acceleration on the platform's velocity
+    /// beside the turn, m/s^2 (what neither the turn nor the speed change
+    /// explains: a platform starting from rest, a swerve). Default 0.2.
+    pub platform_residual_acceleration_sigma_mps2: f64,
     /// Innovation gate: reject a measurement whose NIS exceeds this
     /// chi-square probability. Default 0.9999 (about 1 in 10^4 good
     /// samples lost; outliers of several sigma rejected).
@@ -191,6 +214,9 @@ impl Default for EstimatorConfig {
             platform_vertical_manoeuvre_sigma: 0.05,
             initial_velocity_sigma_mps: 1.0,
             initial_acceleration_sigma_mps2: 1.0,
+            platform_turn_rate_sigma_radps2: 0.3,
+            initial_turn_rate_sigma_radps: 0.5,
+            platform_residual_acceleration_sigma_mps2: 0.2,
             gate_probability: Some(0.9999),
             gate_reopen_after: 5,
             measurement_delay_s: 0.0,
@@ -207,6 +233,10 @@ const DELAY_SLACK_S: f64 = 1e-9;
 /// vehicle holding its attitude shows.
 const INITIAL_RATE_SIGMA_RADPS: f64 = 0.1;
 
+/// Longest step of a turning platform's prediction, s: position errors of
+/// the order of `(turn rate x step)^2` of the radius, a millimetre a lap.
+pub const TURN_PREDICTION_STEP_S: f64 = 0.02;
+
 /// The platform as the estimator sees it now.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -218,21 +248,28 @@ pub struct PlatformEstimate {
     pub velocity_mps: Vector3<f64>,
     /// Acceleration, ENU, m/s^2 (zero for the constant-velocity model).
     pub acceleration_mps2: Vector3<f64>,
+    /// Rate at which the velocity turns about the vertical, rad/s
+    /// (counter-clockwise seen from above; zero but for the
+    /// coordinated-turn model).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub turn_rate_radps: f64,
 }
 
 impl PlatformEstimate {
-    /// The estimate's kinematic prediction `dt_s` ahead (the model's own:
-    /// constant velocity or constant acceleration).
+    /// The estimate's kinematic prediction `dt_s` ahead: the velocity and
+    /// the rest of the acceleration turning at the turn rate (constant
+    /// velocity or constant acceleration, in one exact step, where it is
+    /// zero; a turn in steps of at most [`TURN_PREDICTION_STEP_S`]).
     pub fn predict(&self, dt_s: f64) -> PlatformEstimate {
-        let (p, v, a) = platform_step(
-            (self.position_m, self.velocity_mps, self.acceleration_mps2),
-            dt_s,
-        );
-        PlatformEstimate {
-            position_m: p,
-            velocity_mps: v,
-            acceleration_mps2: a,
+        if self.turn_rate_radps == 0.0 || !dt_s.is_finite() {
+            return platform_step(self, dt_s);
         }
+        let steps = (dt_s.abs() / TURN_PREDICTION_STEP_S).ceil().clamp(1.0, 1e4);
+        let mut e = *self;
+        for _ in 0..steps as usize {
+            e = platform_step(&e, dt_s / steps);
+        }
+        e
     }
 }
 
@@ -356,10 +393,10 @@ impl Estimator {
             (PlatformModel::ConstantVelocity, true) => {
                 Inner::CvDisturbance(Box::new(Joint::new(quad, config, &x0, p)?))
             }
-            (PlatformModel::ConstantAcceleration, false) => {
+            (PlatformModel::ConstantAcceleration | PlatformModel::CoordinatedTurn, false) => {
                 Inner::Ca(Box::new(Joint::new(quad, config, &x0, p)?))
             }
-            (PlatformModel::ConstantAcceleration, true) => {
+            (PlatformModel::ConstantAcceleration | PlatformModel::CoordinatedTurn, true) => {
                 Inner::CaDisturbance(Box::new(Joint::new(quad, config, &x0, p)?))
             }
         };
@@ -536,13 +573,7 @@ impl Estimator {
     /// The platform's estimated state now (predicted through the
     /// measurement delay).
     pub fn platform(&self) -> PlatformEstimate {
-        let (p, v, a) =
-            with_joint!(&self.inner, j => platform(&j.present(&self.history), &j.layout));
-        PlatformEstimate {
-            position_m: p,
-            velocity_mps: v,
-            acceleration_mps2: a,
-        }
+        with_joint!(&self.inner, j => platform(&j.present(&self.history), &j.layout))
     }
 
     /// Standard deviations of the platform's position (m) and velocity (m/s) estimates.
@@ -663,6 +694,7 @@ where
     ) -> Result<Self, FilterError> {
         let layout = JointLayout {
             disturbance: c.estimate_disturbance,
+            turn: c.platform_model == PlatformModel::CoordinatedTurn,
         };
         let (x0, p0) = Self::initial(c, &layout, vehicle0, platform_position_m);
         let q = Self::process_noise(c, &layout);
@@ -728,13 +760,26 @@ where
         ] {
             add_kinematic_noise(&mut q, &[base_pos, base_rate], [sigma; 3], dt);
         }
-        // Platform: the same on its chain p <- v (<- a).
-        let chain: Vec<usize> = (0..platform_blocks).map(|b| o + 3 * b).collect();
         let (h, v) = (
             c.platform_manoeuvre_sigma,
             c.platform_vertical_manoeuvre_sigma,
         );
-        add_kinematic_noise(&mut q, &chain, [h, h, v], dt);
+        if layout.turn {
+            // White acceleration on p <- v beside the turn; random walks of
+            // the turn rate and of the tangential and vertical accelerations.
+            let r = c.platform_residual_acceleration_sigma_mps2;
+            add_kinematic_noise(&mut q, &[o, o + 3], [r, r, 0.0], dt);
+            for (i, sigma) in [c.platform_turn_rate_sigma_radps2, h, v]
+                .into_iter()
+                .enumerate()
+            {
+                q[(o + 6 + i, o + 6 + i)] += sigma * sigma * dt;
+            }
+        } else {
+            // The same as the vehicle's on its chain p <- v (<- a).
+            let chain: Vec<usize> = (0..platform_blocks).map(|b| o + 3 * b).collect();
+            add_kinematic_noise(&mut q, &chain, [h, h, v], dt);
+        }
         if layout.disturbance {
             let d = JointLayout::DISTURBANCE_TANGENT;
             for i in 0..3 {
@@ -781,26 +826,37 @@ where
         x0.fixed_rows_mut::<13>(0).copy_from(vehicle0);
         x0.fixed_rows_mut::<3>(layout.platform())
             .copy_from(platform_position_m);
-        // Standard deviations per 3-block of the tangent, in its order.
-        let mut sigmas = [0.0; 9];
-        let mut n = 0;
-        let mut push = |s: f64| {
-            sigmas[n] = s;
-            n += 1;
+        // Standard deviations per 3-block of the tangent, in its order (no
+        // allocation: a reset is one too).
+        let a = c.initial_acceleration_sigma_mps2;
+        let third = if layout.turn {
+            [c.initial_turn_rate_sigma_radps, a, a]
+        } else {
+            [a; 3]
         };
-        push(c.vehicle_position_sigma_m);
-        push(c.vehicle_attitude_sigma_rad);
-        push(c.initial_velocity_sigma_mps);
-        push(INITIAL_RATE_SIGMA_RADPS);
-        if layout.disturbance {
-            push(c.initial_disturbance_sigma_mps2);
-            push(c.initial_angular_disturbance_sigma_radps2);
+        let vehicle = [
+            [c.vehicle_position_sigma_m; 3],
+            [c.vehicle_attitude_sigma_rad; 3],
+            [c.initial_velocity_sigma_mps; 3],
+            [INITIAL_RATE_SIGMA_RADPS; 3],
+        ];
+        let disturbances = [
+            [c.initial_disturbance_sigma_mps2; 3],
+            [c.initial_angular_disturbance_sigma_radps2; 3],
+        ];
+        let platform = [
+            [c.platform_position_sigma_m; 3],
+            [c.initial_velocity_sigma_mps; 3],
+            third,
+        ];
+        let mut blocks = [[0.0; 3]; 9];
+        let used = if layout.disturbance { 2 } else { 0 };
+        let all = vehicle.iter().chain(&disturbances[..used]).chain(&platform);
+        for (slot, sigma) in blocks.iter_mut().zip(all) {
+            *slot = *sigma;
         }
-        push(c.platform_position_sigma_m);
-        push(c.initial_velocity_sigma_mps);
-        push(c.initial_acceleration_sigma_mps2);
         let p0 = SMatrix::from_diagonal(&nalgebra::SVector::<f64, D>::from_fn(|i, _| {
-            sigmas[i / 3].powi(2)
+            blocks[i / 3][i % 3].powi(2)
         }));
         (x0, p0)
     }
@@ -967,6 +1023,24 @@ impl EstimatorConfig {
         require!(
             "estimator.",
             c.platform_vertical_manoeuvre_sigma,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.platform_turn_rate_sigma_radps2,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.initial_turn_rate_sigma_radps,
+            crate::config::positive,
+            crate::config::POSITIVE
+        );
+        require!(
+            "estimator.",
+            c.platform_residual_acceleration_sigma_mps2,
             not_negative,
             NOT_NEGATIVE
         );

@@ -5,21 +5,29 @@
 //! vehicle, each a random walk: linear `d` (ENU, m/s^2: wind, drag, a
 //! tether) and angular `alpha` (body FLU, rad/s^2: a rotor losing thrust,
 //! an off-centre payload), 6 numbers; then the platform's position and
-//! velocity (constant-velocity model) or position, velocity and
-//! acceleration (constant-acceleration model). The tangent is the
-//! vehicle's 12-dimensional error state followed by the rest, which is a
-//! plain vector. Sizes: 19 / 18 (the paper's), 22 / 21 (constant
-//! acceleration), 25 / 24 (with the disturbances), 28 / 27 (both).
+//! velocity (constant-velocity model), position, velocity and
+//! acceleration (constant-acceleration model), or position, velocity, turn
+//! rate, tangential and vertical acceleration (coordinated turn). The
+//! tangent is the vehicle's 12-dimensional error state followed by the
+//! rest, which is a plain vector. Sizes: 19 / 18 (the paper's), 22 / 21
+//! (constant acceleration or coordinated turn), 25 / 24 (with the
+//! disturbances), 28 / 27 (both).
 
 use aukf::{MeasurementModel, ProcessModel};
 use nalgebra::{SMatrix, SVector, Vector3};
 use quad_model::{Disturbance, Input, POS, Quadrotor, State, Tangent, VEL, quat};
+
+use super::PlatformEstimate;
 
 /// Where the blocks after the vehicle sit, in storage and in the tangent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct JointLayout {
     /// Whether the state carries the unmodelled accelerations `d` and `alpha`.
     pub disturbance: bool,
+    /// Whether the platform's third block is a coordinated turn's (turn
+    /// rate, tangential and vertical acceleration) rather than an
+    /// acceleration vector.
+    pub turn: bool,
 }
 
 impl JointLayout {
@@ -85,10 +93,10 @@ impl PadSupport {
     /// (`v` is the velocity of the state `p` belongs to.)
     /// [`Self::hold`] on the vehicle of a joint state.
     pub(crate) fn hold_joint<const X: usize>(&self, x: &mut SVector<f64, X>, layout: &JointLayout) {
-        let (pad_p, pad_v, _) = platform(x, layout);
+        let pad = platform(x, layout);
         let p = x.fixed_rows::<3>(POS).into_owned();
         let mut v = x.fixed_rows::<3>(VEL).into_owned();
-        self.hold(&p, &mut v, &pad_p, &pad_v);
+        self.hold(&p, &mut v, &pad.position_m, &pad.velocity_mps);
         x.fixed_rows_mut::<3>(VEL).copy_from(&v);
     }
 
@@ -111,7 +119,10 @@ impl JointModel {
     pub fn paper(quad: Quadrotor) -> Self {
         Self {
             quad,
-            layout: JointLayout { disturbance: false },
+            layout: JointLayout {
+                disturbance: false,
+                turn: false,
+            },
             rotor_loss: false,
         }
     }
@@ -147,29 +158,71 @@ pub(crate) fn angular_disturbance<const X: usize>(
     }
 }
 
-/// Platform `(position, velocity, acceleration)`; zero acceleration for the
-/// constant-velocity layout.
+/// The platform of a joint state: position, velocity, acceleration (zero
+/// for the constant-velocity layout) and turn rate (zero but for the
+/// coordinated turn).
 pub(crate) fn platform<const X: usize>(
     x: &SVector<f64, X>,
     layout: &JointLayout,
-) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+) -> PlatformEstimate {
     let o = layout.platform();
     let p = x.fixed_rows::<3>(o).into_owned();
     let v = x.fixed_rows::<3>(o + 3).into_owned();
-    let a = if X >= o + 9 {
-        x.fixed_rows::<3>(o + 6).into_owned()
-    } else {
-        Vector3::zeros()
+    let (a, turn_rate_radps) = match (X >= o + 9, layout.turn) {
+        (false, _) => (Vector3::zeros(), 0.0),
+        (true, false) => (x.fixed_rows::<3>(o + 6).into_owned(), 0.0),
+        (true, true) => {
+            let c = x.fixed_rows::<3>(o + 6).into_owned();
+            (turn_acceleration(&v, &c), c[0])
+        }
     };
-    (p, v, a)
+    PlatformEstimate {
+        position_m: p,
+        velocity_mps: v,
+        acceleration_mps2: a,
+        turn_rate_radps,
+    }
 }
 
-/// The platform's kinematics over `dt_s` from `(p, v, a)`.
-pub(crate) fn platform_step(
-    (p, v, a): (Vector3<f64>, Vector3<f64>, Vector3<f64>),
-    dt_s: f64,
-) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
-    (p + v * dt_s + a * (0.5 * dt_s * dt_s), v + a * dt_s, a)
+/// Below this horizontal speed, m/s, a coordinated turn's tangential
+/// acceleration fades with the speed: at rest the heading it acts along is
+/// not defined.
+pub(crate) const TURN_MIN_SPEED_MPS: f64 = 0.5;
+
+/// The acceleration of a coordinated turn `c = (turn rate, tangential
+/// acceleration, vertical acceleration)` at velocity `v`: `omega e3 x v`
+/// plus the tangential part along the horizontal velocity.
+pub(crate) fn turn_acceleration(v: &Vector3<f64>, c: &Vector3<f64>) -> Vector3<f64> {
+    let (omega, tangential, vertical) = (c[0], c[1], c[2]);
+    let along = Vector3::new(v[0], v[1], 0.0) / v.xy().norm().max(TURN_MIN_SPEED_MPS);
+    Vector3::new(-omega * v[1], omega * v[0], 0.0) + along * tangential + Vector3::z() * vertical
+}
+
+/// The platform's kinematics over `dt_s`: its velocity turning at the turn
+/// rate, the rest of its acceleration turning with it (constant velocity,
+/// constant acceleration and the coordinated turn in one step; with no turn
+/// it is the constant-acceleration step exactly).
+pub(crate) fn platform_step(e: &PlatformEstimate, dt_s: f64) -> PlatformEstimate {
+    let (v, w) = (e.velocity_mps, e.turn_rate_radps);
+    if w == 0.0 {
+        let a = e.acceleration_mps2;
+        return PlatformEstimate {
+            position_m: e.position_m + v * dt_s + a * (0.5 * dt_s * dt_s),
+            velocity_mps: v + a * dt_s,
+            ..*e
+        };
+    }
+    let rest = e.acceleration_mps2 - Vector3::new(-w * v[1], w * v[0], 0.0);
+    let (s, c) = (w * dt_s).sin_cos();
+    let turn = |u: Vector3<f64>| Vector3::new(c * u[0] - s * u[1], s * u[0] + c * u[1], u[2]);
+    let v_next = turn(v + rest * dt_s);
+    let rest_next = turn(rest);
+    PlatformEstimate {
+        position_m: e.position_m + (v + v_next) * (0.5 * dt_s),
+        velocity_mps: v_next,
+        acceleration_mps2: rest_next + Vector3::new(-w * v_next[1], w * v_next[0], 0.0),
+        turn_rate_radps: w,
+    }
 }
 
 fn propagate<const X: usize>(
@@ -193,13 +246,11 @@ fn propagate<const X: usize>(
         .step_disturbed(&vehicle(x), &u, &push, dt)
         .unwrap_or(State::repeat(f64::NAN));
     y.fixed_rows_mut::<13>(0).copy_from(&v);
+    // The third block (acceleration, or turn rate and accelerations) is constant.
     let o = m.layout.platform();
-    let (p, v, a) = platform_step(platform(x, &m.layout), dt);
-    y.fixed_rows_mut::<3>(o).copy_from(&p);
-    y.fixed_rows_mut::<3>(o + 3).copy_from(&v);
-    if X >= o + 9 {
-        y.fixed_rows_mut::<3>(o + 6).copy_from(&a);
-    }
+    let next = platform_step(&platform(x, &m.layout), dt);
+    y.fixed_rows_mut::<3>(o).copy_from(&next.position_m);
+    y.fixed_rows_mut::<3>(o + 3).copy_from(&next.velocity_mps);
     y
 }
 
@@ -281,8 +332,17 @@ fn jacobian<const X: usize, const D: usize>(
         }
         f.fixed_view_mut::<12, 3>(0, c + 3).copy_from(&by_alpha);
     }
-    // Kinematic chain p <- v <- a.
     let o = m.layout.platform_tangent();
+    if m.layout.turn {
+        turn_jacobian(
+            &mut f,
+            o,
+            x.fixed_rows::<6>(m.layout.platform() + 3).into_owned(),
+            dt,
+        );
+        return Some(f);
+    }
+    // Kinematic chain p <- v <- a.
     let blocks = (D - o) / 3;
     for i in 0..3 {
         let r = o + i;
@@ -293,6 +353,52 @@ fn jacobian<const X: usize, const D: usize>(
         }
     }
     Some(f)
+}
+
+/// The coordinated turn's platform block of the step Jacobian, exact for
+/// [`platform_step`]: `v' = R(omega dt) (v + r dt)` with `r = a_t v_h / max(|v_h|,
+/// TURN_MIN_SPEED_MPS) + a_z e3`, `p' = p + (v + v') dt / 2`, the turn block
+/// `c = (omega, a_t, a_z)` constant; `vc` holds `v` and `c`.
+fn turn_jacobian<const D: usize>(
+    f: &mut SMatrix<f64, D, D>,
+    o: usize,
+    vc: nalgebra::Vector6<f64>,
+    dt: f64,
+) {
+    type M3 = SMatrix<f64, 3, 3>;
+    let (v, c) = (
+        vc.fixed_rows::<3>(0).into_owned(),
+        vc.fixed_rows::<3>(3).into_owned(),
+    );
+    let (omega, tangential) = (c[0], c[1]);
+    let h = Vector3::new(v[0], v[1], 0.0);
+    let speed = h.norm();
+    let scale = speed.max(TURN_MIN_SPEED_MPS);
+    // d (v_h / scale) / d v: horizontal only.
+    let mut along_dv = if speed > TURN_MIN_SPEED_MPS {
+        let u = h / speed;
+        (M3::identity() - u * u.transpose()) / speed
+    } else {
+        M3::identity() / TURN_MIN_SPEED_MPS
+    };
+    along_dv.row_mut(2).fill(0.0);
+    along_dv.column_mut(2).fill(0.0);
+    let moved = v + (h / scale * tangential + Vector3::z() * c[2]) * dt;
+    let (s, co) = (omega * dt).sin_cos();
+    let rot = M3::new(co, -s, 0.0, s, co, 0.0, 0.0, 0.0, 1.0);
+    let d_rot = M3::new(-s, -co, 0.0, co, -s, 0.0, 0.0, 0.0, 0.0);
+    let dv_dv = rot * (M3::identity() + along_dv * (tangential * dt));
+    let mut dv_dc = M3::zeros();
+    dv_dc.set_column(0, &(d_rot * moved * dt));
+    dv_dc.set_column(1, &(rot * h * (dt / scale)));
+    dv_dc.set_column(2, &(Vector3::z() * dt));
+    let half = 0.5 * dt;
+    f.fixed_view_mut::<3, 3>(o, o + 3)
+        .copy_from(&((M3::identity() + dv_dv) * half));
+    f.fixed_view_mut::<3, 3>(o + 3, o + 3).copy_from(&dv_dv);
+    f.fixed_view_mut::<3, 3>(o, o + 6)
+        .copy_from(&(dv_dc * half));
+    f.fixed_view_mut::<3, 3>(o + 3, o + 6).copy_from(&dv_dc);
 }
 
 macro_rules! joint_process {
@@ -413,6 +519,55 @@ joint_sensors!(28, 27);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn estimate(p: Vector3<f64>, v: Vector3<f64>, a: Vector3<f64>, w: f64) -> PlatformEstimate {
+        PlatformEstimate {
+            position_m: p,
+            velocity_mps: v,
+            acceleration_mps2: a,
+            turn_rate_radps: w,
+        }
+    }
+
+    /// Without a turn the step is the constant-acceleration one, exactly;
+    /// with one, a platform on a circle stays on it, a lap later.
+    #[test]
+    fn the_platform_step_is_constant_acceleration_or_a_turn() {
+        let (p, v, a) = (
+            Vector3::new(1.0, -2.0, 0.3),
+            Vector3::new(0.7, 0.2, 0.05),
+            Vector3::new(-0.3, 0.4, 0.1),
+        );
+        let dt = 0.37;
+        let next = platform_step(&estimate(p, v, a, 0.0), dt);
+        assert!((next.position_m - (p + v * dt + a * (0.5 * dt * dt))).amax() < 1e-15);
+        assert!((next.velocity_mps - (v + a * dt)).amax() < 1e-15);
+        assert_eq!(next.acceleration_mps2, a);
+        // Radius 2 m at 1.5 m/s, counter-clockwise, from (2, 0).
+        let (r, speed) = (2.0, 1.5);
+        let w = speed / r;
+        let mut e = estimate(
+            Vector3::new(r, 0.0, 0.1),
+            Vector3::new(0.0, speed, 0.0),
+            Vector3::new(-speed * w, 0.0, 0.0),
+            w,
+        );
+        let lap = core::f64::consts::TAU / w;
+        let steps = 1000;
+        for _ in 0..steps {
+            e = platform_step(&e, lap / steps as f64);
+        }
+        // Trapezoidal positions: an error of order (w dt)^2 r per lap.
+        assert!(
+            (e.position_m - Vector3::new(r, 0.0, 0.1)).norm() < 1e-3,
+            "{e:?}"
+        );
+        assert!((e.velocity_mps - Vector3::new(0.0, speed, 0.0)).norm() < 1e-9);
+        assert!((e.acceleration_mps2 - Vector3::new(-speed * w, 0.0, 0.0)).norm() < 1e-9);
+        // The state's turn block gives the same acceleration.
+        let c = Vector3::new(w, 0.0, 0.0);
+        assert!((turn_acceleration(&e.velocity_mps, &c) - e.acceleration_mps2).norm() < 1e-9);
+    }
 
     /// Below the pad and over it, the vehicle sinks no faster than the
     /// pad, where it is; beside it, or above it, nothing changes.
