@@ -306,6 +306,14 @@ pub struct DescentConfig {
     /// sink rate rather than the quintic's braking. At most half the
     /// descent's duration. Default 0.05 (the paper's descent has none: 0).
     pub flare_height_m: f64,
+    /// How much faster than [`Self::sink_rate_mps`] the flare may sink to
+    /// make up a lag, m/s: a vehicle that comes out of the quintic above it
+    /// (a braking overshoot, a gust) sinks from its own height at most this
+    /// much faster, and meets the pad later than prescribed rather than at
+    /// whatever speed closes the gap. Default 0: the contact speed comes
+    /// before the contact time (0.1 put a vehicle whose vertical estimate
+    /// lagged its braking on the pad at 0.52 m/s instead of 0.44).
+    pub flare_catch_up_mps: f64,
     /// Largest tilt the descent may ask for, rad (feasibility check). Default 30 deg.
     pub tilt_max_rad: f64,
     /// Largest roll/pitch rate the descent may ask for, rad/s. Default 3.
@@ -344,6 +352,7 @@ impl Default for DescentConfig {
             sink_rate_mps: 0.2,
             max_press_m: 0.15,
             flare_height_m: 0.05,
+            flare_catch_up_mps: 0.0,
             tilt_max_rad: 30f64.to_radians(),
             body_rate_max_radps: 3.0,
             thrust_margin: 0.8,
@@ -706,6 +715,7 @@ fn validate_descent(c: &LanderConfig) -> Result<(), LanderError> {
     require!("", c.descent.sink_rate_mps, not_negative, NOT_NEGATIVE);
     require!("", c.descent.max_press_m, not_negative, NOT_NEGATIVE);
     require!("", c.descent.flare_height_m, not_negative, NOT_NEGATIVE);
+    require!("", c.descent.flare_catch_up_mps, not_negative, NOT_NEGATIVE);
     require!("", c.descent.freeze_time_s, not_negative, NOT_NEGATIVE);
     let d = &c.descent;
     let flare_fits = !(d.flare_height_m > 0.0 && d.flare_time_s() > 0.5 * d.duration_s);

@@ -76,9 +76,14 @@ class Flight:
 
 def lander_config(quad_params: dict, rate_gain: float | None) -> dl.LanderConfig:
     """The robust preset for rotorpy's vehicle, told the sensors' noise and
-    (through the rate loop) the loop's time constant."""
+    (through the rate loop) the loop's time constant. The NMPC's wall-clock
+    limits are lifted, as in the Rust suite: on a shared test machine a
+    timing fallback would test the machine, not the lander, and the flights
+    would not repeat."""
     overrides = {
         "control_period_s": CONTROL_PERIOD_S,
+        "solver_time_limit_s": 1.0,
+        "tick_time_limit_s": 1.0,
         "estimator": {
             "vehicle_position_sigma_m": POSITION_SIGMA_M,
             "platform_position_sigma_m": POSITION_SIGMA_M,

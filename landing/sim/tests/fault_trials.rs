@@ -97,3 +97,13 @@ fn seed_770_is_safe_when_the_platform_sends_its_velocity() {
         config.estimator.platform_velocity_sigma_mps = 0.05;
     });
 }
+
+/// A vehicle a tenth lighter than its model brakes harder than planned at
+/// the end of the quintic and comes out of it 18 cm above the flare, its
+/// estimate lagging the rebound: pulled onto the time-anchored sinking
+/// target, it met the pad at 0.61 m/s. The flare now sinks from the
+/// vehicle's own height at the sink rate.
+#[test]
+fn seed_464_a_vehicle_above_its_flare_sinks_from_where_it_is() {
+    fly_fault_trial(464);
+}

@@ -70,10 +70,13 @@ fn assert_landed(name: &str, r: &SimResult) {
     // Fixed time: the contact instant is as certain as the height above the
     // pad divided by the final sink rate. With 0.1 m measurement noise the
     // estimated relative height is uncertain by 2-3 cm (1 sigma), at the
-    // 0.2 m/s sink rate about 0.15 s: 0.35 s is beyond two sigma.
+    // 0.2 m/s sink rate about 0.15 s: 0.35 s is beyond two sigma. Early is
+    // fast, and never more; a vehicle a gust left above its flare sinks
+    // from there at the sink rate and may be later, by a lag of up to
+    // 12 cm (0.6 s).
     let t_f = r.prescribed_touchdown_s.expect("a descent was flown");
     assert!(
-        (c.time_s - t_f).abs() < 0.35,
+        (-0.35..0.6).contains(&(c.time_s - t_f)),
         "{name}: contact {} s, prescribed {t_f} s",
         c.time_s
     );

@@ -292,6 +292,27 @@ impl Lander {
         }
     }
 
+    /// In the flare, before contact is presumed: the fastest sink from the
+    /// vehicle's own height ([`crate::config::DescentConfig::flare_catch_up_mps`]).
+    /// A vehicle that came out of the plan above it (a braking overshoot, a
+    /// gust, a lagging estimate) would otherwise be pulled down onto the
+    /// time-anchored target at whatever speed closes the gap, and meet the
+    /// pad at that speed instead of the sink rate.
+    fn flare_floor(&self, now: f64, d: &Descent) -> Option<FlareFloor> {
+        let flare_from_s = d.touchdown_time_s - self.config.descent.flare_time_s();
+        if now < flare_from_s || d.contact.holding() {
+            return None;
+        }
+        let pl = self.estimator.platform();
+        let above_m = self.estimator.vehicle()[POS + 2] - pl.position_m[2];
+        Some(FlareFloor {
+            platform: pl,
+            above_m,
+            sink_rate_mps: self.config.descent.sink_rate_mps
+                + self.config.descent.flare_catch_up_mps,
+        })
+    }
+
     fn deck(&self) -> Option<mjt::DeckProfile> {
         let pl = self.estimator.platform();
         mjt::DeckProfile::new(
@@ -309,9 +330,13 @@ impl Lander {
         let dt = self.config.control_period_s;
         let now = self.flight.last_time_s;
         let target = self.touchdown_target(now, Some(d.touchdown_time_s));
+        let floor = self.flare_floor(now, d);
         for k in 0..self.ref_states.len() {
             let t = now + k as f64 * dt;
-            let s = self.planner.reference(t, &target).unwrap_or_default();
+            let mut s = self.planner.reference(t, &target).unwrap_or_default();
+            if let Some(floor) = &floor {
+                floor.raise(&mut s, t - now);
+            }
             self.set_stage(
                 k,
                 &s.position_m,
@@ -319,6 +344,27 @@ impl Lander {
                 &s.acceleration_mps2,
                 trim,
             );
+        }
+    }
+}
+
+/// The lowest reference of a flare: the vehicle's height above the platform
+/// now, sinking at the flare's fastest rate, on the platform's prediction.
+struct FlareFloor {
+    platform: crate::PlatformEstimate,
+    above_m: f64,
+    sink_rate_mps: f64,
+}
+
+impl FlareFloor {
+    /// Lifts reference `s`, `ahead_s` from now, onto the floor if it is under it.
+    fn raise(&self, s: &mut mjt::Sample, ahead_s: f64) {
+        let pl = self.platform.predict(ahead_s);
+        let floor = pl.position_m[2] + self.above_m - self.sink_rate_mps * ahead_s;
+        if s.position_m[2] < floor {
+            s.position_m[2] = floor;
+            s.velocity_mps[2] = pl.velocity_mps[2] - self.sink_rate_mps;
+            s.acceleration_mps2[2] = pl.acceleration_mps2[2];
         }
     }
 }
