@@ -426,13 +426,8 @@ fn velocity_error_after_a_step(velocity_sigma: Option<f64>) -> f64 {
     let steps = ((cruise_s + step_s) / dt).round() as usize;
     for k in 1..=steps {
         let t = k as f64 * dt;
-        e.predict(&q.hover_input(), dt).unwrap();
-        e.update_vehicle_position(&(hover + noisy(0.1, &mut rng)))
-            .unwrap();
-        e.update_vehicle_attitude(&quat::identity()).unwrap();
         let (p, v) = truth(t);
-        e.update_platform_position(&(p + noisy(0.086, &mut rng)))
-            .unwrap();
+        hover_step(&mut e, &mut rng, &hover, &p, 0.086, dt);
         if let Some(s) = velocity_sigma {
             e.update_platform_velocity(&(v + noisy(s, &mut rng)))
                 .unwrap();
@@ -476,17 +471,11 @@ fn acceleration_error_on_a_circle(model: PlatformModel, manoeuvre_sigma: f64) ->
     };
     let hover = Vector3::new(0.0, 0.0, 2.0);
     let mut e = Estimator::new(&q, &config, &hover, &quat::identity(), &truth(0.0).0).unwrap();
-    let noisy = |s: f64, rng: &mut Rng| Vector3::from_fn(|_, _| s * rng.normal());
     let (mut sum, mut n) = (0.0, 0);
     for k in 1..=1500 {
         let t = k as f64 * dt;
-        e.predict(&q.hover_input(), dt).unwrap();
-        e.update_vehicle_position(&(hover + noisy(0.1, &mut rng)))
-            .unwrap();
-        e.update_vehicle_attitude(&quat::identity()).unwrap();
         let (p, a) = truth(t);
-        e.update_platform_position(&(p + noisy(0.07, &mut rng)))
-            .unwrap();
+        hover_step(&mut e, &mut rng, &hover, &p, 0.07, dt);
         if t > 10.0 {
             sum += (e.platform().acceleration_mps2 - a).norm();
             n += 1;
@@ -509,4 +498,23 @@ fn a_coordinated_turn_follows_a_circle_the_acceleration_model_trails() {
         turning < 0.5 * trailing,
         "turn {turning}, acceleration {trailing} m/s^2 off"
     );
+}
+
+/// One step of `dt` of the paper's vehicle hovering at `hover` (its
+/// position measured under 0.1 m of noise, its attitude exactly) over a
+/// platform at `platform_m`, measured under `platform_sigma_m`.
+fn hover_step(
+    e: &mut Estimator,
+    rng: &mut Rng,
+    hover: &Vector3<f64>,
+    platform_m: &Vector3<f64>,
+    platform_sigma_m: f64,
+    dt: f64,
+) {
+    let mut noisy = |s: f64| Vector3::from_fn(|_, _| s * rng.normal());
+    e.predict(&quad().hover_input(), dt).unwrap();
+    e.update_vehicle_position(&(hover + noisy(0.1))).unwrap();
+    e.update_vehicle_attitude(&quat::identity()).unwrap();
+    e.update_platform_position(&(platform_m + noisy(platform_sigma_m)))
+        .unwrap();
 }
