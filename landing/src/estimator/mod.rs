@@ -826,8 +826,8 @@ where
         x0.fixed_rows_mut::<13>(0).copy_from(vehicle0);
         x0.fixed_rows_mut::<3>(layout.platform())
             .copy_from(platform_position_m);
-        // Standard deviations per 3-block of the tangent, in its order (no
-        // allocation: a reset is one too).
+        // Standard deviations per 3-block of the tangent, in its order
+        // (without allocating: `reinitialise` comes through here).
         let a = c.initial_acceleration_sigma_mps2;
         let third = if layout.turn {
             [c.initial_turn_rate_sigma_radps, a, a]
