@@ -7,6 +7,7 @@ thrusts, throttle), the phase and telemetry. ENU world and FLU body
 frames, Hamilton quaternions (w, x, y, z). See docs/python.md.
 """
 
+from . import types
 from ._native import (
     BadMeasurement,
     CannotLand,
@@ -41,6 +42,7 @@ __all__ = [
     "TimeNotIncreasing",
     "__version__",
     "simulate_trial",
+    "types",
     "vehicle",
     "vehicle_preset",
 ]

@@ -27,7 +27,7 @@ def hover_rotor_speed_radps(quad_params: Mapping[str, Any], gravity_mps2: float 
 
 def vehicle_from_rotorpy(
     quad_params: Mapping[str, Any], *, thrust_model_factor: float = 0.0, gravity_mps2: float = 9.81
-) -> dict:
+) -> dict[str, Any]:
     """The lander's vehicle (a dict for ``LanderConfig(vehicle=...)``) from
     rotorpy's parameters: mass, inertia, rotor positions and spin
     directions, the thrust and drag-torque coefficients and their speed
@@ -88,7 +88,7 @@ def measurements(state: Mapping[str, Any]) -> tuple[list[float], list[float]]:
 
 def control(
     command: Mapping[str, Any], abstraction: str, quad_params: Mapping[str, Any]
-) -> dict:
+) -> dict[str, Any]:
     """The lander's command as rotorpy's control dict.
 
     ``cmd_ctbr``: the collective thrust and the body-rate setpoint (FLU),
