@@ -157,9 +157,10 @@ impl QuadParams {
     /// from the centre on the diagonals, k_t = 5.57e-6 N/(rad/s)^2 and
     /// k_q = 1.36e-7 N m/(rad/s)^2 up to 1500 rad/s: 12.5 N per rotor, a
     /// thrust-to-weight ratio of 10.2; motor time constant 0.005 s (rotorpy's
-    /// 0.005 s), no idle thrust; drag 0.05 N s/m (rotorpy models drag per
-    /// rotor, quadratic in airspeed; this is its slope near 1 m/s);
-    /// g = 9.81 m/s^2.
+    /// 0.005 s), no idle thrust; linear drag 0.23 N s/m horizontally and
+    /// 0.45 vertically (rotorpy's rotor drag and induced inflow, linear in
+    /// airspeed and rotor speed, at the hover speed of 469 rad/s, plus its
+    /// parasitic drag, quadratic in airspeed, at 1 m/s); g = 9.81 m/s^2.
     pub fn hummingbird() -> Self {
         let k_t = 5.57e-6;
         Self {
@@ -172,7 +173,7 @@ impl QuadParams {
             rotor_thrust_min_n: 0.0,
             rotor_thrust_max_n: k_t * 1500.0 * 1500.0,
             motor_time_constant_s: 0.005,
-            drag_coefficient_nspm: Vector3::repeat(0.05),
+            drag_coefficient_nspm: Vector3::new(0.23, 0.23, 0.45),
             thrust_model_factor: 0.0,
         }
     }

@@ -63,3 +63,21 @@ def check(pad: str, drive: str, flight: rf.Flight) -> None:
     assert c.relative_speed_mps < MAX_CONTACT_SPEED_MPS, f"{pad}, {drive}: {c}"
     assert len(flight.contacts) == 1, f"{pad}, {drive}: bounced: {flight.contacts}"
     assert flight.phase == "Landed", f"{pad}, {drive}: {flight.phases}"
+
+
+def test_the_hummingbird_preset_is_rotorpys_vehicle():
+    """The Rust preset and the bridge's reading of rotorpy's own file agree
+    (the rotors in another order: PX4's and rotorpy's)."""
+    import dynamic_landing as dl
+    from dynamic_landing import rotorpy_bridge as bridge
+
+    preset, read = dl.vehicle_preset("hummingbird"), bridge.vehicle_from_rotorpy(quad_params)
+    for key in ["mass_kg", "thrust_coefficient", "torque_coefficient", "rotor_thrust_max_n",
+                "rotor_thrust_min_n", "motor_time_constant_s", "gravity_mps2"]:
+        assert preset[key] == pytest.approx(read[key], rel=1e-9), key
+    flat = lambda m: [x for row in m for x in row]
+    assert flat(preset["inertia_kgm2"]) == pytest.approx(flat(read["inertia_kgm2"]))
+    # Linear drag: rounded to 0.01 N s/m in the preset.
+    assert preset["drag_coefficient_nspm"] == pytest.approx(read["drag_coefficient_nspm"], abs=0.01)
+    rotors = lambda v: sorted((tuple(round(c, 9) for c in r["position_m"]), r["spin"]) for r in v["rotors"])
+    assert rotors(preset) == rotors(read)
