@@ -139,12 +139,6 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         &self.model
     }
 
-    /// The process model, to change its parameters between steps (a
-    /// contact that begins, a mass that changes).
-    pub fn model_mut(&mut self) -> &mut P {
-        &mut self.model
-    }
-
     /// Accepted measurement updates so far.
     pub fn updates(&self) -> u64 {
         self.updates

@@ -3,6 +3,7 @@
 //! and from a noise burst during the descent by going around, and flies
 //! the same flight for the same seed.
 
+use landing::config::DescentConfig;
 use landing::{AbortReason, LanderConfig, Phase};
 use landing_sim::{
     Actuation, PlatformMotion, RateLoopConfig, Scenario, SimResult, Simulation, Wind,
@@ -52,6 +53,19 @@ fn fly_with(config: LanderConfig, scenario: Scenario) -> SimResult {
         .expect("the flight runs")
 }
 
+/// How far above its flare's start the vehicle truly was when the flare of
+/// the descent with touchdown time `t_c` began, m.
+fn flare_lag_m(r: &SimResult, t_c: f64) -> f64 {
+    let d = DescentConfig::default();
+    let t_f = t_c - d.flare_time_s();
+    let row = r
+        .log
+        .iter()
+        .find(|row| row.time_s >= t_f)
+        .expect("the flight reached the flare");
+    row.vehicle[2] - row.platform.position_m[2] - d.gear_height_m - d.flare_height_m
+}
+
 fn assert_landed(name: &str, r: &SimResult) {
     let c = r
         .contact
@@ -70,14 +84,14 @@ fn assert_landed(name: &str, r: &SimResult) {
     // Fixed time: the contact instant is as certain as the height above the
     // pad divided by the final sink rate. With 0.1 m measurement noise the
     // estimated relative height is uncertain by 2-3 cm (1 sigma), at the
-    // 0.2 m/s sink rate about 0.15 s: 0.35 s is beyond two sigma. Early is
-    // fast, and never more; a vehicle a gust left above its flare sinks
-    // from there at the sink rate and may be later, by a lag of up to
-    // 12 cm (0.6 s).
-    let t_f = r.prescribed_touchdown_s.expect("a descent was flown");
+    // 0.2 m/s sink rate about 0.15 s: 0.35 s is beyond two sigma. A vehicle
+    // that starts its flare above it (a gust) sinks from there at the sink
+    // rate: it may be later by exactly that lag over the sink rate.
+    let t_c = r.prescribed_touchdown_s.expect("a descent was flown");
+    let late_s = flare_lag_m(r, t_c).max(0.0) / DescentConfig::default().sink_rate_mps;
     assert!(
-        (-0.35..0.6).contains(&(c.time_s - t_f)),
-        "{name}: contact {} s, prescribed {t_f} s",
+        (-0.35..0.35 + late_s).contains(&(c.time_s - t_c)),
+        "{name}: contact {} s, prescribed {t_c} s, flare started {late_s} s late",
         c.time_s
     );
     // Never NaN, and the NMPC solved every tick it ran.

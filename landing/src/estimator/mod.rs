@@ -826,35 +826,29 @@ where
         x0.fixed_rows_mut::<13>(0).copy_from(vehicle0);
         x0.fixed_rows_mut::<3>(layout.platform())
             .copy_from(platform_position_m);
-        // Standard deviations per 3-block of the tangent, in its order
-        // (without allocating: `reinitialise` comes through here).
+        // Standard deviations per 3-block of the tangent, in its order.
+        let mut blocks = [[0.0; 3]; 9];
+        let mut n = 0;
+        let mut push = |s: [f64; 3]| {
+            blocks[n] = s;
+            n += 1;
+        };
+        push([c.vehicle_position_sigma_m; 3]);
+        push([c.vehicle_attitude_sigma_rad; 3]);
+        push([c.initial_velocity_sigma_mps; 3]);
+        push([INITIAL_RATE_SIGMA_RADPS; 3]);
+        if layout.disturbance {
+            push([c.initial_disturbance_sigma_mps2; 3]);
+            push([c.initial_angular_disturbance_sigma_radps2; 3]);
+        }
+        push([c.platform_position_sigma_m; 3]);
+        push([c.initial_velocity_sigma_mps; 3]);
         let a = c.initial_acceleration_sigma_mps2;
-        let third = if layout.turn {
+        push(if layout.turn {
             [c.initial_turn_rate_sigma_radps, a, a]
         } else {
             [a; 3]
-        };
-        let vehicle = [
-            [c.vehicle_position_sigma_m; 3],
-            [c.vehicle_attitude_sigma_rad; 3],
-            [c.initial_velocity_sigma_mps; 3],
-            [INITIAL_RATE_SIGMA_RADPS; 3],
-        ];
-        let disturbances = [
-            [c.initial_disturbance_sigma_mps2; 3],
-            [c.initial_angular_disturbance_sigma_radps2; 3],
-        ];
-        let platform = [
-            [c.platform_position_sigma_m; 3],
-            [c.initial_velocity_sigma_mps; 3],
-            third,
-        ];
-        let mut blocks = [[0.0; 3]; 9];
-        let used = if layout.disturbance { 2 } else { 0 };
-        let all = vehicle.iter().chain(&disturbances[..used]).chain(&platform);
-        for (slot, sigma) in blocks.iter_mut().zip(all) {
-            *slot = *sigma;
-        }
+        });
         let p0 = SMatrix::from_diagonal(&nalgebra::SVector::<f64, D>::from_fn(|i, _| {
             blocks[i / 3][i % 3].powi(2)
         }));

@@ -116,14 +116,13 @@ impl Lander {
         let level = Quadrotor::hover_state(&Vector3::zeros());
         // The filter is built now and re-initialised from the first
         // measurements, so that the first tick allocates nothing either.
-        let estimator = Estimator::new(
+        let mut estimator = Estimator::new(
             &quad,
             &config.estimator,
             &Vector3::zeros(),
             &Vector4::new(1.0, 0.0, 0.0, 0.0),
             &Vector3::zeros(),
         )?;
-        let mut estimator = estimator;
         estimator.set_pad_support(crate::estimator::PadSupport {
             radius_m: config.estimator.pad_support_radius_m,
             gear_height_m: config.descent.gear_height_m,
