@@ -5,7 +5,7 @@
 //! `Lander::tick` inputs -- measurements present or missing, plausible or
 //! any f64 at all, timestamps stepping, stalling or going backwards.
 
-use landing::{Lander, LanderConfig, LanderError, LanderInput, Phase};
+use landing::{Lander, LanderConfig, LanderError, LanderInput, Phase, SampleTimes};
 use nalgebra::{Vector3, Vector4};
 
 /// Ticks one byte string can drive, at most.
@@ -20,7 +20,8 @@ pub const MAX_TICKS: usize = 400;
 /// step back, or any f64), a presence byte (each position and the attitude
 /// present three times in four, the platform's velocity one in four, a
 /// take-off asked for one in four), and the values (one in eight any f64,
-/// the rest plausible).
+/// the rest plausible), and the times the vehicle's and the platform's
+/// positions were taken (none, up to 0.3 s old, or any f64).
 pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
     let mut r = Reader { data, pos: 0 };
     let mut time_s = 0.0;
@@ -44,6 +45,11 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
             vehicle_attitude: has(1).then(|| Vector4::new(1.0, 0.0, 0.0, 0.0) + r.vector4(0.1)),
             platform_position_m: has(2).then(|| r.vector(&pad, 0.5)),
             platform_velocity_mps: (present >> 6 == 1).then(|| r.vector(&Vector3::zeros(), 0.5)),
+            sample_times: SampleTimes {
+                vehicle_position_s: r.sample_time(time_s),
+                platform_position_s: r.sample_time(time_s),
+                ..SampleTimes::default()
+            },
         };
         match lander.tick(&input) {
             Ok(out) => {
@@ -58,6 +64,7 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
             Err(
                 LanderError::TimeNotIncreasing { .. }
                 | LanderError::BadMeasurement(_)
+                | LanderError::BadSampleTime { .. }
                 | LanderError::NotInitialised,
             ) => {}
             Err(e) => panic!("unexpected error {e} from {input:?}"),
@@ -116,6 +123,16 @@ impl Reader<'_> {
         match self.byte() % 8 {
             0 => self.raw(),
             _ => base + scale * (2.0 * self.unit() - 1.0),
+        }
+    }
+
+    /// When a sample was taken: none half the time, else mostly up to
+    /// 0.3 s before `now_s`, one in eight any f64.
+    fn sample_time(&mut self, now_s: f64) -> Option<f64> {
+        match self.byte() % 16 {
+            0..=7 => None,
+            8 => Some(self.raw()),
+            _ => Some(now_s - 0.3 * self.unit()),
         }
     }
 

@@ -50,6 +50,18 @@ pub enum LanderError {
     /// A measurement held NaN or infinity (or a quaternion of zero length).
     #[error("the {0} measurement is not finite (or not a rotation)")]
     BadMeasurement(&'static str),
+    /// A sample's time ([`crate::SampleTimes`]) was not finite or after the tick's.
+    #[error(
+        "the {sensor} sample's time {time_s} s is not finite or after the tick's time {now_s} s"
+    )]
+    BadSampleTime {
+        /// Which sample.
+        sensor: &'static str,
+        /// Its time, s.
+        time_s: f64,
+        /// The tick's time, s.
+        now_s: f64,
+    },
     /// No estimate yet: the first tick must carry the vehicle's position
     /// and attitude and the platform's position.
     #[error(

@@ -26,6 +26,43 @@ pub struct LanderInput {
     /// accelerates at once, where its position shows it only as
     /// `a t^2 / 2` under the position noise.
     pub platform_velocity_mps: Option<Vector3<f64>>,
+    /// When each sample was taken, where its sensor says.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub sample_times: SampleTimes,
+}
+
+/// When each of a tick's samples was taken, s, on the clock of
+/// [`LanderInput::time_s`]: at most the tick's time. A sample without one
+/// was taken [`crate::estimator::EstimatorConfig::measurement_delay_s`]
+/// before the tick. The estimator fuses each at the step it was taken in,
+/// however late it arrives and in whatever order, within its fusion
+/// horizon ([`crate::estimator::EstimatorConfig::fusion_horizon_s`]); an
+/// older sample is refused and counted ([`Telemetry::late_samples`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct SampleTimes {
+    /// Of the vehicle position, s.
+    pub vehicle_position_s: Option<f64>,
+    /// Of the vehicle attitude, s.
+    pub vehicle_attitude_s: Option<f64>,
+    /// Of the platform position, s.
+    pub platform_position_s: Option<f64>,
+    /// Of the platform velocity, s.
+    pub platform_velocity_s: Option<f64>,
+}
+
+impl SampleTimes {
+    /// The four in the estimator's sensor order
+    /// ([`crate::estimator::Measurement::sensor`]).
+    pub fn as_array(&self) -> [Option<f64>; 4] {
+        [
+            self.vehicle_position_s,
+            self.vehicle_attitude_s,
+            self.platform_position_s,
+            self.platform_velocity_s,
+        ]
+    }
 }
 
 /// Where the landing is.
@@ -237,6 +274,10 @@ pub struct Telemetry {
     pub rejected: Rejected,
     /// Estimator steps refused so far (numerical failure; the estimate was kept).
     pub estimator_faults: u32,
+    /// Samples refused so far as older than the estimator's fusion horizon
+    /// (or with its queue full): a sensor later than the configuration
+    /// says ([`crate::estimator::EstimatorConfig::fusion_horizon_s`]).
+    pub late_samples: u32,
     /// Sudden torques (a rotor losing thrust) the estimator has declared
     /// so far ([`crate::estimator::EstimatorConfig::angular_fault_detection`]).
     pub angular_faults: u32,

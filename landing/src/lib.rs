@@ -35,6 +35,7 @@
 //!     vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)), // FLU -> ENU
 //!     platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
 //!     platform_velocity_mps: None,
+//!     sample_times: Default::default(),
 //! })?; // allocates nothing
 //! assert!(out.command.is_finite());
 //! # Ok::<(), landing::LanderError>(())
@@ -53,8 +54,8 @@ mod thrust;
 pub use config::LanderConfig;
 pub use error::LanderError;
 pub use io::{
-    AbortReason, Command, LanderInput, LanderOutput, Phase, PlatformSigma, Rejected, SolverReport,
-    Telemetry,
+    AbortReason, Command, LanderInput, LanderOutput, Phase, PlatformSigma, Rejected, SampleTimes,
+    SolverReport, Telemetry,
 };
 pub use lander::Lander;
 

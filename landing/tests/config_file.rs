@@ -72,6 +72,7 @@ fn each_tick_output_serialises_for_logging() {
             vehicle_attitude: Some(quat::identity()),
             platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
             platform_velocity_mps: None,
+            sample_times: Default::default(),
         })
         .unwrap();
     assert_eq!(out.phase, Phase::Settle);

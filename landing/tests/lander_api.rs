@@ -7,7 +7,7 @@ use landing::frames::{
     attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, attitude_target, enu_to_ned,
     flu_to_frd,
 };
-use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
+use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, SampleTimes};
 use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
 use quad_model::quat;
@@ -30,6 +30,7 @@ fn input(t: f64) -> LanderInput {
         vehicle_attitude: Some(quat::identity()),
         platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
         platform_velocity_mps: None,
+        sample_times: Default::default(),
     }
 }
 
@@ -246,6 +247,22 @@ fn bad_ticks_are_errors_that_change_nothing() {
                 probed.tick(&nan_v),
                 Err(LanderError::BadMeasurement("platform velocity"))
             );
+            for bad_time in [t + 0.01, f64::NAN, f64::NEG_INFINITY] {
+                let future = LanderInput {
+                    sample_times: SampleTimes {
+                        platform_position_s: Some(bad_time),
+                        ..SampleTimes::default()
+                    },
+                    ..input(t)
+                };
+                assert!(matches!(
+                    probed.tick(&future),
+                    Err(LanderError::BadSampleTime {
+                        sensor: "platform position",
+                        ..
+                    })
+                ));
+            }
             let back = input((k - 1) as f64 * 0.01);
             assert!(matches!(
                 probed.tick(&back),
@@ -315,6 +332,7 @@ proptest! {
                 vehicle_attitude: (k == 0 || mask & 2 != 0).then(|| Vector4::from(q) + Vector4::new(1.5, 0.0, 0.0, 0.0)),
                 platform_position_m: (k == 0 || mask & 4 != 0).then(|| Vector3::from(pp)),
                 platform_velocity_mps: (mask & 8 != 0).then(|| Vector3::from(pp) * 0.1),
+                sample_times: Default::default(),
             };
             let out = lander.tick(&inp).unwrap();
             assert_finite(&out);
@@ -407,4 +425,46 @@ fn thrust_map_is_px4s_model() {
     let hover = ThrustMap::from_hover_throttle(0.5, 22.54).unwrap();
     assert_relative_eq!(hover.throttle(22.54), 0.5, epsilon = 1e-12);
     assert!(ThrustMap::from_hover_throttle(0.0, 22.0).is_err());
+}
+
+/// Samples later than the fusion horizon are refused and counted, and a
+/// sensor whose every sample is refused is a lost sensor: the lander holds.
+/// Within the horizon the same samples are fused.
+#[test]
+fn samples_older_than_the_fusion_horizon_are_counted_and_not_trusted() {
+    let fly = |horizon_s: f64| {
+        let mut c = config();
+        c.estimator.fusion_horizon_s = horizon_s;
+        let mut lander = Lander::new(c).unwrap();
+        lander.tick(&input(0.0)).unwrap();
+        let mut out = None;
+        for k in 1..=100 {
+            let t = k as f64 * 0.01;
+            let late = LanderInput {
+                sample_times: SampleTimes {
+                    // None taken before the first tick.
+                    vehicle_position_s: Some((t - 0.05).max(0.0)),
+                    ..SampleTimes::default()
+                },
+                ..input(t)
+            };
+            out = Some(lander.tick(&late).unwrap());
+        }
+        out.unwrap()
+    };
+    let refused = fly(0.03);
+    // All but those of the first ticks, while the filter was still within 0.03 s.
+    assert!(
+        refused.telemetry.late_samples >= 95,
+        "{:?}",
+        refused.telemetry.late_samples
+    );
+    assert_eq!(refused.phase, Phase::Hold);
+    assert_eq!(
+        refused.telemetry.last_abort,
+        Some(landing::AbortReason::VehicleLost)
+    );
+    let fused = fly(0.06);
+    assert_eq!(fused.telemetry.late_samples, 0);
+    assert_ne!(fused.phase, Phase::Hold);
 }

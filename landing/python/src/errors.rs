@@ -51,7 +51,7 @@ pyo3::create_exception!(
     dynamic_landing,
     BadMeasurement,
     LanderError,
-    "A measurement held NaN or infinity (or a quaternion of zero length)."
+    "A measurement held NaN or infinity (or a quaternion of zero length), or a sample's time was not finite or after the tick's."
 );
 pyo3::create_exception!(
     dynamic_landing,
@@ -76,7 +76,7 @@ pub fn to_py(e: E) -> PyErr {
         E::Estimator(_) => EstimatorError::new_err(m),
         E::Controller(_) => ControllerError::new_err(m),
         E::TimeNotIncreasing { .. } => TimeNotIncreasing::new_err(m),
-        E::BadMeasurement(_) => BadMeasurement::new_err(m),
+        E::BadMeasurement(_) | E::BadSampleTime { .. } => BadMeasurement::new_err(m),
         E::NotInitialised => NotInitialised::new_err(m),
         E::NotLanded(_) | E::CommandRefused { .. } => CommandRefused::new_err(m),
         _ => LanderError::new_err(m),

@@ -4,6 +4,7 @@ use std::sync::{Mutex, MutexGuard};
 
 use landing::{Lander, LanderInput};
 use nalgebra::{Vector3, Vector4};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
 use crate::config::PyLanderConfig;
@@ -41,10 +42,14 @@ impl PyLander {
     /// One control tick. Positions ENU in m, velocity in m/s, attitude the
     /// Hamilton quaternion (w, x, y, z) from body FLU to ENU; each a
     /// sequence or numpy array, or None when that sensor sent nothing this
-    /// tick. Returns the output as a dict (`command`, `phase`, `telemetry`).
-    /// On an exception the lander is as it was before the call.
+    /// tick. `sample_times` (keys `vehicle_position_s`, `vehicle_attitude_s`,
+    /// `platform_position_s`, `platform_velocity_s`) says when samples were
+    /// taken, on the clock of `time_s`; one left out was taken the
+    /// configured measurement delay before the tick. Returns the output as a
+    /// dict (`command`, `phase`, `telemetry`). On an exception the lander is
+    /// as it was before the call.
     #[pyo3(signature = (time_s, vehicle_position_m=None, vehicle_attitude=None,
-        platform_position_m=None, platform_velocity_mps=None))]
+        platform_position_m=None, platform_velocity_mps=None, sample_times=None))]
     fn tick<'py>(
         &mut self,
         py: Python<'py>,
@@ -53,13 +58,20 @@ impl PyLander {
         vehicle_attitude: Option<[f64; 4]>,
         platform_position_m: Option<[f64; 3]>,
         platform_velocity_mps: Option<[f64; 3]>,
+        sample_times: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let sample_times = match sample_times {
+            Some(d) => pythonize::depythonize(&d)
+                .map_err(|e| PyTypeError::new_err(format!("sample_times: {e}")))?,
+            None => landing::SampleTimes::default(),
+        };
         let input = LanderInput {
             time_s,
             vehicle_position_m: vehicle_position_m.map(Vector3::from),
             vehicle_attitude: vehicle_attitude.map(Vector4::from),
             platform_position_m: platform_position_m.map(Vector3::from),
             platform_velocity_mps: platform_velocity_mps.map(Vector3::from),
+            sample_times,
         };
         let out = self.lander().tick(&input).map_err(to_py)?;
         Ok(pythonize::pythonize(py, &out)?)

@@ -49,7 +49,7 @@ use quad_model::{
 };
 
 use faults::WarpedTrack;
-use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
+use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, SampleTimes};
 use sensors::Sensor;
 
 /// Wind: a steady part plus first-order Gauss-Markov gusts per axis. It
@@ -360,13 +360,7 @@ impl Simulation {
             let truth = *self.plant.state();
             let pad = self.track.state(t);
             self.sense(t, &truth, &pad);
-            let input = LanderInput {
-                time_s: t,
-                vehicle_position_m: self.vehicle_position.deliver(t),
-                vehicle_attitude: self.vehicle_attitude.deliver(t),
-                platform_position_m: self.platform_position.deliver(t),
-                platform_velocity_mps: self.platform_velocity.as_mut().and_then(|s| s.deliver(t)),
-            };
+            let input = self.deliver(t);
             let output = match self.lander.tick(&input) {
                 Ok(o) => o,
                 // Until the first complete set of measurements arrives (latency), hover.
@@ -461,6 +455,30 @@ impl Simulation {
                 }
                 Vector4::zeros()
             }
+        }
+    }
+
+    /// What the sensors deliver at `t`, each sample stamped with the time
+    /// it was taken.
+    fn deliver(&mut self, t: f64) -> LanderInput {
+        let (p, q) = (
+            self.vehicle_position.deliver(t),
+            self.vehicle_attitude.deliver(t),
+        );
+        let pp = self.platform_position.deliver(t);
+        let pv = self.platform_velocity.as_mut().and_then(|s| s.deliver(t));
+        LanderInput {
+            time_s: t,
+            vehicle_position_m: p.map(|(_, z)| z),
+            vehicle_attitude: q.map(|(_, z)| z),
+            platform_position_m: pp.map(|(_, z)| z),
+            platform_velocity_mps: pv.map(|(_, z)| z),
+            sample_times: SampleTimes {
+                vehicle_position_s: p.map(|(t, _)| t),
+                vehicle_attitude_s: q.map(|(t, _)| t),
+                platform_position_s: pp.map(|(t, _)| t),
+                platform_velocity_s: pv.map(|(t, _)| t),
+            },
         }
     }
 

@@ -121,7 +121,8 @@ impl SensorSpec {
     }
 }
 
-/// A sensor in flight: samples on its own clock and delivers after its latency.
+/// A sensor in flight: samples on its own clock and delivers after its
+/// latency, each sample with the time it was taken.
 #[derive(Debug, Clone)]
 pub(crate) struct Sensor<const N: usize> {
     spec: SensorSpec,
@@ -183,17 +184,18 @@ impl<const N: usize> Sensor<N> {
         if rng.chance(self.spec.dropout_probability) || blacked_out {
             return;
         }
-        self.queue.push_back((t_s + self.spec.latency_s, z));
+        self.queue.push_back((t_s, z));
     }
 
-    /// The newest sample delivered by `t_s` (older ones are superseded).
-    pub(crate) fn deliver(&mut self, t_s: f64) -> Option<SVector<f64, N>> {
+    /// The newest sample delivered by `t_s` (older ones are superseded),
+    /// with the time it was taken.
+    pub(crate) fn deliver(&mut self, t_s: f64) -> Option<(f64, SVector<f64, N>)> {
         let mut out = None;
-        while let Some((due, _)) = self.queue.front() {
-            if *due > t_s + 5e-7 {
+        while let Some((taken, _)) = self.queue.front() {
+            if taken + self.spec.latency_s > t_s + 5e-7 {
                 break;
             }
-            out = self.queue.pop_front().map(|(_, z)| z);
+            out = self.queue.pop_front();
         }
         out
     }

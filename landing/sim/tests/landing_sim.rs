@@ -276,7 +276,10 @@ fn lands_through_latency_dropouts_outliers_and_growing_noise() {
         near_m: 1.0,
         far_m: 5.0,
     };
-    let r = fly_with(robust(), s);
+    // The samples are stamped: the filter must run as far behind as they come.
+    let mut config = robust();
+    config.estimator.fusion_horizon_s = 0.02;
+    let r = fly_with(config, s);
     assert_landed("sensor faults", &r);
     // The gate saw the outliers.
     let rejected = r

@@ -58,12 +58,19 @@ fn lander_ticks_allocate_nothing() {
         c
     };
     config.estimator.platform_velocity_sigma_mps = 0.05;
+    // The platform's samples 30 ms late, the vehicle's on time: the filter
+    // runs 50 ms behind, and samples wait in its queue.
+    config.estimator.fusion_horizon_s = 0.05;
     let mut scenario = Scenario {
         max_time_s: 30.0,
         take_off_after_landed_s: Some(1.0),
         ..Scenario::with_motion(3, landing_sim::PlatformMotion::Stationary)
     };
     scenario.platform_velocity = Some(scenario.platform_velocity_sensor(0.05));
+    scenario.platform_position.latency_s = 0.03;
+    if let Some(v) = &mut scenario.platform_velocity {
+        v.latency_s = 0.03;
+    }
     let flight = Simulation::new(config.clone(), scenario)
         .unwrap()
         .run()

@@ -3,7 +3,7 @@
 
 use landing::config::ThrustMap;
 use landing::estimator::EstimatorConfig;
-use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase};
+use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, SampleTimes};
 use landing_sim::{PlatformMotion, Scenario, Simulation};
 use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
@@ -84,7 +84,7 @@ c
     /// nothing; a good one commands finite values.
     #[test]
     fn ticks_never_panic_and_never_output_nan(
-        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u8..16), 1..80),
+        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u8..64), 1..80),
     ) {
         let mut lander = Lander::new(small()).unwrap();
         let mut t = 0.0;
@@ -97,10 +97,17 @@ c
                 vehicle_attitude: (mask & 2 != 0).then(|| Vector4::new(v[3], v[4], v[5], v[6])),
                 platform_position_m: (mask & 4 != 0).then(|| Vector3::new(v[7], v[8], v[9])),
                 platform_velocity_mps: (mask & 8 != 0).then(|| Vector3::new(v[9], v[0], v[5])),
+                // Sample times from just before the tick to anything at all.
+                sample_times: SampleTimes {
+                    vehicle_position_s: (mask & 16 != 0).then(|| t - v[1].abs().min(1.0)),
+                    platform_position_s: (mask & 32 != 0).then_some(v[8]),
+                    ..SampleTimes::default()
+                },
             };
             match lander.tick(&input) {
                 Ok(out) => prop_assert!(finite_command(&out), "{out:?}"),
-                Err(LanderError::TimeNotIncreasing { .. } | LanderError::BadMeasurement(_) | LanderError::NotInitialised) => {}
+                Err(LanderError::TimeNotIncreasing { .. } | LanderError::BadMeasurement(_)
+                    | LanderError::BadSampleTime { .. } | LanderError::NotInitialised) => {}
                 Err(e) => prop_assert!(false, "unexpected error {e}"),
             }
         }
@@ -148,6 +155,10 @@ fn seeded_random_sequences_through_a_whole_landing() {
                 vehicle_attitude: row.input.vehicle_attitude,
                 platform_position_m: row.input.platform_position_m,
                 platform_velocity_mps: Some(Vector3::new(0.0, pick(&mut rng), 0.0)),
+                sample_times: SampleTimes {
+                    platform_position_s: Some(pick(&mut rng)),
+                    ..row.input.sample_times
+                },
             };
             if let Ok(out) = lander.tick(&garbage) {
                 assert!(finite_command(&out));
@@ -183,7 +194,7 @@ fn a_missed_deadline_falls_back_to_a_finite_command() {
                 vehicle_position_m: Some(Vector3::new(2.0, 2.0, 2.0)),
                 vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)),
                 platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
-                platform_velocity_mps: None,
+                ..LanderInput::default()
             })
             .unwrap();
         assert!(finite_command(&out));

@@ -2,12 +2,14 @@
 
 mod fault;
 mod model;
+mod timing;
 
 pub use fault::AngularFaultDetection;
 pub use model::{
     JointLayout, JointModel, PadSupport, PlatformPosition, PlatformVelocity, VehicleAttitude,
     VehiclePosition,
 };
+pub use timing::{Deferred, Fusion, Measurement};
 
 use aukf::{
     Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
@@ -22,6 +24,7 @@ use quad_model::{Input, Quadrotor, State};
 use crate::LanderError;
 use fault::NisMonitor;
 use model::{angular_disturbance, disturbance, platform, platform_step, vehicle};
+use timing::Pending;
 
 /// How the platform is assumed to move between measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -178,6 +181,15 @@ pub struct EstimatorConfig {
     /// it hands out is predicted to the present through the inputs applied
     /// since. At most [`MAX_MEASUREMENT_DELAY_S`].
     pub measurement_delay_s: f64,
+    /// How far in the past the filter runs, s, if more than
+    /// [`Self::measurement_delay_s`]: the oldest a time-stamped sample
+    /// ([`Estimator::fuse`]) may be when it arrives. A sample within it is
+    /// fused at the filter step where it was taken, in the order the
+    /// samples were taken, whenever it arrives; an older one is refused
+    /// ([`Fusion::TooOld`]). Set it to the largest latency of the sensors
+    /// (a platform's position over a radio link: 0.1-0.3 s). Default 0: the
+    /// measurement delay. At most [`MAX_MEASUREMENT_DELAY_S`].
+    pub fusion_horizon_s: f64,
     /// Within this horizontal distance of the platform's centre the pad
     /// stops the vehicle's estimate sinking ([`PadSupport`]; the lander
     /// sets it with its gear height), m. Default 0.25, the half size of the
@@ -185,7 +197,8 @@ pub struct EstimatorConfig {
     pub pad_support_radius_m: f64,
 }
 
-/// The largest [`EstimatorConfig::measurement_delay_s`], s.
+/// The largest [`EstimatorConfig::measurement_delay_s`] and
+/// [`EstimatorConfig::fusion_horizon_s`], s.
 pub const MAX_MEASUREMENT_DELAY_S: f64 = 0.5;
 
 impl Default for EstimatorConfig {
@@ -220,6 +233,7 @@ impl Default for EstimatorConfig {
             gate_probability: Some(0.9999),
             gate_reopen_after: 5,
             measurement_delay_s: 0.0,
+            fusion_horizon_s: 0.0,
             pad_support_radius_m: 0.25,
         }
     }
@@ -351,10 +365,17 @@ pub struct Estimator {
     inner: Inner,
     config: EstimatorConfig,
     /// Time steps and inputs between the filter's time and the present
-    /// ([`EstimatorConfig::measurement_delay_s`]), oldest first.
+    /// ([`EstimatorConfig::horizon_s`]), oldest first.
     history: VecDeque<(f64, Input)>,
     /// Their total duration, s.
     held_s: f64,
+    /// The present on the estimator's clock (zero at the first
+    /// measurements), s.
+    clock_s: f64,
+    /// Samples taken after the filter's time, waiting for it.
+    pending: Pending,
+    /// What the samples fused from the queue did since last taken.
+    deferred: Deferred,
     /// The attitude innovations, watched for a sudden torque.
     nis_monitor: NisMonitor,
     /// Whether a detected torque re-opens the angular disturbance now.
@@ -400,14 +421,18 @@ impl Estimator {
                 Inner::CaDisturbance(Box::new(Joint::new(quad, config, &x0, p)?))
             }
         };
-        // Room for the delay at a quarter of the nominal step; a faster
+        // Room for the horizon at a quarter of the nominal step; a faster
         // caller gets the oldest inputs applied early, never an allocation.
-        let capacity = (4.0 * config.measurement_delay_s / config.nominal_dt_s).ceil() as usize + 2;
+        let capacity = (4.0 * config.horizon_s() / config.nominal_dt_s).ceil() as usize + 2;
         Ok(Self {
             inner,
             config: *config,
             history: VecDeque::with_capacity(capacity),
             held_s: 0.0,
+            clock_s: 0.0,
+            // Four sensors, a sample each per step.
+            pending: Pending::with_capacity(4 * capacity),
+            deferred: Deferred::default(),
             nis_monitor: NisMonitor::new(),
             watch_angular_faults: true,
             angular_faults: 0,
@@ -428,6 +453,9 @@ impl Estimator {
         with_joint!(&mut self.inner, j => j.reset(&c, &x0, platform_position_m))?;
         self.history.clear();
         self.held_s = 0.0;
+        self.clock_s = 0.0;
+        self.pending.clear();
+        self.deferred = Deferred::default();
         self.nis_monitor = NisMonitor::new();
         self.angular_faults = 0;
         Ok(())
@@ -448,14 +476,17 @@ impl Estimator {
     }
 
     /// Propagates over `dt_s` with the input last applied to the vehicle.
-    /// With a measurement delay, the filter takes the inputs that are now
-    /// that old, and the newer ones wait. A non-finite input or time step
-    /// is refused and changes nothing; a filter step that fails (the model
-    /// diverged) leaves its input held.
+    /// With a measurement delay or fusion horizon, the filter takes the
+    /// inputs that are now that old, and the newer ones wait; queued
+    /// samples are fused as the filter reaches the steps they were taken
+    /// in. A non-finite input or time step is refused and changes nothing;
+    /// a filter step that fails (the model diverged) leaves its input held.
     pub fn predict(&mut self, input: &Input, dt_s: f64) -> Result<(), FilterError> {
-        let delay = self.config.measurement_delay_s;
-        if delay == 0.0 {
-            return with_joint!(&mut self.inner, j => j.predict(input, dt_s));
+        let horizon = self.config.horizon_s();
+        if horizon == 0.0 {
+            with_joint!(&mut self.inner, j => j.predict(input, dt_s))?;
+            self.clock_s += dt_s;
+            return Ok(());
         }
         // Held inputs are checked as they arrive, not when applied later.
         aukf::check_step(input, dt_s)?;
@@ -464,10 +495,11 @@ impl Estimator {
         }
         self.history.push_back((dt_s, *input));
         self.held_s += dt_s;
+        self.clock_s += dt_s;
         with_joint!(&mut self.inner, j => j.now.set(None));
-        // Keep at least the delay in hand, as little more as the steps allow.
+        // Keep at least the horizon in hand, as little more as the steps allow.
         while let Some(&(dt, _)) = self.history.front() {
-            if self.held_s - dt < delay - DELAY_SLACK_S {
+            if self.held_s - dt < horizon - DELAY_SLACK_S {
                 break;
             }
             self.apply_oldest()?;
@@ -475,7 +507,8 @@ impl Estimator {
         Ok(())
     }
 
-    /// Moves the filter over the oldest held input (put back on error).
+    /// Moves the filter over the oldest held input (put back on error),
+    /// then fuses the samples taken in the step it reached.
     fn apply_oldest(&mut self) -> Result<(), FilterError> {
         let Some((dt, u)) = self.history.pop_front() else {
             return Ok(());
@@ -485,7 +518,98 @@ impl Estimator {
             return Err(e);
         }
         self.held_s -= dt;
+        let step_end = self.step_end_s();
+        while let Some(m) = self.pending.pop_before(step_end) {
+            match self.fuse_now(&m) {
+                Ok(r) => self.deferred.gated[m.sensor()] |= r.rejected,
+                Err(_) => self.deferred.faults += 1,
+            }
+        }
         Ok(())
+    }
+
+    /// The end of the filter's current step on the estimator's clock, s:
+    /// samples taken before it belong to the step the filter is at.
+    fn step_end_s(&self) -> f64 {
+        match self.history.front() {
+            Some(&(dt, _)) => self.clock_s - self.held_s + dt - DELAY_SLACK_S,
+            None => f64::INFINITY,
+        }
+    }
+
+    /// Fuses a sample taken `age_s` before the present at the filter step
+    /// it was taken in: now, if the filter is there; later, when the filter
+    /// gets there, if it was taken after the filter's time (each tick's
+    /// [`Self::predict`] fuses what it reaches, [`Self::take_deferred`] says
+    /// how that went). A sample older than the horizon
+    /// ([`EstimatorConfig::horizon_s`]) is refused and changes nothing, as
+    /// is one when the queue is full. A negative or non-finite age is an
+    /// error. Samples that arrive in any order within the horizon are
+    /// fused in the order they were taken.
+    ///
+    /// ```
+    /// use landing::estimator::{Estimator, EstimatorConfig, Fusion, Measurement};
+    /// use nalgebra::{Vector3, Vector4};
+    /// use quad_model::{QuadParams, Quadrotor};
+    ///
+    /// let quad = Quadrotor::new(QuadParams::paper())?;
+    /// let level = Vector4::new(1.0, 0.0, 0.0, 0.0);
+    /// let (vehicle, pad) = (Vector3::new(0.0, 0.0, 1.0), Vector3::new(2.0, 0.0, 0.0));
+    /// let mut config = EstimatorConfig::default();
+    /// config.fusion_horizon_s = 0.2;
+    /// let mut e = Estimator::new(&quad, &config, &vehicle, &level, &pad)?;
+    /// for _ in 0..30 {
+    ///     e.predict(&quad.hover_input(), 0.01)?;
+    /// }
+    /// // The filter is 0.2 s behind: the platform's position 0.2 s late is
+    /// // fused at once, at its time.
+    /// let pad_sample = Measurement::PlatformPosition(pad);
+    /// assert!(matches!(e.fuse(pad_sample, 0.2)?, Fusion::Fused(_)));
+    /// // Older than the horizon: refused.
+    /// assert_eq!(e.fuse(pad_sample, 0.25)?, Fusion::TooOld);
+    /// // Taken now: waits for the filter to get there (0.2 s of ticks on).
+    /// assert_eq!(e.fuse(Measurement::VehiclePosition(vehicle), 0.0)?, Fusion::Queued);
+    /// assert_eq!(e.queued(), 1);
+    /// # Ok::<(), landing::LanderError>(())
+    /// ```
+    pub fn fuse(&mut self, m: Measurement, age_s: f64) -> Result<Fusion, FilterError> {
+        if !(age_s.is_finite() && age_s >= 0.0) {
+            return Err(FilterError::NonFinite(
+                "sample age (negative or not finite)",
+            ));
+        }
+        let taken_s = self.clock_s - age_s;
+        if taken_s < self.clock_s - self.held_s - DELAY_SLACK_S {
+            return Ok(Fusion::TooOld);
+        }
+        if taken_s < self.step_end_s() {
+            return self.fuse_now(&m).map(Fusion::Fused);
+        }
+        Ok(if self.pending.push(taken_s, m) {
+            Fusion::Queued
+        } else {
+            Fusion::QueueFull
+        })
+    }
+
+    /// What the samples fused from the queue did since the last call.
+    pub fn take_deferred(&mut self) -> Deferred {
+        std::mem::take(&mut self.deferred)
+    }
+
+    /// Samples waiting for the filter to reach their time.
+    pub fn queued(&self) -> usize {
+        self.pending.len()
+    }
+
+    /// Fuses a sample at the filter's time.
+    fn fuse_now(&mut self, m: &Measurement) -> Result<UpdateReport<3>, FilterError> {
+        match m {
+            Measurement::VehiclePosition(z) => self.update_vehicle_position(z),
+            Measurement::VehicleAttitude(z) => self.update_vehicle_attitude(z),
+            Measurement::PlatformPosition(z) => self.update_platform_position(z),
+            Measurement::PlatformVelocity(z) => self.update_platform_velocity(z),
+        }
     }
 
     /// Corrects with a vehicle position (ENU, m).
@@ -928,6 +1052,12 @@ fn first_vehicle_state(
 }
 
 impl EstimatorConfig {
+    /// How far in the past the filter runs, s: the larger of
+    /// [`Self::measurement_delay_s`] and [`Self::fusion_horizon_s`].
+    pub fn horizon_s(&self) -> f64 {
+        self.measurement_delay_s.max(self.fusion_horizon_s)
+    }
+
     /// Checks every field; the error names the first that is wrong (as a
     /// path from [`crate::LanderConfig`], `estimator.` first).
     pub fn validate(&self) -> Result<(), LanderError> {
@@ -1047,6 +1177,12 @@ impl EstimatorConfig {
         require!(
             "estimator.",
             c.measurement_delay_s,
+            |d| not_negative(d) && d <= MAX_MEASUREMENT_DELAY_S,
+            "must be finite, not negative, and at most MAX_MEASUREMENT_DELAY_S (0.5 s)"
+        );
+        require!(
+            "estimator.",
+            c.fusion_horizon_s,
             |d| not_negative(d) && d <= MAX_MEASUREMENT_DELAY_S,
             "must be finite, not negative, and at most MAX_MEASUREMENT_DELAY_S (0.5 s)"
         );

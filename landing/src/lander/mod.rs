@@ -20,6 +20,7 @@ use nalgebra::{Vector3, Vector4};
 use nmpc::Nmpc;
 use quad_model::{Input, MotorLag, POS, Quadrotor, State, VEL};
 
+use crate::estimator::{Fusion, Measurement};
 use crate::io::{AbortReason, LanderInput, LanderOutput, Phase, Rejected, SolverReport, Telemetry};
 use crate::{
     Estimator, LanderConfig, LanderError, PlatformEstimate, QuadNmpcModel, paper_nmpc_config,
@@ -90,6 +91,8 @@ struct Flight {
     /// [`crate::config::AbortConfig::controller_failure_window_s`]).
     nmpc_failure_share: f64,
     estimator_faults: u32,
+    /// Samples refused as older than the fusion horizon.
+    late_samples: u32,
     /// Descent plans refused in a row by the feasibility check.
     descent_refusals: u32,
     /// The verdict on the last refused plan (`None` if the check failed).
@@ -231,6 +234,7 @@ impl Lander {
     ///     vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)),
     ///     platform_position_m: Some(Vector3::zeros()),
     ///     platform_velocity_mps: None,
+    ///     sample_times: Default::default(),
     /// })?;
     /// assert!(out.command.is_finite());
     /// // Later ticks take whatever arrived, nothing at all included.
@@ -255,7 +259,7 @@ impl Lander {
         let airborne = !(self.mode.motors_stopped() || matches!(self.mode, Mode::Settle));
         let watch = airborne && !self.within_reach_of_pad();
         self.estimator.watch_angular_faults(watch);
-        let rejected = self.measure(input);
+        let rejected = self.measure(input, dt == 0.0);
         let noise = self.estimator.noise();
         let td = &self.config.touchdown;
         self.flight.noise_baseline.update(&noise, dt, td);
@@ -326,6 +330,7 @@ impl Lander {
             last_abort: f.last_abort,
             rejected,
             estimator_faults: f.estimator_faults,
+            late_samples: f.late_samples,
             angular_faults: e.angular_faults(),
             descent_refusals: f.descent_refusals,
             descent_refusal: (f.descent_refusals > 0)
@@ -347,30 +352,41 @@ impl Lander {
         )
     }
 
-    /// Updates the filter with whatever arrived; which the gate rejected.
-    fn measure(&mut self, input: &LanderInput) -> Rejected {
+    /// Fuses whatever arrived, each sample at the time it was taken (the
+    /// `first` tick's at the filter's time: they start it); which samples
+    /// the gate rejected, this tick's and the queue's.
+    fn measure(&mut self, input: &LanderInput, first: bool) -> Rejected {
         let now = input.time_s;
-        let e = &mut self.estimator;
-        let results = [
-            input
-                .vehicle_position_m
-                .map(|z| e.update_vehicle_position(&z).map(|r| r.rejected)),
-            input
-                .vehicle_attitude
-                .map(|z| e.update_vehicle_attitude(&z).map(|r| r.rejected)),
-            input
-                .platform_position_m
-                .map(|z| e.update_platform_position(&z).map(|r| r.rejected)),
+        let delay = self.estimator.config().measurement_delay_s;
+        let samples = [
+            input.vehicle_position_m.map(Measurement::VehiclePosition),
+            input.vehicle_attitude.map(Measurement::VehicleAttitude),
+            input.platform_position_m.map(Measurement::PlatformPosition),
             input
                 .platform_velocity_mps
-                .map(|z| e.update_platform_velocity(&z).map(|r| r.rejected)),
+                .map(Measurement::PlatformVelocity),
         ];
-        let mut gated = [false; 4];
-        for (slot, r) in gated.iter_mut().zip(results) {
-            match r {
-                Some(Ok(rejected)) => *slot = rejected,
-                Some(Err(_)) => self.flight.estimator_faults += 1,
-                None => {}
+        // What the queue fused as the filter stepped on, then this tick's.
+        let deferred = self.estimator.take_deferred();
+        let mut gated = deferred.gated;
+        self.flight.estimator_faults += deferred.faults;
+        let mut taken = [false; 4];
+        for (k, m) in samples.into_iter().enumerate() {
+            let Some(m) = m else { continue };
+            let age = match input.sample_times.as_array()[k] {
+                _ if first => 0.0,
+                Some(t) => (now - t).max(0.0),
+                None => delay,
+            };
+            taken[k] = true;
+            match self.estimator.fuse(m, age) {
+                Ok(Fusion::Fused(r)) => gated[k] |= r.rejected,
+                Ok(Fusion::Queued) => {}
+                Ok(Fusion::TooOld | Fusion::QueueFull) => {
+                    self.flight.late_samples += 1;
+                    taken[k] = false;
+                }
+                Err(_) => self.flight.estimator_faults += 1,
             }
         }
         let [
@@ -379,10 +395,11 @@ impl Lander {
             platform_position,
             platform_velocity,
         ] = gated;
-        if input.vehicle_position_m.is_some() {
+        // A sample refused as too old is not a sign of the sensor's life.
+        if taken[0] {
             self.flight.vehicle_seen_s = now;
         }
-        if input.platform_position_m.is_some() {
+        if taken[2] {
             self.flight.platform_seen_s = now;
         }
         Rejected {
@@ -471,6 +488,7 @@ impl Flight {
             nmpc_failures: 0,
             nmpc_failure_share: 0.0,
             estimator_faults: 0,
+            late_samples: 0,
             descent_refusals: 0,
             descent_refusal: None,
             noise_baseline,
@@ -535,6 +553,24 @@ fn check(input: &LanderInput) -> Result<(), LanderError> {
         .is_some_and(|z| !finite(z.as_slice()))
     {
         return Err(LanderError::BadMeasurement("platform velocity"));
+    }
+    const SENSORS: [&str; 4] = [
+        "vehicle position",
+        "vehicle attitude",
+        "platform position",
+        "platform velocity",
+    ];
+    let now = input.time_s;
+    for (sensor, time) in SENSORS.into_iter().zip(input.sample_times.as_array()) {
+        if let Some(t) = time
+            && !(t.is_finite() && t <= now)
+        {
+            return Err(LanderError::BadSampleTime {
+                sensor,
+                time_s: t,
+                now_s: now,
+            });
+        }
     }
     Ok(())
 }

@@ -2,7 +2,7 @@
 
 from typing import Any, Literal, Mapping, Sequence, final
 
-from .types import Output, Phase, TrialRecord, Vector
+from .types import Output, Phase, SampleTimes, TrialRecord, Vector
 
 __version__: str
 __all__ = [
@@ -58,6 +58,7 @@ class Lander:
         vehicle_attitude: Vector | None = None,
         platform_position_m: Vector | None = None,
         platform_velocity_mps: Vector | None = None,
+        sample_times: SampleTimes | None = None,
     ) -> Output: ...
     @property
     def phase(self) -> Phase: ...

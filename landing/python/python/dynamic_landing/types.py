@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Literal, Sequence, TypedDict
 
-__all__ = ["Command", "Output", "Phase", "TrialRecord", "Vector"]
+__all__ = ["Command", "Output", "Phase", "SampleTimes", "TrialRecord", "Vector"]
 
 Phase = Literal[
     "Settle",
@@ -27,6 +27,17 @@ if TYPE_CHECKING:
 else:
     # numpy is not needed at run time: an array is a sequence to the lander.
     Vector = Sequence[float]
+
+
+class SampleTimes(TypedDict, total=False):
+    """When a tick's samples were taken, s, on the clock of its ``time_s``
+    (at most that); one left out was taken the configured measurement
+    delay before the tick."""
+
+    vehicle_position_s: float
+    vehicle_attitude_s: float
+    platform_position_s: float
+    platform_velocity_s: float
 
 
 class Command(TypedDict):

@@ -1,0 +1,162 @@
+//! Time-stamped samples in the estimator: a late sample within the fusion
+//! horizon gives exactly the estimate it gives on time, in any order of
+//! arrival; an older one is refused and changes nothing.
+
+use landing::estimator::{Estimator, EstimatorConfig, Fusion, Measurement, PlatformModel};
+use nalgebra::{Vector3, Vector4};
+use quad_model::{Input, QuadParams, Quadrotor, quat};
+
+const DT_S: f64 = 0.01;
+const HORIZON_S: f64 = 0.1;
+
+/// A repeatable noise in (-1, 1) (a linear congruential generator).
+struct Noise(u64);
+
+impl Noise {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    fn vector(&mut self, sigma: f64) -> Vector3<f64> {
+        Vector3::new(self.next(), self.next(), self.next()) * sigma
+    }
+}
+
+/// One step's samples: vehicle position and attitude, platform position
+/// (a pad driving a curve) and velocity, each with noise.
+fn samples(k: usize, noise: &mut Noise) -> [Measurement; 4] {
+    let t = k as f64 * DT_S;
+    let pad = Vector3::new(2.0 + 0.8 * t, 0.5 * (0.4 * t).sin(), 0.0);
+    let pad_v = Vector3::new(0.8, 0.2 * (0.4 * t).cos(), 0.0);
+    let q = quat::normalized(&Vector4::new(
+        1.0,
+        0.01 * noise.next(),
+        0.01 * noise.next(),
+        0.0,
+    ))
+    .unwrap();
+    [
+        Measurement::VehiclePosition(Vector3::new(0.0, 0.0, 1.0) + noise.vector(0.02)),
+        Measurement::VehicleAttitude(q),
+        Measurement::PlatformPosition(pad + noise.vector(0.03)),
+        Measurement::PlatformVelocity(pad_v + noise.vector(0.05)),
+    ]
+}
+
+fn estimator() -> (Estimator, Input) {
+    let quad = Quadrotor::new(QuadParams::paper()).unwrap();
+    let mut config = EstimatorConfig::default();
+    config.platform_model = PlatformModel::ConstantAcceleration;
+    config.estimate_disturbance = true;
+    config.fusion_horizon_s = HORIZON_S;
+    let e = Estimator::new(
+        &quad,
+        &config,
+        &Vector3::new(0.0, 0.0, 1.0),
+        &quat::identity(),
+        &Vector3::new(2.0, 0.0, 0.0),
+    )
+    .unwrap();
+    (e, quad.hover_input())
+}
+
+/// Flies 3 s; `delivery(k)` says at which steps (with which ages) step
+/// `k`'s samples arrive: the order within a step is the one given.
+fn fly(delivery: impl Fn(usize) -> Vec<(usize, usize)>) -> Estimator {
+    let (mut e, hover) = estimator();
+    let mut noise = Noise(7);
+    let all: Vec<[Measurement; 4]> = (0..=300).map(|k| samples(k, &mut noise)).collect();
+    for k in 1..=300 {
+        e.predict(&hover, DT_S).unwrap();
+        // (step taken, sensor) pairs arriving now.
+        for (taken, sensor) in delivery(k) {
+            let age = (k - taken) as f64 * DT_S;
+            let fused = e.fuse(all[taken][sensor], age).unwrap();
+            assert!(
+                !matches!(fused, Fusion::TooOld | Fusion::QueueFull),
+                "{fused:?}"
+            );
+        }
+    }
+    e
+}
+
+fn assert_same(a: &Estimator, b: &Estimator) {
+    let (va, vb) = (a.vehicle(), b.vehicle());
+    let (pa, pb) = (a.platform(), b.platform());
+    for i in 0..13 {
+        assert!(
+            (va[i] - vb[i]).abs() < 1e-9,
+            "vehicle {i}: {} {}",
+            va[i],
+            vb[i]
+        );
+    }
+    assert!((pa.position_m - pb.position_m).norm() < 1e-9);
+    assert!((pa.velocity_mps - pb.velocity_mps).norm() < 1e-9);
+    assert!((pa.acceleration_mps2 - pb.acceleration_mps2).norm() < 1e-9);
+}
+
+/// Every sensor's sample of step `k`, on time.
+fn on_time(k: usize) -> Vec<(usize, usize)> {
+    (0..4).map(|s| (k, s)).collect()
+}
+
+#[test]
+fn a_late_sample_gives_the_estimate_it_gives_on_time() {
+    let reference = fly(on_time);
+    // The platform's samples arrive 60 ms late (a radio link), the
+    // vehicle's on time.
+    let late = fly(|k| {
+        let mut d = vec![(k, 0), (k, 1)];
+        if k > 6 {
+            d.extend([(k - 6, 2), (k - 6, 3)]);
+        }
+        d
+    });
+    assert_same(&reference, &late);
+}
+
+#[test]
+fn samples_out_of_order_within_the_horizon_are_fused_in_the_order_taken() {
+    let reference = fly(on_time);
+    // The platform's samples in pairs, 20 and 30 ms late, the newer first.
+    let shuffled = fly(|k| {
+        let mut d = vec![(k, 0), (k, 1)];
+        if k % 2 == 0 && k >= 4 {
+            d.extend([(k - 2, 2), (k - 3, 2), (k - 2, 3), (k - 3, 3)]);
+        }
+        d
+    });
+    assert_same(&reference, &shuffled);
+}
+
+#[test]
+fn a_sample_older_than_the_horizon_is_refused_and_changes_nothing() {
+    let mut e = fly(on_time);
+    let before = (e.vehicle(), e.platform(), e.queued());
+    let old = Measurement::PlatformPosition(Vector3::new(9.0, 9.0, 0.0));
+    assert_eq!(e.fuse(old, HORIZON_S + 0.02).unwrap(), Fusion::TooOld);
+    assert_eq!((e.vehicle(), e.platform(), e.queued()), before);
+    assert!(e.fuse(old, -0.01).is_err());
+    assert!(e.fuse(old, f64::NAN).is_err());
+    assert_eq!((e.vehicle(), e.platform(), e.queued()), before);
+}
+
+#[test]
+fn a_constant_delay_is_a_horizon_with_every_sample_that_old() {
+    // Unstamped samples under `measurement_delay_s` are fused at the filter
+    // step at once, as stamped ones of exactly that age.
+    let (mut e, hover) = estimator();
+    for _ in 0..50 {
+        e.predict(&hover, DT_S).unwrap();
+    }
+    let mut f = Noise(3);
+    let z = Measurement::PlatformPosition(Vector3::new(2.0, 0.0, 0.0) + f.vector(0.03));
+    assert!(matches!(e.fuse(z, HORIZON_S).unwrap(), Fusion::Fused(_)));
+    assert_eq!(e.fuse(z, 0.5 * HORIZON_S).unwrap(), Fusion::Queued);
+}
