@@ -125,6 +125,10 @@ def test_a_flight_of_ticks_leaves_settle():
         (dict(vehicle_attitude="wxyz"), TypeError),
         (dict(platform_velocity_mps={"x": 1.0}), TypeError),
         (dict(vehicle_position_m=5.0), TypeError),
+        (dict(sample_times={"platform_position_s": 0.02}), dl.BadMeasurement),
+        (dict(sample_times={"platform_position_s": math.nan}), dl.BadMeasurement),
+        (dict(sample_times={"platform_position_time": 0.0}), TypeError),
+        (dict(sample_times={"platform_position_s": "now"}), TypeError),
     ],
 )
 def test_bad_input_raises_and_leaves_the_lander_as_it_was(kwargs, error):
@@ -134,6 +138,18 @@ def test_bad_input_raises_and_leaves_the_lander_as_it_was(kwargs, error):
     with pytest.raises(error):
         lander.tick(0.01, **kwargs)
     assert lander.tick(0.01, **FIRST) == twin.tick(0.01, **FIRST)
+
+
+def test_a_late_sample_is_fused_at_its_time_within_the_horizon():
+    config = dl.LanderConfig({"estimator": {"fusion_horizon_s": 0.05}})
+    lander = dl.Lander(config)
+    lander.tick(0.0, **FIRST)
+    for k in range(1, 20):
+        t = 0.01 * k
+        out = lander.tick(t, **FIRST, sample_times={"platform_position_s": max(t - 0.03, 0.0)})
+    assert out["telemetry"]["late_samples"] == 0
+    out = lander.tick(0.2, **FIRST, sample_times={"platform_position_s": 0.1})
+    assert out["telemetry"]["late_samples"] == 1
 
 
 def test_time_and_order_are_checked():

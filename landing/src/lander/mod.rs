@@ -259,7 +259,7 @@ impl Lander {
         let airborne = !(self.mode.motors_stopped() || matches!(self.mode, Mode::Settle));
         let watch = airborne && !self.within_reach_of_pad();
         self.estimator.watch_angular_faults(watch);
-        let rejected = self.measure(input, dt == 0.0);
+        let rejected = self.measure(input);
         let noise = self.estimator.noise();
         let td = &self.config.touchdown;
         self.flight.noise_baseline.update(&noise, dt, td);
@@ -304,6 +304,16 @@ impl Lander {
             return Err(LanderError::NotInitialised);
         };
         self.estimator.reinitialise(&p, &q, &pp)?;
+        // The filter starts where the first samples were taken, and the
+        // present is that much later: hovering, as the lander has commanded.
+        // It never runs further behind than its horizon and a step.
+        let e = self.estimator.config();
+        let age = self
+            .sample_age_s(input, 0)
+            .min(e.horizon_s() + e.nominal_dt_s);
+        if age > 0.0 {
+            self.estimator.predict(&self.hover, age)?;
+        }
         self.flight.initialised = true;
         self.flight.initialised_s = input.time_s;
         self.flight.noise_baseline = NoiseBaseline::new(&self.estimator.noise());
@@ -352,12 +362,10 @@ impl Lander {
         )
     }
 
-    /// Fuses whatever arrived, each sample at the time it was taken (the
-    /// `first` tick's at the filter's time: they start it); which samples
-    /// the gate rejected, this tick's and the queue's.
-    fn measure(&mut self, input: &LanderInput, first: bool) -> Rejected {
+    /// Fuses whatever arrived, each sample at the time it was taken; which
+    /// samples the gate rejected, this tick's and the queue's.
+    fn measure(&mut self, input: &LanderInput) -> Rejected {
         let now = input.time_s;
-        let delay = self.estimator.config().measurement_delay_s;
         let samples = [
             input.vehicle_position_m.map(Measurement::VehiclePosition),
             input.vehicle_attitude.map(Measurement::VehicleAttitude),
@@ -373,11 +381,7 @@ impl Lander {
         let mut taken = [false; 4];
         for (k, m) in samples.into_iter().enumerate() {
             let Some(m) = m else { continue };
-            let age = match input.sample_times.as_array()[k] {
-                _ if first => 0.0,
-                Some(t) => (now - t).max(0.0),
-                None => delay,
-            };
+            let age = self.sample_age_s(input, k);
             taken[k] = true;
             match self.estimator.fuse(m, age) {
                 Ok(Fusion::Fused(r)) => gated[k] |= r.rejected,
@@ -407,6 +411,15 @@ impl Lander {
             vehicle_attitude,
             platform_position,
             platform_velocity,
+        }
+    }
+
+    /// How long before the tick sample `k` (in the estimator's sensor order)
+    /// was taken, s: from its time, or the configured delay.
+    fn sample_age_s(&self, input: &LanderInput, k: usize) -> f64 {
+        match input.sample_times.as_array()[k] {
+            Some(t) => (input.time_s - t).max(0.0),
+            None => self.estimator.config().measurement_delay_s,
         }
     }
 
