@@ -4,7 +4,12 @@
 //! (`EstimatorConfig::measurement_delay_s`).
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
-//! [--scenario full|paper] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--json PATH]`
+//! [--scenario full|paper] [--sensors mocap|gnss] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--json PATH]`
+//!
+//! `--sensors gnss` fits every trial with RTK GNSS on vehicle and platform
+//! (`landing_sim::SensorSuite::Gnss`: the platform's fix and velocity over a
+//! radio link, late, jittered and lossy), every sample time-stamped and the
+//! lander's fusion horizon set to the largest latency.
 //!
 //! `--no-deadline` lifts the NMPC's wall-clock time limit (to `landing_sim::trial::NO_DEADLINE_S`),
 //! so that the outcomes do not depend on the machine's load: two builds are
@@ -29,6 +34,7 @@
 
 use clap::{Parser, ValueEnum};
 use examples::campaign::{Campaign, Drive, Report, Trial, TrialSpec};
+use landing_sim::SensorSuite;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ActuationArg {
@@ -36,6 +42,14 @@ enum ActuationArg {
     RateLoop,
     /// Rotor thrusts straight to the motors.
     RotorThrusts,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SensorsArg {
+    /// Motion capture: the scenario ranges' noise and latency.
+    Mocap,
+    /// RTK GNSS on vehicle and platform, the platform's over a radio link.
+    Gnss,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -58,6 +72,9 @@ struct Args {
     /// Which scenario ranges to draw from.
     #[arg(long, value_enum, default_value_t = Ranges::Full)]
     scenario: Ranges,
+    /// The sensors every trial carries.
+    #[arg(long, value_enum, default_value_t = SensorsArg::Mocap)]
+    sensors: SensorsArg,
     /// Add a random mix of faults to every trial and judge safety.
     #[arg(long)]
     faults: bool,
@@ -116,6 +133,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ActuationArg::RotorThrusts => Drive::RotorThrusts,
             }),
             nominal_vehicle: a.nominal_vehicle,
+            sensors: match a.sensors {
+                SensorsArg::Mocap => SensorSuite::Mocap,
+                SensorsArg::Gnss => SensorSuite::Gnss,
+            },
         },
     };
     eprintln!(

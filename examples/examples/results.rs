@@ -1,7 +1,8 @@
 //! Writes `docs/results.md`, and the short table between the
 //! `<!-- results -->` markers of the root README, from the Monte Carlo
 //! campaigns' JSON reports: the full range (200 trials) through PX4's
-//! default rate loop and again with rotor thrusts, the paper's conditions
+//! default rate loop, again with rotor thrusts and again on RTK GNSS
+//! (`--sensors gnss`), the paper's conditions
 //! (200) and the fault campaign (500), each flown without the wall-clock
 //! deadline so that the figures are the same on any machine.
 //!
@@ -9,36 +10,59 @@
 //! their reports to `out/results/`, then the documents), or
 //! `cargo run --release --example results -- --from DIR` to write the
 //! documents from reports already in DIR (`full.json`, `full_thrusts.json`,
-//! `paper.json`, `faults.json`, as `monte_carlo --json` writes them).
+//! `gnss.json`, `paper.json`, `faults.json`, as `monte_carlo --json` writes
+//! them).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
 use examples::campaign::{Campaign, Drive, Report, TrialSpec, num};
+use landing_sim::SensorSuite;
 
 /// The campaigns: file stem, title, and what flies it (without the
 /// deadline, so that the outcomes are the same on any machine).
-const CAMPAIGNS: [(&str, &str, Campaign); 4] = [
+const CAMPAIGNS: [(&str, &str, Campaign); 5] = [
     (
         "full",
         "Full range, through a rate loop",
-        campaign(200, false, false, None),
+        campaign(200, false, false, None, SensorSuite::Mocap),
     ),
     (
         "full_thrusts",
         "Full range, rotor thrusts",
-        campaign(200, false, false, Some(Drive::RotorThrusts)),
+        campaign(
+            200,
+            false,
+            false,
+            Some(Drive::RotorThrusts),
+            SensorSuite::Mocap,
+        ),
+    ),
+    (
+        "gnss",
+        "Full range, RTK GNSS on both",
+        campaign(200, false, false, None, SensorSuite::Gnss),
     ),
     (
         "paper",
         "The paper's conditions",
-        campaign(200, true, false, None),
+        campaign(200, true, false, None, SensorSuite::Mocap),
     ),
-    ("faults", "Faults", campaign(500, false, true, None)),
+    (
+        "faults",
+        "Faults",
+        campaign(500, false, true, None, SensorSuite::Mocap),
+    ),
 ];
 
-const fn campaign(trials: usize, paper: bool, faults: bool, actuation: Option<Drive>) -> Campaign {
+const fn campaign(
+    trials: usize,
+    paper: bool,
+    faults: bool,
+    actuation: Option<Drive>,
+    sensors: SensorSuite,
+) -> Campaign {
     Campaign {
         trials,
         seed: 1,
@@ -50,6 +74,7 @@ const fn campaign(trials: usize, paper: bool, faults: bool, actuation: Option<Dr
             qp_time_limit_s: None,
             actuation,
             nominal_vehicle: false,
+            sensors,
         },
     }
 }

@@ -62,10 +62,13 @@ pub enum LanderError {
         /// The tick's time, s.
         now_s: f64,
     },
-    /// No estimate yet: the first tick must carry the vehicle's position
+    /// No estimate yet: the vehicle's position, its attitude and the
+    /// platform's position have not all arrived (each may come in its own
+    /// tick; the estimate starts on the first vehicle position after the
+    /// other two).
     /// and attitude and the platform's position.
     #[error(
-        "not initialised: the first tick needs vehicle position, vehicle attitude and platform position"
+        "not initialised: no vehicle position after a vehicle attitude and a platform position yet"
     )]
     NotInitialised,
     /// [`crate::Lander::take_off`] was asked for in a phase other than

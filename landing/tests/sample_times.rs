@@ -139,8 +139,11 @@ fn samples_out_of_order_within_the_horizon_are_fused_in_the_order_taken() {
 fn a_sample_older_than_the_horizon_is_refused_and_changes_nothing() {
     let mut e = fly(on_time);
     let before = (e.vehicle(), e.platform(), e.queued());
-    let old = Measurement::PlatformPosition(Vector3::new(9.0, 9.0, 0.0));
+    let old = Measurement::VehiclePosition(Vector3::new(9.0, 9.0, 0.0));
     assert_eq!(e.fuse(old, HORIZON_S + 0.02).unwrap(), Fusion::TooOld);
+    let pad = Measurement::PlatformPosition(Vector3::new(9.0, 9.0, 0.0));
+    let too_far = HORIZON_S + EstimatorConfig::default().max_platform_shift_s + 0.02;
+    assert_eq!(e.fuse(pad, too_far).unwrap(), Fusion::TooOld);
     assert_eq!((e.vehicle(), e.platform(), e.queued()), before);
     assert!(e.fuse(old, -0.01).is_err());
     assert!(e.fuse(old, f64::NAN).is_err());
@@ -159,4 +162,24 @@ fn a_constant_delay_is_a_horizon_with_every_sample_that_old() {
     let z = Measurement::PlatformPosition(Vector3::new(2.0, 0.0, 0.0) + f.vector(0.03));
     assert!(matches!(e.fuse(z, HORIZON_S).unwrap(), Fusion::Fused(_)));
     assert_eq!(e.fuse(z, 0.5 * HORIZON_S).unwrap(), Fusion::Queued);
+}
+
+/// A platform sample older than the filter is moved along the platform's
+/// estimated motion: on a pad the filter has followed, the sample where the
+/// pad was 0.2 s before the filter's time has (nearly) no innovation; the
+/// same sample fused as if taken at the filter's time would be 0.16 m off.
+#[test]
+fn a_platform_sample_older_than_the_horizon_is_shifted_along_its_motion() {
+    let mut e = fly(on_time);
+    let t_filter = 300.0 * DT_S - HORIZON_S;
+    let back_s = 0.2;
+    let t = t_filter - back_s;
+    let pad_then = Vector3::new(2.0 + 0.8 * t, 0.5 * (0.4 * t).sin(), 0.0);
+    let sample = Measurement::PlatformPosition(pad_then);
+    match e.fuse(sample, HORIZON_S + back_s).unwrap() {
+        Fusion::Shifted(r) => assert!(r.innovation.norm() < 0.03, "{:?}", r.innovation),
+        other => panic!("{other:?}"),
+    }
+    let pad_now = Vector3::new(2.0 + 0.8 * t_filter, 0.5 * (0.4 * t_filter).sin(), 0.0);
+    assert!((pad_now - pad_then).norm() > 0.15);
 }

@@ -31,6 +31,7 @@ mod platform;
 mod random;
 mod rng;
 mod sensors;
+mod suites;
 pub mod tracking;
 pub mod trial;
 
@@ -41,6 +42,7 @@ pub use quad_model::autopilot::RateLoopConfig;
 pub use random::{MotionKind, ScenarioRanges, with_random_faults};
 pub use rng::Rng;
 pub use sensors::{NoiseSigma, SensorSpec};
+pub use suites::SensorSuite;
 
 use nalgebra::{Vector2, Vector3, Vector4};
 use quad_model::autopilot::{Autopilot, RateSetpoint};

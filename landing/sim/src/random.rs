@@ -3,7 +3,9 @@
 use nalgebra::Vector3;
 use quad_model::QuadParams;
 
-use super::{Actuation, PlatformMotion, Rng, Scenario, SensorSpec, VehicleMismatch, Wind};
+use super::{
+    Actuation, PlatformMotion, Rng, Scenario, SensorSpec, SensorSuite, VehicleMismatch, Wind,
+};
 
 /// The ranges a random scenario is drawn from (uniformly unless said
 /// otherwise). Plain data; [`ScenarioRanges::full`] and
@@ -36,6 +38,9 @@ pub struct ScenarioRanges {
     /// How the command reaches the motors (a rate loop's gains drawn apart
     /// by [`VehicleMismatch::rate_gain_scale`]).
     pub actuation: Actuation,
+    /// The sensors: motion capture with [`Self::position_sigma_m`] and
+    /// [`Self::latency_s`], or a suite with its own ranges.
+    pub sensors: SensorSuite,
 }
 
 /// A kind of platform motion, before its parameters are drawn.
@@ -80,6 +85,7 @@ impl ScenarioRanges {
             vehicle: QuadParams::paper(),
             mismatch: VehicleMismatch::typical(),
             actuation: Actuation::RateLoop(Default::default()),
+            sensors: SensorSuite::Mocap,
         }
     }
 
@@ -102,6 +108,7 @@ impl ScenarioRanges {
             vehicle: QuadParams::paper(),
             mismatch: VehicleMismatch::none(),
             actuation: Actuation::RotorThrusts,
+            sensors: SensorSuite::Mocap,
         }
     }
 
@@ -168,7 +175,7 @@ impl ScenarioRanges {
             Actuation::RotorThrusts => Actuation::RotorThrusts,
             Actuation::RateLoop(c) => Actuation::RateLoop(self.mismatch.draw_rate_loop(&c, &mut r)),
         };
-        Scenario {
+        let mut scenario = Scenario {
             seed,
             vehicle,
             actuation,
@@ -183,7 +190,9 @@ impl ScenarioRanges {
             },
             platform_position: sensor,
             ..Scenario::paper_like(seed)
-        }
+        };
+        self.sensors.fit(&mut scenario, &mut r);
+        scenario
     }
 }
 

@@ -96,6 +96,9 @@ pub struct SensorSpec {
     pub sigma: NoiseSigma,
     /// Delay from sampling to delivery, s.
     pub latency_s: f64,
+    /// Each sample's extra delay, uniform in `[0, latency_jitter_s)`, s: a
+    /// radio link's. Samples then arrive out of order.
+    pub latency_jitter_s: f64,
     /// Probability that a sample is lost.
     pub dropout_probability: f64,
     /// Probability that a sample is an outlier.
@@ -113,6 +116,7 @@ impl SensorSpec {
             rate_hz: 100.0,
             sigma: NoiseSigma::Constant(sigma),
             latency_s: 0.0,
+            latency_jitter_s: 0.0,
             dropout_probability: 0.0,
             outlier_probability: 0.0,
             outlier_magnitude: 0.0,
@@ -129,13 +133,14 @@ pub(crate) struct Sensor<const N: usize> {
     /// Noise as a body-frame rotation of a quaternion (N = 4) instead of added per axis.
     rotation: bool,
     next_sample_s: f64,
-    queue: VecDeque<(f64, SVector<f64, N>)>,
+    /// (time due, time taken, sample).
+    queue: VecDeque<(f64, f64, SVector<f64, N>)>,
 }
 
 impl<const N: usize> Sensor<N> {
     pub(crate) fn new(spec: SensorSpec, rotation: bool) -> Self {
         // Enough room for the samples in flight during the latency.
-        let cap = (spec.latency_s * spec.rate_hz).ceil() as usize + 4;
+        let cap = ((spec.latency_s + spec.latency_jitter_s) * spec.rate_hz).ceil() as usize + 4;
         Self {
             spec,
             rotation: rotation && N == 4,
@@ -184,19 +189,64 @@ impl<const N: usize> Sensor<N> {
         if rng.chance(self.spec.dropout_probability) || blacked_out {
             return;
         }
-        self.queue.push_back((t_s, z));
+        // No draw without jitter: the other sensors' noise stays as it was.
+        let jitter = match self.spec.latency_jitter_s {
+            j if j > 0.0 => rng.range(0.0, j),
+            _ => 0.0,
+        };
+        self.queue
+            .push_back((t_s + self.spec.latency_s + jitter, t_s, z));
     }
 
-    /// The newest sample delivered by `t_s` (older ones are superseded),
-    /// with the time it was taken.
+    /// The newest sample (by the time it was taken) of those due by `t_s`,
+    /// with that time; the other due ones are superseded. With jitter a
+    /// sample may come after a newer one.
     pub(crate) fn deliver(&mut self, t_s: f64) -> Option<(f64, SVector<f64, N>)> {
-        let mut out = None;
-        while let Some((taken, _)) = self.queue.front() {
-            if taken + self.spec.latency_s > t_s + 5e-7 {
-                break;
+        let mut out: Option<(f64, SVector<f64, N>)> = None;
+        self.queue.retain(|&(due, taken, z)| {
+            if due > t_s + 5e-7 {
+                return true;
             }
-            out = self.queue.pop_front();
-        }
+            if out.is_none_or(|(t, _)| taken > t) {
+                out = Some((taken, z));
+            }
+            false
+        });
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A link whose jitter exceeds its sample spacing: samples come after
+    /// newer ones, each with the time it was taken, none lost but those
+    /// superseded in the same tick, none before its latency.
+    #[test]
+    fn a_jittered_link_delivers_out_of_order_with_each_samples_time() {
+        let spec = SensorSpec {
+            rate_hz: 10.0,
+            latency_s: 0.05,
+            latency_jitter_s: 0.3,
+            ..SensorSpec::gaussian(0.0)
+        };
+        let mut sensor = Sensor::<1>::new(spec, false);
+        let mut rng = Rng::new(1);
+        let (mut newest, mut out_of_order, mut delivered) = (f64::NEG_INFINITY, 0, 0);
+        for k in 0..2000 {
+            let t = k as f64 * 0.01;
+            sensor.sample(t, &SVector::from([t]), 0.0, &mut rng);
+            if let Some((taken, z)) = sensor.deliver(t) {
+                // The value is the truth when it was taken, at least the latency ago.
+                assert_eq!(z[0], taken);
+                assert!(taken + 0.05 <= t + 1e-6 && taken + 0.35 + 0.01 > t);
+                out_of_order += usize::from(taken < newest);
+                newest = newest.max(taken);
+                delivered += 1;
+            }
+        }
+        assert!(out_of_order > 10, "{out_of_order} of {delivered}");
+        assert!(delivered > 150, "{delivered}");
     }
 }

@@ -6,8 +6,8 @@
 use landing::{LanderConfig, Phase};
 
 use crate::{
-    Actuation, Contact, RateLoopConfig, Scenario, ScenarioRanges, SimResult, Simulation,
-    VehicleMismatch,
+    Actuation, Contact, NoiseSigma, RateLoopConfig, Scenario, ScenarioRanges, SensorSuite,
+    SimResult, Simulation, VehicleMismatch,
 };
 
 /// Largest relative speed at contact of a success, m/s: a firm landing on skids.
@@ -65,6 +65,8 @@ pub struct TrialSpec {
     pub actuation: Option<Drive>,
     /// The simulated vehicle exactly as the lander's model of it.
     pub nominal_vehicle: bool,
+    /// The sensors ([`ScenarioRanges::sensors`]); default motion capture.
+    pub sensors: SensorSuite,
 }
 
 /// One trial's outcome and figures.
@@ -132,6 +134,9 @@ impl TrialSpec {
         if self.nominal_vehicle {
             f += " --nominal-vehicle";
         }
+        if self.sensors != SensorSuite::Mocap {
+            f += &format!(" --sensors {}", self.sensors.name());
+        }
         f
     }
 
@@ -152,6 +157,7 @@ impl TrialSpec {
         if self.nominal_vehicle {
             ranges.mismatch = VehicleMismatch::none();
         }
+        ranges.sensors = self.sensors;
         let mut scenario = ranges.sample(seed);
         let mut faults = Vec::new();
         if self.faults {
@@ -168,7 +174,9 @@ impl TrialSpec {
 
     /// `base` as this trial flies it over `scenario`: the deadline, and
     /// what the lander is told of the sensors (their latency, as PX4's
-    /// `EKF2_EV_DELAY`, and the platform velocity sensor's noise).
+    /// `EKF2_EV_DELAY`, the vehicle's largest as the fusion horizon, the
+    /// platform's beyond it as the shift, and the platform velocity
+    /// sensor's noise).
     pub fn config(&self, base: LanderConfig, scenario: &Scenario) -> LanderConfig {
         let mut config = base;
         if self.no_deadline {
@@ -178,10 +186,19 @@ impl TrialSpec {
         if let Some(limit) = self.qp_time_limit_s {
             config.solver_time_limit_s = limit;
         }
-        if let Some(sigma) = self.platform_velocity_sigma_mps {
+        if let Some(NoiseSigma::Constant(sigma)) = scenario.platform_velocity.map(|s| s.sigma) {
             config.estimator.platform_velocity_sigma_mps = sigma;
         }
         config.estimator.measurement_delay_s = scenario.vehicle_position.latency_s;
+        // The filter as far behind as the vehicle's sensors; the platform's
+        // later samples shifted to it, however late they come.
+        config.estimator.fusion_horizon_s = scenario.vehicle_latency_s();
+        let shift = scenario.platform_latency_s() - config.estimator.fusion_horizon_s;
+        config.estimator.max_platform_shift_s = config
+            .estimator
+            .max_platform_shift_s
+            .max(shift + config.control_period_s)
+            .min(landing::estimator::MAX_MEASUREMENT_DELAY_S);
         config
     }
 
@@ -291,8 +308,17 @@ pub fn describe(s: &Scenario) -> String {
         Actuation::RotorThrusts => String::from("rotor thrusts"),
         Actuation::RateLoop(c) => format!("rate loop {:.0} ms", c.time_constant_s() * 1e3),
     };
+    let platform_link = match s.platform_position.latency_s {
+        l if l == s.vehicle_position.latency_s => String::new(),
+        l => format!(
+            " (platform {:.0} Hz, {:.0}+{:.0} ms)",
+            s.platform_position.rate_hz,
+            l * 1e3,
+            s.platform_position.latency_jitter_s * 1e3
+        ),
+    };
     format!(
-        "{} {:.2} m/s, sigma {}, wind {:.1} m/s, latency {:.0} ms, {actuation}, mass {:.2} kg",
+        "{} {:.2} m/s, sigma {}, wind {:.1} m/s, latency {:.0} ms{platform_link}, {actuation}, mass {:.2} kg",
         s.platform.name(),
         speed,
         sigma,

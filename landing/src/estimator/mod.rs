@@ -190,6 +190,16 @@ pub struct EstimatorConfig {
     /// (a platform's position over a radio link: 0.1-0.3 s). Default 0: the
     /// measurement delay. At most [`MAX_MEASUREMENT_DELAY_S`].
     pub fusion_horizon_s: f64,
+    /// A platform sample (position, velocity) taken before the filter's
+    /// time by up to this much is moved to the filter's time along the
+    /// platform's estimated motion and fused there ([`Fusion::Shifted`]),
+    /// s: the platform's fix over a radio link, later than the vehicle's
+    /// own sensors, without holding the whole filter that far back (the
+    /// vehicle's estimate would be predicted from inputs alone over it).
+    /// Approximate: the shift's own error (the estimated velocity's over
+    /// that time) is not added to the sample's noise. Default 0.3; 0
+    /// refuses such samples. At most [`MAX_MEASUREMENT_DELAY_S`].
+    pub max_platform_shift_s: f64,
     /// Within this horizontal distance of the platform's centre the pad
     /// stops the vehicle's estimate sinking ([`PadSupport`]; the lander
     /// sets it with its gear height), m. Default 0.25, the half size of the
@@ -234,6 +244,7 @@ impl Default for EstimatorConfig {
             gate_reopen_after: 5,
             measurement_delay_s: 0.0,
             fusion_horizon_s: 0.0,
+            max_platform_shift_s: 0.3,
             pad_support_radius_m: 0.25,
         }
     }
@@ -542,8 +553,10 @@ impl Estimator {
     /// gets there, if it was taken after the filter's time (each tick's
     /// [`Self::predict`] fuses what it reaches, [`Self::take_deferred`] says
     /// how that went). A sample older than the horizon
-    /// ([`EstimatorConfig::horizon_s`]) is refused and changes nothing, as
-    /// is one when the queue is full. A negative or non-finite age is an
+    /// ([`EstimatorConfig::horizon_s`]) is refused and changes nothing
+    /// (unless a platform sample within
+    /// [`EstimatorConfig::max_platform_shift_s`]), as is one when the queue
+    /// is full. A negative or non-finite age is an
     /// error. Samples that arrive in any order within the horizon are
     /// fused in the order they were taken.
     ///
@@ -565,8 +578,10 @@ impl Estimator {
     /// // fused at once, at its time.
     /// let pad_sample = Measurement::PlatformPosition(pad);
     /// assert!(matches!(e.fuse(pad_sample, 0.2)?, Fusion::Fused(_)));
-    /// // Older than the horizon: refused.
-    /// assert_eq!(e.fuse(pad_sample, 0.25)?, Fusion::TooOld);
+    /// // A vehicle sample older than the horizon: refused.
+    /// assert_eq!(e.fuse(Measurement::VehiclePosition(vehicle), 0.25)?, Fusion::TooOld);
+    /// // A platform sample: moved along the platform's motion to the filter's time.
+    /// assert!(matches!(e.fuse(pad_sample, 0.25)?, Fusion::Shifted(_)));
     /// // Taken now: waits for the filter to get there (0.2 s of ticks on).
     /// assert_eq!(e.fuse(Measurement::VehiclePosition(vehicle), 0.0)?, Fusion::Queued);
     /// assert_eq!(e.queued(), 1);
@@ -579,8 +594,17 @@ impl Estimator {
             ));
         }
         let taken_s = self.clock_s - age_s;
-        if taken_s < self.clock_s - self.held_s - DELAY_SLACK_S {
-            return Ok(Fusion::TooOld);
+        let behind_s = self.clock_s - self.held_s - taken_s;
+        if behind_s > DELAY_SLACK_S {
+            let platform = matches!(
+                m,
+                Measurement::PlatformPosition(_) | Measurement::PlatformVelocity(_)
+            );
+            if !platform || behind_s > self.config.max_platform_shift_s {
+                return Ok(Fusion::TooOld);
+            }
+            let shifted = self.shifted(m, behind_s);
+            return self.fuse_now(&shifted).map(Fusion::Shifted);
         }
         if taken_s < self.step_end_s() {
             return self.fuse_now(&m).map(Fusion::Fused);
@@ -590,6 +614,22 @@ impl Estimator {
         } else {
             Fusion::QueueFull
         })
+    }
+
+    /// A platform sample taken `behind_s` before the filter's time, moved
+    /// to it along the platform's estimated motion.
+    fn shifted(&self, m: Measurement, behind_s: f64) -> Measurement {
+        let now = with_joint!(&self.inner, j => platform(j.filter.state(), &j.layout));
+        let then = now.predict(-behind_s);
+        match m {
+            Measurement::PlatformPosition(z) => {
+                Measurement::PlatformPosition(z + now.position_m - then.position_m)
+            }
+            Measurement::PlatformVelocity(z) => {
+                Measurement::PlatformVelocity(z + now.velocity_mps - then.velocity_mps)
+            }
+            other => other,
+        }
     }
 
     /// What the samples fused from the queue did since the last call.
@@ -1177,6 +1217,12 @@ impl EstimatorConfig {
         require!(
             "estimator.",
             c.measurement_delay_s,
+            |d| not_negative(d) && d <= MAX_MEASUREMENT_DELAY_S,
+            "must be finite, not negative, and at most MAX_MEASUREMENT_DELAY_S (0.5 s)"
+        );
+        require!(
+            "estimator.",
+            c.max_platform_shift_s,
             |d| not_negative(d) && d <= MAX_MEASUREMENT_DELAY_S,
             "must be finite, not negative, and at most MAX_MEASUREMENT_DELAY_S (0.5 s)"
         );

@@ -38,12 +38,16 @@ impl Measurement {
 pub enum Fusion {
     /// Fused now, at the filter's step where it was taken.
     Fused(UpdateReport<3>),
+    /// A platform sample taken before the filter's time (by at most
+    /// [`super::EstimatorConfig::max_platform_shift_s`]): moved to the
+    /// filter's time along the platform's estimated motion and fused there.
+    Shifted(UpdateReport<3>),
     /// Taken after the filter's time: it waits and is fused when the
     /// filter gets there ([`super::Estimator::take_deferred`] reports how).
     Queued,
-    /// Older than the fusion horizon
-    /// ([`super::EstimatorConfig::fusion_horizon_s`]): refused, the
-    /// estimate unchanged.
+    /// Taken before the filter's time (the fusion horizon,
+    /// [`super::EstimatorConfig::fusion_horizon_s`]), and no platform
+    /// sample to shift: refused, the estimate unchanged.
     TooOld,
     /// As many samples wait as the queue holds (samples arriving faster
     /// than four per step over the horizon): refused, the estimate unchanged.

@@ -75,6 +75,8 @@ pub struct Lander {
 #[derive(Debug, Clone, Copy)]
 struct Flight {
     initialised: bool,
+    /// Before initialisation, the newest vehicle attitude and platform position.
+    first_samples: (Option<Vector4<f64>>, Option<Vector3<f64>>),
     /// When the first measurements arrived, s.
     initialised_s: f64,
     last_time_s: f64,
@@ -225,7 +227,8 @@ impl Lander {
     /// use nalgebra::{Vector3, Vector4};
     ///
     /// let mut lander = Lander::new(LanderConfig::default())?;
-    /// // The first tick must carry the vehicle's pose and the platform.
+    /// // The estimate starts once the vehicle's pose and the platform have
+    /// // arrived (in one tick here; each may come in its own).
     /// let partial = LanderInput { time_s: 0.0, ..LanderInput::default() };
     /// assert_eq!(lander.tick(&partial), Err(LanderError::NotInitialised));
     /// let out = lander.tick(&LanderInput {
@@ -296,11 +299,12 @@ impl Lander {
             self.flight.produced = end;
             return Ok(dt);
         }
-        let (Some(p), Some(q), Some(pp)) = (
-            input.vehicle_position_m,
-            input.vehicle_attitude,
-            input.platform_position_m,
-        ) else {
+        // Sensors of different rates rarely deliver in the same tick: the
+        // newest attitude and platform position wait for a vehicle position.
+        let first = &mut self.flight.first_samples;
+        first.0 = input.vehicle_attitude.or(first.0);
+        first.1 = input.platform_position_m.or(first.1);
+        let (Some(p), (Some(q), Some(pp))) = (input.vehicle_position_m, *first) else {
             return Err(LanderError::NotInitialised);
         };
         self.estimator.reinitialise(&p, &q, &pp)?;
@@ -384,7 +388,7 @@ impl Lander {
             let age = self.sample_age_s(input, k);
             taken[k] = true;
             match self.estimator.fuse(m, age) {
-                Ok(Fusion::Fused(r)) => gated[k] |= r.rejected,
+                Ok(Fusion::Fused(r) | Fusion::Shifted(r)) => gated[k] |= r.rejected,
                 Ok(Fusion::Queued) => {}
                 Ok(Fusion::TooOld | Fusion::QueueFull) => {
                     self.flight.late_samples += 1;
@@ -490,6 +494,7 @@ impl Flight {
     fn new(hover: Input, noise_baseline: NoiseBaseline) -> Self {
         Self {
             initialised: false,
+            first_samples: (None, None),
             initialised_s: 0.0,
             last_time_s: f64::NEG_INFINITY,
             applied: hover,
