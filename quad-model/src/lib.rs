@@ -18,7 +18,9 @@
 //! - the wrench of a weak rotor read from an angular disturbance
 //!   ([`Quadrotor::rotor_loss`], [`WeakRotor`]), and the body-rate setpoint
 //!   an autopilot's rate loop takes for a torque
-//!   ([`Quadrotor::body_rate_setpoint`]).
+//!   ([`Quadrotor::body_rate_setpoint`]);
+//! - strapdown navigation from an IMU's integrals ([`ImuSample`],
+//!   [`strapdown_step`]), exact for a constant body rate and specific force.
 //!
 //! # Example
 //!
@@ -61,6 +63,7 @@ mod params;
 mod plant;
 pub mod quat;
 mod rotor_loss;
+mod strapdown;
 
 pub use allocation::{Allocation, Saturation, Wrench, WrenchBox};
 pub use builder::{QuadParamsBuilder, ROTOR_MASS_FRACTION};
@@ -74,3 +77,7 @@ pub use motor::MotorLag;
 pub use params::{QuadParams, Rotor, Spin, quad_x_rotors};
 pub use plant::{Plant, PlantConfig};
 pub use rotor_loss::{ROTOR_LOSS_DEAD_BAND_RADPS2, RotorLoss, WeakRotor};
+pub use strapdown::{
+    ImuSample, MAX_IMU_RATE_RADPS, MAX_IMU_SPECIFIC_FORCE_MPS2, specific_force_at_centre,
+    strapdown_step,
+};
