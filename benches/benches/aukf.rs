@@ -52,7 +52,8 @@ impl MeasurementModel<19, 18, 10, 9> for PoseAndPad {
 
 fn bench(c: &mut Criterion) {
     let quad = Quadrotor::new(QuadParams::paper()).expect("valid preset");
-    let u = quad.hover_input();
+    let mut u = landing::estimator::JointInput::zeros();
+    u.fixed_rows_mut::<4>(0).copy_from(&quad.hover_input());
     let mut x0 = Joint::zeros();
     x0.fixed_rows_mut::<13>(0)
         .copy_from(&Quadrotor::hover_state(&Vector3::new(2.0, 2.0, 2.0)));

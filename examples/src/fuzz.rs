@@ -21,7 +21,8 @@ pub const MAX_TICKS: usize = 400;
 /// present three times in four, the platform's velocity one in four, a
 /// take-off asked for one in four), and the values (one in eight any f64,
 /// the rest plausible), and the times the vehicle's and the platform's
-/// positions were taken (none, up to 0.3 s old, or any f64).
+/// positions were taken (none, up to 0.3 s old, or any f64), and an IMU
+/// sample (none, about 10 ms of hover, or any f64 in places).
 pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
     let mut r = Reader { data, pos: 0 };
     let mut time_s = 0.0;
@@ -50,6 +51,7 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
                 platform_position_s: r.sample_time(time_s),
                 ..SampleTimes::default()
             },
+            imu: r.imu(),
         };
         match lander.tick(&input) {
             Ok(out) => {
@@ -65,6 +67,7 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
                 LanderError::TimeNotIncreasing { .. }
                 | LanderError::BadMeasurement(_)
                 | LanderError::BadSampleTime { .. }
+                | LanderError::BadImu(_)
                 | LanderError::NotInitialised,
             ) => {}
             Err(e) => panic!("unexpected error {e} from {input:?}"),
@@ -124,6 +127,30 @@ impl Reader<'_> {
             0 => self.raw(),
             _ => base + scale * (2.0 * self.unit() - 1.0),
         }
+    }
+
+    /// What the IMU integrated: none half the time, else mostly about 10 ms
+    /// of hover, each value one in eight any f64.
+    fn imu(&mut self) -> Option<quad_model::ImuSample> {
+        if self.byte().is_multiple_of(2) {
+            return None;
+        }
+        let interval_s = self.value(0.01, 0.01);
+        let delta_angle_rad = Vector3::new(
+            self.value(0.0, 0.01),
+            self.value(0.0, 0.01),
+            self.value(0.0, 0.01),
+        );
+        let delta_velocity_mps = Vector3::new(
+            self.value(0.0, 0.05),
+            self.value(0.0, 0.05),
+            self.value(0.098, 0.05),
+        );
+        Some(quad_model::ImuSample {
+            interval_s,
+            delta_angle_rad,
+            delta_velocity_mps,
+        })
     }
 
     /// When a sample was taken: none half the time, else mostly up to

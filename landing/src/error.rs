@@ -50,6 +50,10 @@ pub enum LanderError {
     /// A measurement held NaN or infinity (or a quaternion of zero length).
     #[error("the {0} measurement is not finite (or not a rotation)")]
     BadMeasurement(&'static str),
+    /// The IMU sample ([`crate::LanderInput::imu`]) was not finite, had no
+    /// interval, or showed a rate or specific force no IMU measures.
+    #[error("the IMU sample is refused: {0}")]
+    BadImu(quad_model::ModelError),
     /// A sample's time ([`crate::SampleTimes`]) was not finite or after the tick's.
     #[error(
         "the {sensor} sample's time {time_s} s is not finite or after the tick's time {now_s} s"

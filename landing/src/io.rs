@@ -29,6 +29,13 @@ pub struct LanderInput {
     /// When each sample was taken, where its sensor says.
     #[cfg_attr(feature = "serde", serde(default))]
     pub sample_times: SampleTimes,
+    /// What the IMU measured since the previous tick: its delta angle and
+    /// delta velocity, body FLU, summed over its samples (PX4's
+    /// `vehicle_imu`). Under
+    /// [`crate::estimator::Prediction::Imu`] it predicts the vehicle's
+    /// motion; otherwise it is checked and not used.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub imu: Option<quad_model::ImuSample>,
 }
 
 /// When each of a tick's samples was taken, s, on the clock of

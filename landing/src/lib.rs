@@ -36,6 +36,7 @@
 //!     platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
 //!     platform_velocity_mps: None,
 //!     sample_times: Default::default(),
+//!     imu: None,
 //! })?; // allocates nothing
 //! assert!(out.command.is_finite());
 //! # Ok::<(), landing::LanderError>(())

@@ -73,6 +73,7 @@ fn each_tick_output_serialises_for_logging() {
             platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
             platform_velocity_mps: None,
             sample_times: Default::default(),
+            imu: None,
         })
         .unwrap();
     assert_eq!(out.phase, Phase::Settle);

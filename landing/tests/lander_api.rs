@@ -10,7 +10,7 @@ use landing::frames::{
 use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, SampleTimes};
 use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
-use quad_model::quat;
+use quad_model::{ImuSample, quat};
 
 /// A short horizon keeps these tests fast; the logic under test does not depend on it.
 fn config() -> LanderConfig {
@@ -31,6 +31,7 @@ fn input(t: f64) -> LanderInput {
         platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
         platform_velocity_mps: None,
         sample_times: Default::default(),
+        imu: None,
     }
 }
 
@@ -282,6 +283,67 @@ fn bad_ticks_are_errors_that_change_nothing() {
     }
 }
 
+/// Under the IMU's prediction: an IMU sample that is not finite, covers no
+/// time, or shows a rate or specific force no IMU measures is an error that
+/// changes nothing; an IMU that stops delivering is a vehicle lost.
+#[test]
+fn bad_imu_samples_are_errors_that_change_nothing() {
+    let config = {
+        let mut c = config();
+        c.estimator.prediction = landing::estimator::Prediction::Imu;
+        c
+    };
+    let g = config.vehicle.gravity_mps2;
+    let level = |t: f64| LanderInput {
+        imu: (t > 0.0)
+            .then(|| ImuSample::constant(&Vector3::zeros(), &Vector3::new(0.0, 0.0, g), 0.01)),
+        ..input(t)
+    };
+    let mut clean = Lander::new(config.clone()).unwrap();
+    let mut probed = Lander::new(config).unwrap();
+    for k in 0..40 {
+        let t = k as f64 * 0.01;
+        if k > 0 {
+            let ok = level(t).imu.unwrap();
+            let mut nan = ok;
+            nan.delta_angle_rad[1] = f64::NAN;
+            let mut empty = ok;
+            empty.interval_s = 0.0;
+            let mut spinning = ok;
+            spinning.delta_angle_rad[2] = 0.5;
+            let mut slammed = ok;
+            slammed.delta_velocity_mps[0] = 40.0;
+            for bad in [nan, empty, spinning, slammed] {
+                let tick = LanderInput {
+                    imu: Some(bad),
+                    ..level(t)
+                };
+                assert!(
+                    matches!(probed.tick(&tick), Err(LanderError::BadImu(_))),
+                    "{bad:?}"
+                );
+            }
+        }
+        let a = clean.tick(&level(t)).unwrap();
+        let b = probed.tick(&level(t)).unwrap();
+        assert_eq!(a.command, b.command, "tick {k}");
+        assert_eq!(a.telemetry.vehicle, b.telemetry.vehicle);
+    }
+    // The IMU goes quiet: the vehicle is lost after the vehicle timeout.
+    let timeout = clean.config().abort.vehicle_timeout_s;
+    let mut t = 0.4;
+    let mut out = None;
+    while t < 0.4 + timeout + 0.05 {
+        t += 0.01;
+        out = Some(clean.tick(&input(t)).unwrap());
+    }
+    let out = out.unwrap();
+    assert_eq!(
+        out.telemetry.last_abort,
+        Some(landing::AbortReason::VehicleLost)
+    );
+}
+
 #[test]
 fn platform_lost_makes_the_lander_hold() {
     let mut lander = Lander::new(config()).unwrap();
@@ -333,6 +395,7 @@ proptest! {
                 platform_position_m: (k == 0 || mask & 4 != 0).then(|| Vector3::from(pp)),
                 platform_velocity_mps: (mask & 8 != 0).then(|| Vector3::from(pp) * 0.1),
                 sample_times: Default::default(),
+                imu: None,
             };
             let out = lander.tick(&inp).unwrap();
             assert_finite(&out);

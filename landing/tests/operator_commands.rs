@@ -27,6 +27,7 @@ fn at(t: f64, vehicle_m: Vector3<f64>) -> LanderInput {
         platform_position_m: Some(PAD_M),
         platform_velocity_mps: None,
         sample_times: Default::default(),
+        imu: None,
     }
 }
 

@@ -8,12 +8,12 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::{ModelError, POS, QUAT, RATE, State, VEL, quat};
 
-/// Largest body rate an IMU sample may show, rad/s: 2000 deg/s, the widest
-/// range of the gyros flight controllers carry.
+/// Largest body rate an IMU sample may show on an axis, rad/s: 2000 deg/s,
+/// the widest range of the gyros flight controllers carry.
 pub const MAX_IMU_RATE_RADPS: f64 = 35.0;
 
-/// Largest specific force an IMU sample may show, m/s^2: 32 g, the widest
-/// accelerometer range flight controllers carry.
+/// Largest specific force an IMU sample may show on an axis, m/s^2: 32 g,
+/// the widest accelerometer range flight controllers carry.
 pub const MAX_IMU_SPECIFIC_FORCE_MPS2: f64 = 32.0 * 9.81;
 
 /// What an IMU measured over an interval: the integrals of body rate and
@@ -22,6 +22,7 @@ pub const MAX_IMU_SPECIFIC_FORCE_MPS2: f64 = 32.0 * 9.81;
 /// whatever the sensor's own rate: samples add up ([`Self::accumulate`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ImuSample {
     /// Length of the interval, s.
     pub interval_s: f64,
@@ -65,7 +66,7 @@ impl ImuSample {
     }
 
     /// Checks that the sample is finite, its interval positive, and its mean
-    /// rate and specific force within what an IMU measures
+    /// rate and specific force on every axis within what an IMU measures
     /// ([`MAX_IMU_RATE_RADPS`], [`MAX_IMU_SPECIFIC_FORCE_MPS2`]).
     pub fn validate(&self) -> Result<(), ModelError> {
         let finite = |name, v: &Vector3<f64>| match v.iter().find(|x| !x.is_finite()) {
@@ -91,12 +92,12 @@ impl ImuSample {
         };
         within(
             "IMU mean body rate (rad/s)",
-            self.rate_radps().norm(),
+            self.rate_radps().amax(),
             MAX_IMU_RATE_RADPS,
         )?;
         within(
             "IMU mean specific force (m/s^2)",
-            self.specific_force_mps2().norm(),
+            self.specific_force_mps2().amax(),
             MAX_IMU_SPECIFIC_FORCE_MPS2,
         )
     }

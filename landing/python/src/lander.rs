@@ -45,11 +45,13 @@ impl PyLander {
     /// tick. `sample_times` (keys `vehicle_position_s`, `vehicle_attitude_s`,
     /// `platform_position_s`, `platform_velocity_s`) says when samples were
     /// taken, on the clock of `time_s`; one left out was taken the
-    /// configured measurement delay before the tick. Returns the output as a
+    /// configured measurement delay before the tick. `imu` (keys
+    /// `interval_s`, `delta_angle_rad`, `delta_velocity_mps`, body FLU) is
+    /// what the IMU integrated since the last tick. Returns the output as a
     /// dict (`command`, `phase`, `telemetry`). On an exception the lander is
     /// as it was before the call.
     #[pyo3(signature = (time_s, vehicle_position_m=None, vehicle_attitude=None,
-        platform_position_m=None, platform_velocity_mps=None, sample_times=None))]
+        platform_position_m=None, platform_velocity_mps=None, sample_times=None, imu=None))]
     fn tick<'py>(
         &mut self,
         py: Python<'py>,
@@ -59,11 +61,19 @@ impl PyLander {
         platform_position_m: Option<[f64; 3]>,
         platform_velocity_mps: Option<[f64; 3]>,
         sample_times: Option<Bound<'py, PyAny>>,
+        imu: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let sample_times = match sample_times {
             Some(d) => pythonize::depythonize(&d)
                 .map_err(|e| PyTypeError::new_err(format!("sample_times: {e}")))?,
             None => landing::SampleTimes::default(),
+        };
+        let imu = match imu {
+            Some(d) => Some(
+                pythonize::depythonize(&d)
+                    .map_err(|e| PyTypeError::new_err(format!("imu: {e}")))?,
+            ),
+            None => None,
         };
         let input = LanderInput {
             time_s,
@@ -72,6 +82,7 @@ impl PyLander {
             platform_position_m: platform_position_m.map(Vector3::from),
             platform_velocity_mps: platform_velocity_mps.map(Vector3::from),
             sample_times,
+            imu,
         };
         let out = self.lander().tick(&input).map_err(to_py)?;
         Ok(pythonize::pythonize(py, &out)?)

@@ -26,6 +26,7 @@
 #![deny(missing_docs)]
 
 mod faults;
+mod imu;
 mod mismatch;
 mod platform;
 mod random;
@@ -36,6 +37,7 @@ pub mod tracking;
 pub mod trial;
 
 pub use faults::{GustEvent, PlatformEvent, RotorFault};
+pub use imu::{Imu, ImuSpec};
 pub use mismatch::VehicleMismatch;
 pub use platform::{PlatformMotion, PlatformState, PlatformTrack, RAMP_S};
 pub use quad_model::autopilot::RateLoopConfig;
@@ -107,6 +109,10 @@ pub struct Scenario {
     /// draws nothing from the random stream, so that a scenario without
     /// it flies as it always did.
     pub platform_velocity: Option<SensorSpec>,
+    /// The vehicle's IMU ([`landing::LanderInput::imu`]), if it has one.
+    /// Its noise comes from a stream of its own: a scenario flies the same
+    /// with it or without.
+    pub imu: Option<ImuSpec>,
     /// Height of the vehicle's centre of mass above its skids, m.
     pub gear_height_m: f64,
     /// Half the pad's side, m (the paper's pad: 0.25).
@@ -157,6 +163,7 @@ impl Scenario {
             vehicle_attitude: SensorSpec::gaussian(0.01),
             platform_position: SensorSpec::gaussian(0.1),
             platform_velocity: None,
+            imu: None,
             gear_height_m: 0.1,
             pad_half_size_m: 0.25,
             max_time_s: 40.0,
@@ -282,6 +289,7 @@ pub struct Simulation {
     vehicle_attitude: Sensor<4>,
     platform_position: Sensor<3>,
     platform_velocity: Option<Sensor<3>>,
+    imu: Option<Imu>,
 }
 
 impl Simulation {
@@ -330,6 +338,7 @@ impl Simulation {
             vehicle_attitude: Sensor::new(scenario.vehicle_attitude, true),
             platform_position: Sensor::new(scenario.platform_position, false),
             platform_velocity: scenario.platform_velocity.map(|s| Sensor::new(s, false)),
+            imu: scenario.imu.map(|s| Imu::new(s, scenario.seed)),
             scenario,
         })
     }
@@ -481,6 +490,7 @@ impl Simulation {
                 platform_position_s: pp.map(|(t, _)| t),
                 platform_velocity_s: pv.map(|(t, _)| t),
             },
+            imu: self.imu.as_mut().and_then(Imu::deliver),
         }
     }
 
@@ -509,6 +519,7 @@ impl Simulation {
         let w = self.scenario.wind;
         for i in 0..steps {
             let t = t0 + (i + 1) as f64 * h;
+            let before = *self.plant.state();
             let thrusts = &self.motor_commands(drive, h);
             if w.gust_time_constant_s > 0.0 && w.gust_sigma_mps > 0.0 {
                 let a = h / w.gust_time_constant_s;
@@ -536,6 +547,7 @@ impl Simulation {
                 let lift: f64 = self.plant.rotor_thrusts_n().sum();
                 let weight = self.scenario.vehicle.mass_kg * self.scenario.vehicle.gravity_mps2;
                 self.ride(&pad);
+                self.sense_imu(&before, h);
                 if lift > LIFTOFF_THRUST_RATIO * weight {
                     self.riding = None;
                 }
@@ -559,8 +571,22 @@ impl Simulation {
                     self.riding = Some(c.offset_on_pad_m);
                     self.ride(&pad);
                 }
+                self.sense_imu(&before, h);
                 return;
             }
+            self.sense_imu(&before, h);
+        }
+    }
+
+    /// The IMU's view of the physics step from `before`.
+    fn sense_imu(&mut self, before: &State, h: f64) {
+        if let Some(imu) = &mut self.imu {
+            imu.step(
+                before,
+                self.plant.state(),
+                h,
+                self.scenario.vehicle.gravity_mps2,
+            );
         }
     }
 

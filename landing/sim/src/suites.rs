@@ -2,7 +2,9 @@
 //! carry, each with its rate, noise, latency and losses drawn from the
 //! ranges such sensors have.
 
-use super::{Rng, Scenario, SensorSpec};
+use nalgebra::Vector3;
+
+use super::{ImuSpec, Rng, Scenario, SensorSpec};
 
 /// The sensors of a drawn scenario ([`crate::ScenarioRanges::sensors`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -18,7 +20,9 @@ pub enum SensorSuite {
     /// autopilot's estimator at 100 Hz, 5-15 ms late. The platform's fix at
     /// 5-10 Hz, 1-3 cm, and its GNSS velocity, 2-5 cm/s, over a radio link:
     /// 50-150 ms late plus up to 150 ms of jitter (a sample may come after
-    /// the next), 2-10 % lost.
+    /// the next), 2-10 % lost. An IMU on the vehicle, 200-1000 Hz, with
+    /// the noise, biases and mounting of a flight controller's, drives the
+    /// lander's prediction ([`landing::estimator::Prediction::Imu`]).
     Gnss,
 }
 
@@ -60,6 +64,27 @@ impl SensorSuite {
         scenario.vehicle_attitude = attitude;
         scenario.platform_position = platform;
         scenario.platform_velocity = Some(scenario.platform_velocity_sensor(r.range(0.02, 0.05)));
+        scenario.imu = Some(draw_imu(r));
+    }
+}
+
+/// A flight controller's IMU: 200-1000 Hz; noise densities of MEMS parts
+/// in flight, vibration included; biases left after calibration, up to
+/// 0.01 rad/s and 0.1 m/s^2 an axis, drifting; mounted within 5 cm of the
+/// centre of mass.
+fn draw_imu(r: &mut Rng) -> ImuSpec {
+    let mut axes =
+        |max: f64| Vector3::new(r.range(-max, max), r.range(-max, max), r.range(-max, max));
+    let (gyro_bias, accel_bias, lever_arm) = (axes(0.01), axes(0.1), axes(0.05 / 3f64.sqrt()));
+    ImuSpec {
+        steps_per_sample: [1, 2, 4, 5][(r.range(0.0, 4.0) as usize).min(3)],
+        gyro_noise_radps_per_sqrt_hz: r.range(0.0005, 0.003),
+        accel_noise_mps2_per_sqrt_hz: r.range(0.01, 0.05),
+        gyro_bias_radps: gyro_bias,
+        accel_bias_mps2: accel_bias,
+        gyro_bias_walk_radps_per_sqrt_s: r.range(1e-5, 1e-4),
+        accel_bias_walk_mps2_per_sqrt_s: r.range(1e-4, 1e-3),
+        lever_arm_m: lever_arm,
     }
 }
 

@@ -199,6 +199,10 @@ impl TrialSpec {
             .max_platform_shift_s
             .max(shift + config.control_period_s)
             .min(landing::estimator::MAX_MEASUREMENT_DELAY_S);
+        if let Some(imu) = scenario.imu {
+            config.estimator.prediction = landing::estimator::Prediction::Imu;
+            config.estimator.imu = imu.lander_config();
+        }
         config
     }
 

@@ -19,7 +19,7 @@ fn quad() -> Quadrotor {
 /// `d (f(x ⊞ dx) ⊟ f(x)) / d dx` by central differences against the analytic one.
 fn check_jacobian<const X: usize, const D: usize>(layout: JointLayout)
 where
-    JointModel: ProcessModel<X, D, 4>,
+    JointModel: ProcessModel<X, D, 10>,
 {
     check_jacobian_with::<X, D>(layout, |_| {});
 }
@@ -30,6 +30,7 @@ fn check_turn_jacobian_at_speed() {
     let layout = JointLayout {
         disturbance: true,
         turn: true,
+        imu: false,
     };
     check_jacobian_with::<28, 27>(layout, |x| {
         let o = 13 + 6;
@@ -43,7 +44,7 @@ fn check_jacobian_with<const X: usize, const D: usize>(
     layout: JointLayout,
     set: impl Fn(&mut SVector<f64, X>),
 ) where
-    JointModel: ProcessModel<X, D, 4>,
+    JointModel: ProcessModel<X, D, 10>,
 {
     let q = quad();
     // With a rotor's loss read from the angular disturbance: the state's
@@ -57,7 +58,9 @@ fn check_jacobian_with<const X: usize, const D: usize>(
     x.fixed_rows_mut::<4>(3)
         .copy_from(&quat::from_euler(0.2, -0.1, 0.7));
     set(&mut x);
-    let u = q.hover_input() + nalgebra::Vector4::new(1.0, 0.02, -0.01, 0.005);
+    let mut u = landing::estimator::JointInput::zeros();
+    u.fixed_rows_mut::<4>(0)
+        .copy_from(&(q.hover_input() + nalgebra::Vector4::new(1.0, 0.02, -0.01, 0.005)));
     let dt = 0.01;
     let analytic = model.jacobian(&x, &u, dt).expect("the model has Jacobians");
     let fx = model.propagate(&x, &u, dt);
@@ -83,7 +86,11 @@ fn check_jacobian_with<const X: usize, const D: usize>(
 
 #[test]
 fn jacobians_match_finite_differences_in_every_layout() {
-    let layout = |disturbance, turn| JointLayout { disturbance, turn };
+    let layout = |disturbance, turn| JointLayout {
+        disturbance,
+        turn,
+        imu: false,
+    };
     check_jacobian::<19, 18>(layout(false, false));
     check_jacobian::<22, 21>(layout(false, false));
     check_jacobian::<25, 24>(layout(true, false));

@@ -7,7 +7,7 @@ use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phas
 use landing_sim::{PlatformMotion, Scenario, Simulation};
 use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
-use quad_model::{QuadParams, Quadrotor};
+use quad_model::{ImuSample, QuadParams, Quadrotor};
 
 fn finite_command(out: &LanderOutput) -> bool {
     out.command.is_finite()
@@ -84,9 +84,14 @@ c
     /// nothing; a good one commands finite values.
     #[test]
     fn ticks_never_panic_and_never_output_nan(
-        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u8..64), 1..80),
+        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u8..128), 1..80),
+        imu_prediction in any::<bool>(),
     ) {
-        let mut lander = Lander::new(small()).unwrap();
+        let mut config = small();
+        if imu_prediction {
+            config.estimator.prediction = landing::estimator::Prediction::Imu;
+        }
+        let mut lander = Lander::new(config).unwrap();
         let mut t = 0.0;
         for (dt, v, mask) in steps {
             // Mostly sensible time steps, sometimes wild ones.
@@ -103,11 +108,18 @@ c
                     platform_position_s: (mask & 32 != 0).then_some(v[8]),
                     ..SampleTimes::default()
                 },
+                // Any integrals over any interval: most out of range.
+                imu: (mask & 64 != 0).then(|| ImuSample {
+                    interval_s: v[2].abs().min(1.0),
+                    delta_angle_rad: Vector3::new(v[4], v[5], v[6]) * 1e-3,
+                    delta_velocity_mps: Vector3::new(v[7], v[8], v[9]) * 1e-2,
+                }),
             };
             match lander.tick(&input) {
                 Ok(out) => prop_assert!(finite_command(&out), "{out:?}"),
                 Err(LanderError::TimeNotIncreasing { .. } | LanderError::BadMeasurement(_)
-                    | LanderError::BadSampleTime { .. } | LanderError::NotInitialised) => {}
+                    | LanderError::BadSampleTime { .. } | LanderError::BadImu(_)
+                    | LanderError::NotInitialised) => {}
                 Err(e) => prop_assert!(false, "unexpected error {e}"),
             }
         }
@@ -159,6 +171,11 @@ fn seeded_random_sequences_through_a_whole_landing() {
                     platform_position_s: Some(pick(&mut rng)),
                     ..row.input.sample_times
                 },
+                imu: Some(ImuSample {
+                    interval_s: pick(&mut rng),
+                    delta_angle_rad: Vector3::new(pick(&mut rng), 0.0, 0.0),
+                    delta_velocity_mps: Vector3::new(0.0, 0.0, pick(&mut rng)),
+                }),
             };
             if let Ok(out) = lander.tick(&garbage) {
                 assert!(finite_command(&out));

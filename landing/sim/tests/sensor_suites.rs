@@ -1,7 +1,9 @@
 //! Sensor suites: what the GNSS suite draws, a radio link that delivers
-//! each sample with its time, and a landing on RTK GNSS alone.
+//! each sample with its time, and landings on RTK GNSS, with the IMU's
+//! prediction and without.
 
-use landing::LanderConfig;
+use landing::estimator::Prediction;
+use landing::{LanderConfig, Phase};
 use landing_sim::trial::TrialSpec;
 use landing_sim::{ScenarioRanges, SensorSuite, Simulation};
 
@@ -34,6 +36,12 @@ fn the_gnss_suite_draws_its_ranges_over_the_same_flight() {
         let velocity = s.platform_velocity.expect("GNSS velocity");
         assert_eq!(velocity.latency_s, p.latency_s);
         assert!(s.platform_latency_s() > s.vehicle_latency_s());
+        let imu = s.imu.expect("an IMU");
+        assert!((200.0..=1000.0).contains(&imu.rate_hz()), "{imu:?}");
+        assert!((0.0005..=0.003).contains(&imu.gyro_noise_radps_per_sqrt_hz));
+        assert!(imu.gyro_bias_radps.amax() <= 0.01 && imu.accel_bias_mps2.amax() <= 0.1);
+        assert!(imu.lever_arm_m.norm() <= 0.05);
+        assert_eq!(mocap.imu, None);
     }
 }
 
@@ -63,9 +71,35 @@ fn a_radio_link_delivers_each_sample_with_its_time_none_too_late() {
     assert_eq!(last.output.telemetry.late_samples, 0);
 }
 
+/// On the rotor model (the vehicle's IMU left out): one landing, within
+/// 0.1 m.
 #[test]
 fn lands_on_rtk_gnss_with_the_platforms_fix_over_a_radio_link() {
-    let t = gnss().fly(4);
-    assert!(t.landed(), "{t:?}");
-    assert!(t.touchdown_error_m.unwrap() < 0.1, "{t:?}");
+    let spec = gnss();
+    let (mut scenario, _) = spec.scenario(4);
+    let mut config = spec.config(LanderConfig::robust(), &scenario);
+    scenario.imu = None;
+    config.estimator.prediction = Prediction::RotorModel;
+    let r = Simulation::new(config, scenario).unwrap().run().unwrap();
+    let c = r.contact.expect("a contact");
+    assert!(r.final_phase == Phase::Landed && c.on_pad, "{:?}", r.phases);
+    assert!(c.distance_m < 0.1, "{c:?}");
+}
+
+/// With the suite's IMU driving the prediction: eight landings, every one
+/// on the pad, their touchdown error 0.08 m on average at most (the
+/// 200-trial campaign's is 0.063 m, its spread over eight trials 0.016).
+#[test]
+fn lands_on_rtk_gnss_and_an_imu() {
+    let spec = gnss();
+    let trials: Vec<_> = (1..=8).map(|seed| spec.fly(seed)).collect();
+    for t in &trials {
+        assert!(t.landed(), "{t:?}");
+    }
+    let mean = trials
+        .iter()
+        .map(|t| t.touchdown_error_m.unwrap())
+        .sum::<f64>()
+        / trials.len() as f64;
+    assert!(mean < 0.08, "mean touchdown error {mean} m");
 }

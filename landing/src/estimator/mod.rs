@@ -1,13 +1,15 @@
 //! The paper's joint vehicle-platform estimator on `aukf`.
 
 mod fault;
+mod imu;
 mod model;
 mod timing;
 
 pub use fault::AngularFaultDetection;
+pub use imu::{ImuConfig, MAX_IMU_LEVER_ARM_M, Prediction};
 pub use model::{
-    JointLayout, JointModel, PadSupport, PlatformPosition, PlatformVelocity, VehicleAttitude,
-    VehiclePosition,
+    JointInput, JointLayout, JointModel, PadSupport, PlatformPosition, PlatformVelocity,
+    VehicleAttitude, VehiclePosition,
 };
 pub use timing::{Deferred, Fusion, Measurement};
 
@@ -19,11 +21,14 @@ use std::cell::Cell;
 use std::collections::VecDeque;
 
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
-use quad_model::{Input, Quadrotor, State};
+use quad_model::{ImuSample, Input, Quadrotor, State};
 
 use crate::LanderError;
 use fault::NisMonitor;
-use model::{angular_disturbance, disturbance, platform, platform_step, vehicle};
+use imu::ImuReading;
+use model::{
+    angular_disturbance, disturbance, imu_biases, joint_input, platform, platform_step, vehicle,
+};
 use timing::Pending;
 
 /// How the platform is assumed to move between measurements.
@@ -68,6 +73,11 @@ pub struct EstimatorConfig {
     pub adaptation: Adaptation,
     /// Platform motion model. Default constant velocity.
     pub platform_model: PlatformModel,
+    /// What predicts the vehicle's motion: the rotor model (default) or an
+    /// IMU ([`Prediction::Imu`], [`Estimator::predict_with_imu`]).
+    pub prediction: Prediction,
+    /// The IMU, for [`Prediction::Imu`].
+    pub imu: ImuConfig,
     /// Estimate the unmodelled accelerations of the vehicle, each as a
     /// random walk, and hand them to the controller, which then has no
     /// steady-state offset: linear (steady wind on the airframe, drag, a
@@ -217,6 +227,8 @@ impl Default for EstimatorConfig {
             method: Method::Unscented(SigmaParams::default()),
             adaptation: Adaptation::default(),
             platform_model: PlatformModel::ConstantVelocity,
+            prediction: Prediction::RotorModel,
+            imu: ImuConfig::default(),
             estimate_disturbance: false,
             disturbance_drift_sigma: 0.15,
             initial_disturbance_sigma_mps2: 0.5,
@@ -317,7 +329,7 @@ struct Joint<const X: usize, const D: usize> {
     layout: JointLayout,
     /// The pad's support of the vehicle's estimate.
     support: PadSupport,
-    filter: Filter<JointModel, X, D, 4>,
+    filter: Filter<JointModel, X, D, 10>,
     /// The filter's state predicted to the present through the delay
     /// (computed when first asked for after a change).
     now: Cell<Option<SVector<f64, X>>>,
@@ -377,7 +389,9 @@ pub struct Estimator {
     config: EstimatorConfig,
     /// Time steps and inputs between the filter's time and the present
     /// ([`EstimatorConfig::horizon_s`]), oldest first.
-    history: VecDeque<(f64, Input)>,
+    history: VecDeque<(f64, JointInput)>,
+    /// What the IMU showed beyond the rotor model ([`Prediction::Imu`]).
+    imu: ImuReading,
     /// Their total duration, s.
     held_s: f64,
     /// The present on the estimator's clock (zero at the first
@@ -418,7 +432,8 @@ impl Estimator {
         config.validate()?;
         let x0 = first_vehicle_state(vehicle_position_m, vehicle_attitude, platform_position_m)?;
         let p = platform_position_m;
-        let inner = match (config.platform_model, config.estimate_disturbance) {
+        let six_block = config.estimate_disturbance || config.prediction == Prediction::Imu;
+        let inner = match (config.platform_model, six_block) {
             (PlatformModel::ConstantVelocity, false) => {
                 Inner::Cv(Box::new(Joint::new(quad, config, &x0, p)?))
             }
@@ -443,6 +458,7 @@ impl Estimator {
             clock_s: 0.0,
             // Four sensors, a sample each per step.
             pending: Pending::with_capacity(4 * capacity),
+            imu: ImuReading::default(),
             deferred: Deferred::default(),
             nis_monitor: NisMonitor::new(),
             watch_angular_faults: true,
@@ -466,6 +482,7 @@ impl Estimator {
         self.held_s = 0.0;
         self.clock_s = 0.0;
         self.pending.clear();
+        self.imu.reset();
         self.deferred = Deferred::default();
         self.nis_monitor = NisMonitor::new();
         self.angular_faults = 0;
@@ -478,8 +495,13 @@ impl Estimator {
     }
 
     /// Lets the pad stop the vehicle's estimate sinking ([`PadSupport`]);
-    /// no pad until set.
+    /// no pad until set. Not under [`Prediction::Imu`]: the accelerometer
+    /// feels the pad's push, and a support on top of it would stop the
+    /// estimate twice.
     pub fn set_pad_support(&mut self, support: PadSupport) {
+        if self.config.prediction == Prediction::Imu {
+            return;
+        }
         with_joint!(&mut self.inner, j => {
             j.support = support;
             j.now.set(None);
@@ -492,7 +514,71 @@ impl Estimator {
     /// samples are fused as the filter reaches the steps they were taken
     /// in. A non-finite input or time step is refused and changes nothing;
     /// a filter step that fails (the model diverged) leaves its input held.
+    /// Under [`Prediction::Imu`] the step is predicted from the rotor model
+    /// (an IMU sample that did not arrive).
     pub fn predict(&mut self, input: &Input, dt_s: f64) -> Result<(), FilterError> {
+        if self.config.prediction == Prediction::Imu {
+            aukf::check_step(input, dt_s)?;
+            let x = self.vehicle();
+            let biases = self.imu_biases();
+            let m = with_joint!(&self.inner, j => j.filter.model());
+            let sample = self.imu.modelled_sample(m, &x, input, &biases, dt_s);
+            return self.step(
+                &joint_input(
+                    input,
+                    Some((&sample.rate_radps(), &sample.specific_force_mps2())),
+                ),
+                dt_s,
+            );
+        }
+        self.step(&joint_input(input, None), dt_s)
+    }
+
+    /// [`Self::predict`] with what the IMU measured over the step: under
+    /// [`Prediction::Imu`] the step is the IMU's (strapdown, its biases
+    /// taken off and its specific force moved to the centre of mass), and
+    /// with [`EstimatorConfig::estimate_disturbance`] the unmodelled
+    /// accelerations are read from it. The sample's mean rate and specific
+    /// force are held over `dt_s`, its interval should be about that long.
+    /// Under [`Prediction::RotorModel`] the sample is not used. A sample
+    /// out of range ([`ImuSample::validate`]) is refused and changes nothing.
+    pub fn predict_with_imu(
+        &mut self,
+        input: &Input,
+        imu: &ImuSample,
+        dt_s: f64,
+    ) -> Result<(), FilterError> {
+        if self.config.prediction != Prediction::Imu {
+            return self.predict(input, dt_s);
+        }
+        aukf::check_step(input, dt_s)?;
+        imu.validate()
+            .map_err(|_| FilterError::NonFinite("IMU sample (out of range)"))?;
+        let biases = self.imu_biases();
+        let mut reading = self.imu;
+        let corrected = reading.correct(imu, &biases, &self.config.imu.lever_arm_m);
+        let measured = (
+            corrected.rate_radps + biases.1,
+            corrected.specific_force_mps2 + biases.0,
+        );
+        self.step(&joint_input(input, Some((&measured.0, &measured.1))), dt_s)?;
+        if self.config.estimate_disturbance {
+            let c = &self.config.imu;
+            let tau = (
+                c.disturbance_time_constant_s,
+                c.angular_disturbance_time_constant_s,
+            );
+            let x = self.vehicle();
+            let m = with_joint!(&self.inner, j => j.filter.model());
+            reading.observe(m, &x, input, &corrected, dt_s, tau);
+        }
+        self.imu = reading;
+        Ok(())
+    }
+
+    /// One step of the joint input: into the filter at once, or held for
+    /// the horizon.
+    fn step(&mut self, input: &JointInput, dt_s: f64) -> Result<(), FilterError> {
         let horizon = self.config.horizon_s();
         if horizon == 0.0 {
             with_joint!(&mut self.inner, j => j.predict(input, dt_s))?;
@@ -516,6 +602,12 @@ impl Estimator {
             self.apply_oldest()?;
         }
         Ok(())
+    }
+
+    /// The IMU's estimated biases: accelerometer (m/s^2) and gyro (rad/s),
+    /// body FLU (zero unless [`Prediction::Imu`]).
+    pub fn imu_biases(&self) -> (Vector3<f64>, Vector3<f64>) {
+        with_joint!(&self.inner, j => imu_biases(&j.present(&self.history), &j.layout))
     }
 
     /// Moves the filter over the oldest held input (put back on error),
@@ -676,6 +768,7 @@ impl Estimator {
         })?;
         if let Some(d) = self.config.angular_fault_detection
             && self.config.estimate_disturbance
+            && self.config.prediction == Prediction::RotorModel
             && self.nis_monitor.observe(report.nis, &d)
             && self.watch_angular_faults
         {
@@ -777,14 +870,23 @@ impl Estimator {
     }
 
     /// The unmodelled acceleration of the vehicle, ENU, m/s^2 (zero unless
-    /// [`EstimatorConfig::estimate_disturbance`]).
+    /// [`EstimatorConfig::estimate_disturbance`]): filtered under the rotor
+    /// model, read from the accelerometer under [`Prediction::Imu`].
     pub fn disturbance_mps2(&self) -> Vector3<f64> {
+        if self.config.prediction == Prediction::Imu {
+            return self.imu.linear_mps2;
+        }
         with_joint!(&self.inner, j => disturbance(&j.present(&self.history), &j.layout))
     }
 
     /// The unmodelled angular acceleration of the vehicle, body FLU,
-    /// rad/s^2 (zero unless [`EstimatorConfig::estimate_disturbance`]).
+    /// rad/s^2 (zero unless [`EstimatorConfig::estimate_disturbance`]):
+    /// filtered under the rotor model, read from the gyro under
+    /// [`Prediction::Imu`].
     pub fn angular_disturbance_radps2(&self) -> Vector3<f64> {
+        if self.config.prediction == Prediction::Imu {
+            return self.imu.angular_radps2;
+        }
         with_joint!(&self.inner, j => angular_disturbance(&j.present(&self.history), &j.layout))
     }
 
@@ -799,6 +901,16 @@ impl Estimator {
         linear_mps2: &Vector3<f64>,
         angular_radps2: &Vector3<f64>,
     ) -> Result<(), FilterError> {
+        if self.config.prediction == Prediction::Imu {
+            if !(linear_mps2.iter().chain(angular_radps2.iter())).all(|v| v.is_finite()) {
+                return Err(FilterError::NonFinite("disturbance"));
+            }
+            if self.config.estimate_disturbance {
+                self.imu.linear_mps2 = *linear_mps2;
+                self.imu.angular_radps2 = *angular_radps2;
+            }
+            return Ok(());
+        }
         with_joint!(&mut self.inner, j => {
             if !j.layout.disturbance {
                 return Ok(());
@@ -821,9 +933,7 @@ impl Estimator {
         with_joint!(&self.inner, j => {
             let m = j.filter.model();
             if m.rotor_loss {
-                m.quad
-                    .rotor_loss(&angular_disturbance(&j.present(&self.history), &j.layout))
-                    .loss_n
+                m.quad.rotor_loss(&self.angular_disturbance_radps2()).loss_n
             } else {
                 0.0
             }
@@ -844,7 +954,7 @@ impl Estimator {
 
 impl<const X: usize, const D: usize> Joint<X, D>
 where
-    JointModel: ProcessModel<X, D, 4>,
+    JointModel: ProcessModel<X, D, 10>,
     VehiclePosition: MeasurementModel<X, D, 3, 3>,
     VehicleAttitude: MeasurementModel<X, D, 4, 3>,
     PlatformPosition: MeasurementModel<X, D, 3, 3>,
@@ -856,9 +966,12 @@ where
         vehicle0: &State,
         platform_position_m: &Vector3<f64>,
     ) -> Result<Self, FilterError> {
+        let imu = c.prediction == Prediction::Imu;
         let layout = JointLayout {
-            disturbance: c.estimate_disturbance,
+            // Under the IMU the disturbances are read from it, not filtered.
+            disturbance: c.estimate_disturbance && !imu,
             turn: c.platform_model == PlatformModel::CoordinatedTurn,
+            imu,
         };
         let (x0, p0) = Self::initial(c, &layout, vehicle0, platform_position_m);
         let q = Self::process_noise(c, &layout);
@@ -916,13 +1029,17 @@ where
         let platform_blocks = (D - o) / 3;
         let mut q = SMatrix::<f64, D, D>::zeros();
         let dt = c.nominal_dt_s;
-        // Vehicle: piecewise-constant acceleration on (p, v) and angular
-        // acceleration on (theta, w).
-        for (base_pos, base_rate, sigma) in [
-            (0, 6, c.vehicle_acceleration_sigma_mps2),
-            (3, 9, c.vehicle_angular_acceleration_sigma_radps2),
-        ] {
-            add_kinematic_noise(&mut q, &[base_pos, base_rate], [sigma; 3], dt);
+        if layout.imu {
+            Self::imu_noise(&mut q, &c.imu, dt);
+        } else {
+            // Vehicle: piecewise-constant acceleration on (p, v) and angular
+            // acceleration on (theta, w).
+            for (base_pos, base_rate, sigma) in [
+                (0, 6, c.vehicle_acceleration_sigma_mps2),
+                (3, 9, c.vehicle_angular_acceleration_sigma_radps2),
+            ] {
+                add_kinematic_noise(&mut q, &[base_pos, base_rate], [sigma; 3], dt);
+            }
         }
         let (h, v) = (
             c.platform_manoeuvre_sigma,
@@ -958,7 +1075,25 @@ where
         q
     }
 
-    fn predict(&mut self, u: &Input, dt_s: f64) -> Result<(), FilterError> {
+    /// The vehicle's process noise under the IMU: its white noise on
+    /// velocity (and position) and attitude, the rate as noisy as one
+    /// step's mean, and the biases' random walks.
+    fn imu_noise(q: &mut SMatrix<f64, D, D>, c: &ImuConfig, dt: f64) {
+        let (na, ng) = (
+            c.accel_noise_mps2_per_sqrt_hz,
+            c.gyro_noise_radps_per_sqrt_hz,
+        );
+        add_kinematic_noise(q, &[0, 6], [na / dt.sqrt(); 3], dt);
+        let b = JointLayout::DISTURBANCE_TANGENT;
+        for i in 0..3 {
+            q[(3 + i, 3 + i)] += ng * ng * dt;
+            q[(9 + i, 9 + i)] += ng * ng / dt;
+            q[(b + i, b + i)] += c.accel_bias_walk_mps2_per_sqrt_s.powi(2) * dt;
+            q[(b + 3 + i, b + 3 + i)] += c.gyro_bias_walk_radps_per_sqrt_s.powi(2) * dt;
+        }
+    }
+
+    fn predict(&mut self, u: &JointInput, dt_s: f64) -> Result<(), FilterError> {
         self.now.set(None);
         self.filter.predict(u, dt_s)?;
         let (support, layout) = (self.support, self.layout);
@@ -966,7 +1101,7 @@ where
     }
 
     /// The state predicted to the present through the held inputs.
-    fn present(&self, history: &VecDeque<(f64, Input)>) -> SVector<f64, X> {
+    fn present(&self, history: &VecDeque<(f64, JointInput)>) -> SVector<f64, X> {
         if let Some(x) = self.now.get() {
             return x;
         }
@@ -1004,6 +1139,9 @@ where
         if layout.disturbance {
             push([c.initial_disturbance_sigma_mps2; 3]);
             push([c.initial_angular_disturbance_sigma_radps2; 3]);
+        } else if layout.imu {
+            push([c.imu.initial_accel_bias_sigma_mps2; 3]);
+            push([c.imu.initial_gyro_bias_sigma_radps; 3]);
         }
         push([c.platform_position_sigma_m; 3]);
         push([c.initial_velocity_sigma_mps; 3]);
@@ -1147,6 +1285,7 @@ impl EstimatorConfig {
             positive,
             POSITIVE
         );
+        c.imu.validate()?;
         c.validate_process()
     }
 

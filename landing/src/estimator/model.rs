@@ -1,17 +1,23 @@
 //! The joint vehicle-platform model as `aukf` sees it.
 //!
 //! Storage: the vehicle's 13 numbers `[p, q, v, w]` (quad-model's
-//! [`State`]); optionally the unmodelled accelerations acting on the
-//! vehicle, each a random walk: linear `d` (ENU, m/s^2: wind, drag, a
-//! tether) and angular `alpha` (body FLU, rad/s^2: a rotor losing thrust,
-//! an off-centre payload), 6 numbers; then the platform's position and
-//! velocity (constant-velocity model), position, velocity and
-//! acceleration (constant-acceleration model), or position, velocity, turn
-//! rate, tangential and vertical acceleration (coordinated turn). The
-//! tangent is the vehicle's 12-dimensional error state followed by the
-//! rest, which is a plain vector. Sizes: 19 / 18 (the paper's), 22 / 21
-//! (constant acceleration or coordinated turn), 25 / 24 (with the
-//! disturbances), 28 / 27 (both).
+//! [`State`]); then 6 numbers, either the unmodelled accelerations acting
+//! on the vehicle, each a random walk: linear `d` (ENU, m/s^2: wind, drag,
+//! a tether) and angular `alpha` (body FLU, rad/s^2: a rotor losing
+//! thrust, an off-centre payload), or, when an IMU drives the prediction,
+//! its biases: accelerometer `b_a` (body FLU, m/s^2) and gyro `b_g` (body
+//! FLU, rad/s); then the platform's position and velocity
+//! (constant-velocity model), position, velocity and acceleration
+//! (constant-acceleration model), or position, velocity, turn rate,
+//! tangential and vertical acceleration (coordinated turn). The tangent is
+//! the vehicle's 12-dimensional error state followed by the rest, which is
+//! a plain vector. Sizes: 19 / 18 (the paper's), 22 / 21 (constant
+//! acceleration or coordinated turn), 25 / 24 (with the 6-block), 28 / 27
+//! (both).
+//!
+//! The input of a step ([`JointInput`]) is the wrench the rotors produced
+//! and, for the IMU's prediction, the IMU's mean body rate and specific
+//! force over the step.
 
 use aukf::{MeasurementModel, ProcessModel};
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -28,6 +34,26 @@ pub struct JointLayout {
     /// rate, tangential and vertical acceleration) rather than an
     /// acceleration vector.
     pub turn: bool,
+    /// Whether an IMU drives the vehicle's prediction (strapdown), the
+    /// state carrying its biases where the disturbances would be.
+    pub imu: bool,
+}
+
+/// A step's input: the wrench the rotors produced `[f_c, tau]` (N, N m),
+/// then the IMU's mean body rate (rad/s) and specific force (m/s^2), body
+/// FLU, as measured (biases in), zero without an IMU.
+pub type JointInput = SVector<f64, 10>;
+
+/// The joint input of a wrench and, if given, an IMU's mean rate and
+/// specific force.
+pub(crate) fn joint_input(u: &Input, imu: Option<(&Vector3<f64>, &Vector3<f64>)>) -> JointInput {
+    let mut j = JointInput::zeros();
+    j.fixed_rows_mut::<4>(0).copy_from(u);
+    if let Some((rate, force)) = imu {
+        j.fixed_rows_mut::<3>(4).copy_from(rate);
+        j.fixed_rows_mut::<3>(7).copy_from(force);
+    }
+    j
 }
 
 impl JointLayout {
@@ -36,14 +62,20 @@ impl JointLayout {
     /// Tangent offset of `d`; `alpha` follows it.
     pub(crate) const DISTURBANCE_TANGENT: usize = 12;
 
+    /// Whether the state holds the 6-block after the vehicle (the
+    /// disturbances or the IMU's biases).
+    pub(crate) fn six_block(&self) -> bool {
+        self.disturbance || self.imu
+    }
+
     /// Storage offset of the platform block.
     pub(crate) fn platform(&self) -> usize {
-        13 + 6 * self.disturbance as usize
+        13 + 6 * self.six_block() as usize
     }
 
     /// Tangent offset of the platform block.
     pub(crate) fn platform_tangent(&self) -> usize {
-        12 + 6 * self.disturbance as usize
+        12 + 6 * self.six_block() as usize
     }
 }
 
@@ -122,6 +154,7 @@ impl JointModel {
             layout: JointLayout {
                 disturbance: false,
                 turn: false,
+                imu: false,
             },
             rotor_loss: false,
         }
@@ -155,6 +188,22 @@ pub(crate) fn angular_disturbance<const X: usize>(
         x.fixed_rows::<3>(JointLayout::DISTURBANCE + 3).into_owned()
     } else {
         Vector3::zeros()
+    }
+}
+
+/// The IMU's biases `(accelerometer m/s^2, gyro rad/s)`, body FLU (zero
+/// when the layout has none).
+pub(crate) fn imu_biases<const X: usize>(
+    x: &SVector<f64, X>,
+    layout: &JointLayout,
+) -> (Vector3<f64>, Vector3<f64>) {
+    if layout.imu {
+        (
+            x.fixed_rows::<3>(JointLayout::DISTURBANCE).into_owned(),
+            x.fixed_rows::<3>(JointLayout::DISTURBANCE + 3).into_owned(),
+        )
+    } else {
+        (Vector3::zeros(), Vector3::zeros())
     }
 }
 
@@ -228,10 +277,26 @@ pub(crate) fn platform_step(e: &PlatformEstimate, dt_s: f64) -> PlatformEstimate
 fn propagate<const X: usize>(
     m: &JointModel,
     x: &SVector<f64, X>,
-    u: &Input,
+    u: &JointInput,
     dt: f64,
 ) -> SVector<f64, X> {
     let mut y = *x;
+    let v = if m.layout.imu {
+        strapdown(m, x, u, dt)
+    } else {
+        rotor_model(m, x, &u.fixed_rows::<4>(0).into_owned(), dt)
+    };
+    y.fixed_rows_mut::<13>(0).copy_from(&v);
+    // The third block (acceleration, or turn rate and accelerations) is constant.
+    let o = m.layout.platform();
+    let next = platform_step(&platform(x, &m.layout), dt);
+    y.fixed_rows_mut::<3>(o).copy_from(&next.position_m);
+    y.fixed_rows_mut::<3>(o + 3).copy_from(&next.velocity_mps);
+    y
+}
+
+/// The vehicle's step on its rotors' wrench and the estimated disturbances.
+fn rotor_model<const X: usize>(m: &JointModel, x: &SVector<f64, X>, u: &Input, dt: f64) -> State {
     let push = Disturbance {
         force_n: disturbance(x, &m.layout) * m.quad.params().mass_kg,
         wind_mps: Vector3::zeros(),
@@ -241,17 +306,23 @@ fn propagate<const X: usize>(
         .with_angular_disturbance(u, &angular_disturbance(x, &m.layout), m.rotor_loss);
     // A step that cannot be taken (non-finite data) propagates NaN, which
     // the filter reports as divergence and refuses.
-    let v = m
-        .quad
+    m.quad
         .step_disturbed(&vehicle(x), &u, &push, dt)
-        .unwrap_or(State::repeat(f64::NAN));
-    y.fixed_rows_mut::<13>(0).copy_from(&v);
-    // The third block (acceleration, or turn rate and accelerations) is constant.
-    let o = m.layout.platform();
-    let next = platform_step(&platform(x, &m.layout), dt);
-    y.fixed_rows_mut::<3>(o).copy_from(&next.position_m);
-    y.fixed_rows_mut::<3>(o + 3).copy_from(&next.velocity_mps);
-    y
+        .unwrap_or(State::repeat(f64::NAN))
+}
+
+/// The vehicle's step on the IMU's rate and specific force, less the
+/// estimated biases; the biases themselves are random walks.
+fn strapdown<const X: usize>(
+    m: &JointModel,
+    x: &SVector<f64, X>,
+    u: &JointInput,
+    dt: f64,
+) -> State {
+    let (b_a, b_g) = imu_biases(x, &m.layout);
+    let rate = u.fixed_rows::<3>(4) - b_g;
+    let force = u.fixed_rows::<3>(7) - b_a;
+    quad_model::strapdown_step(&vehicle(x), &rate, &force, m.quad.params().gravity_mps2, dt)
 }
 
 fn boxplus<const X: usize, const D: usize>(
@@ -306,9 +377,13 @@ fn boxminus<const X: usize, const D: usize>(
 fn jacobian<const X: usize, const D: usize>(
     m: &JointModel,
     x: &SVector<f64, X>,
-    u: &Input,
+    u: &JointInput,
     dt: f64,
 ) -> Option<SMatrix<f64, D, D>> {
+    if m.layout.imu {
+        return Some(numeric_jacobian(m, x, u, dt));
+    }
+    let u = &u.fixed_rows::<4>(0).into_owned();
     // A constant force enters the rigid body additively, so the vehicle's
     // Jacobian does not depend on it; a constant torque is part of the input.
     let alpha = angular_disturbance(x, &m.layout);
@@ -353,6 +428,28 @@ fn jacobian<const X: usize, const D: usize>(
         }
     }
     Some(f)
+}
+
+/// The step's Jacobian by central differences on the tangent (the
+/// strapdown step's, for the EKF): the step is cheap, and its closed-form
+/// rotation integrals make the analytic one long.
+fn numeric_jacobian<const X: usize, const D: usize>(
+    m: &JointModel,
+    x: &SVector<f64, X>,
+    u: &JointInput,
+    dt: f64,
+) -> SMatrix<f64, D, D> {
+    const H: f64 = 1e-6;
+    let mut f = SMatrix::<f64, D, D>::zeros();
+    for i in 0..D {
+        let mut dx = SVector::<f64, D>::zeros();
+        dx[i] = H;
+        let (plus, minus) = boxplus_pair(x, &dx);
+        let column: SVector<f64, D> =
+            boxminus(&propagate(m, &plus, u, dt), &propagate(m, &minus, u, dt)) / (2.0 * H);
+        f.set_column(i, &column);
+    }
+    f
 }
 
 /// The coordinated turn's platform block of the step Jacobian, exact for
@@ -403,8 +500,13 @@ fn turn_jacobian<const D: usize>(
 
 macro_rules! joint_process {
     ($x:literal, $d:literal) => {
-        impl ProcessModel<$x, $d, 4> for JointModel {
-            fn propagate(&self, x: &SVector<f64, $x>, u: &Input, dt_s: f64) -> SVector<f64, $x> {
+        impl ProcessModel<$x, $d, 10> for JointModel {
+            fn propagate(
+                &self,
+                x: &SVector<f64, $x>,
+                u: &JointInput,
+                dt_s: f64,
+            ) -> SVector<f64, $x> {
                 propagate(self, x, u, dt_s)
             }
             fn boxplus(&self, x: &SVector<f64, $x>, dx: &SVector<f64, $d>) -> SVector<f64, $x> {
@@ -423,7 +525,7 @@ macro_rules! joint_process {
             fn jacobian(
                 &self,
                 x: &SVector<f64, $x>,
-                u: &Input,
+                u: &JointInput,
                 dt_s: f64,
             ) -> Option<SMatrix<f64, $d, $d>> {
                 jacobian(self, x, u, dt_s)

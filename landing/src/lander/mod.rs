@@ -20,7 +20,7 @@ use nalgebra::{Vector3, Vector4};
 use nmpc::Nmpc;
 use quad_model::{Input, MotorLag, POS, Quadrotor, State, VEL};
 
-use crate::estimator::{Fusion, Measurement};
+use crate::estimator::{Fusion, Measurement, Prediction};
 use crate::io::{AbortReason, LanderInput, LanderOutput, Phase, Rejected, SolverReport, Telemetry};
 use crate::{
     Estimator, LanderConfig, LanderError, PlatformEstimate, QuadNmpcModel, paper_nmpc_config,
@@ -86,6 +86,9 @@ struct Flight {
     produced: Input,
     vehicle_seen_s: f64,
     platform_seen_s: f64,
+    /// When the IMU last delivered, s (it counts only under
+    /// [`crate::estimator::Prediction::Imu`]).
+    imu_seen_s: f64,
     go_arounds: u32,
     last_abort: Option<AbortReason>,
     nmpc_failures: u32,
@@ -238,6 +241,7 @@ impl Lander {
     ///     platform_position_m: Some(Vector3::zeros()),
     ///     platform_velocity_mps: None,
     ///     sample_times: Default::default(),
+    ///     imu: None,
     /// })?;
     /// assert!(out.command.is_finite());
     /// // Later ticks take whatever arrived, nothing at all included.
@@ -293,8 +297,15 @@ impl Lander {
         if self.flight.initialised {
             let dt = input.time_s - self.flight.last_time_s;
             let (mean, end) = self.motor_response(dt);
-            if self.estimator.predict(&mean, dt).is_err() {
+            let step = match &input.imu {
+                Some(imu) => self.estimator.predict_with_imu(&mean, imu, dt),
+                None => self.estimator.predict(&mean, dt),
+            };
+            if step.is_err() {
                 self.flight.estimator_faults += 1;
+            }
+            if input.imu.is_some() {
+                self.flight.imu_seen_s = input.time_s;
             }
             self.flight.produced = end;
             return Ok(dt);
@@ -320,6 +331,7 @@ impl Lander {
         }
         self.flight.initialised = true;
         self.flight.initialised_s = input.time_s;
+        self.flight.imu_seen_s = input.time_s;
         self.flight.noise_baseline = NoiseBaseline::new(&self.estimator.noise());
         Ok(0.0)
     }
@@ -431,7 +443,9 @@ impl Lander {
     /// did (the vehicle's own first: without it nothing can be flown).
     fn lost(&self, now: f64) -> Option<AbortReason> {
         let ab = &self.config.abort;
-        if now - self.flight.vehicle_seen_s > ab.vehicle_timeout_s {
+        let imu_lost = self.estimator.config().prediction == Prediction::Imu
+            && now - self.flight.imu_seen_s > ab.vehicle_timeout_s;
+        if now - self.flight.vehicle_seen_s > ab.vehicle_timeout_s || imu_lost {
             Some(AbortReason::VehicleLost)
         } else if now - self.flight.platform_seen_s > ab.platform_timeout_s {
             Some(AbortReason::PlatformLost)
@@ -501,6 +515,7 @@ impl Flight {
             produced: hover,
             vehicle_seen_s: 0.0,
             platform_seen_s: 0.0,
+            imu_seen_s: 0.0,
             go_arounds: 0,
             last_abort: None,
             nmpc_failures: 0,
@@ -571,6 +586,9 @@ fn check(input: &LanderInput) -> Result<(), LanderError> {
         .is_some_and(|z| !finite(z.as_slice()))
     {
         return Err(LanderError::BadMeasurement("platform velocity"));
+    }
+    if let Some(imu) = &input.imu {
+        imu.validate().map_err(LanderError::BadImu)?;
     }
     const SENSORS: [&str; 4] = [
         "vehicle position",
