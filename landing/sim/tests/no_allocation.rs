@@ -46,12 +46,22 @@ fn the_counter_counts() {
 
 #[test]
 fn lander_ticks_allocate_nothing() {
+    replay_without_allocating(false);
+}
+
+#[test]
+fn lander_ticks_on_an_imu_allocate_nothing() {
+    replay_without_allocating(true);
+}
+
+/// Flies a landing, a take-off and a second landing once to record the
+/// measurement stream (every sensor, the platform's velocity too, and the
+/// IMU's samples driving the prediction if `imu`), then replays it into a
+/// fresh lander under the counter (the simulator itself may allocate),
+/// taking off where the flight did.
+fn replay_without_allocating(imu: bool) {
     use landing::{Lander, LanderConfig, LanderInput, Phase};
-    use landing_sim::{Scenario, Simulation};
-    // Fly a landing, a take-off and a second landing once to record the
-    // measurement stream (every sensor, the platform's velocity too), then
-    // replay it into a fresh lander under the counter (the simulator
-    // itself may allocate), taking off where the flight did.
+    use landing_sim::{ImuSpec, Scenario, Simulation};
     let mut config = {
         let mut c = LanderConfig::default();
         c.horizon = 20;
@@ -71,12 +81,22 @@ fn lander_ticks_allocate_nothing() {
     if let Some(v) = &mut scenario.platform_velocity {
         v.latency_s = 0.03;
     }
+    if imu {
+        let mut spec = ImuSpec::ideal();
+        spec.gyro_noise_radps_per_sqrt_hz = 0.002;
+        spec.accel_noise_mps2_per_sqrt_hz = 0.03;
+        spec.accel_bias_mps2 = nalgebra::Vector3::new(0.05, -0.03, 0.08);
+        scenario.imu = Some(spec);
+        config.estimator.prediction = landing::estimator::Prediction::Imu;
+        config.estimator.imu = spec.lander_config();
+    }
     let flight = Simulation::new(config.clone(), scenario)
         .unwrap()
         .run()
         .unwrap();
     let inputs: Vec<LanderInput> = flight.log.iter().map(|row| row.input).collect();
     assert!(inputs.iter().any(|i| i.platform_velocity_mps.is_some()));
+    assert_eq!(inputs.iter().any(|i| i.imu.is_some()), imu);
     let take_off_after: Vec<bool> = flight
         .log
         .windows(2)
