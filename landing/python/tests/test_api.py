@@ -15,6 +15,8 @@ FIRST = dict(
     vehicle_attitude=[1.0, 0.0, 0.0, 0.0],
     platform_position_m=[4.0, 6.0, 0.1],
 )
+# 10 ms of hover, as an IMU integrates it (the paper's vehicle: g = 9.8).
+HOVER_IMU = dict(interval_s=0.01, delta_angle_rad=[0.0, 0.0, 0.0], delta_velocity_mps=[0.0, 0.0, 0.098])
 
 
 def test_a_partial_dict_changes_only_what_it_names():
@@ -129,6 +131,11 @@ def test_a_flight_of_ticks_leaves_settle():
         (dict(sample_times={"platform_position_s": math.nan}), dl.BadMeasurement),
         (dict(sample_times={"platform_position_time": 0.0}), TypeError),
         (dict(sample_times={"platform_position_s": "now"}), TypeError),
+        (dict(imu={**HOVER_IMU, "interval_s": 0.0}), dl.BadMeasurement),
+        (dict(imu={**HOVER_IMU, "delta_angle_rad": [0.0, math.nan, 0.0]}), dl.BadMeasurement),
+        (dict(imu={**HOVER_IMU, "delta_angle_rad": [0.0, 0.0, 1.0]}), dl.BadMeasurement),
+        (dict(imu={"interval_s": 0.01}), TypeError),
+        (dict(imu={**HOVER_IMU, "gyro": [0.0, 0.0, 0.0]}), TypeError),
     ],
 )
 def test_bad_input_raises_and_leaves_the_lander_as_it_was(kwargs, error):
@@ -154,6 +161,21 @@ def test_a_late_sample_is_fused_at_its_time_within_the_horizon():
     assert out["telemetry"]["late_samples"] == 0
     out = lander.tick(0.21, **FIRST, sample_times={"vehicle_position_s": 0.1})
     assert out["telemetry"]["late_samples"] == 1
+
+
+def test_an_imu_drives_the_prediction():
+    config = dl.LanderConfig({"estimator": {"prediction": "Imu"}})
+    lander, rotor_model = dl.Lander(config), dl.Lander()
+    for l in (lander, rotor_model):
+        l.tick(0.0, **FIRST)
+    # The IMU says the vehicle is sinking at 1 m/s^2: the IMU's estimate
+    # sinks, the rotor model's (hover commanded) does not.
+    sinking = {**HOVER_IMU, "delta_velocity_mps": [0.0, 0.0, 0.01 * (9.8 - 1.0)]}
+    for k in range(1, 11):
+        out = lander.tick(0.01 * k, imu=sinking)
+        model = rotor_model.tick(0.01 * k, imu=sinking)
+    assert out["telemetry"]["vehicle"][9] < -0.08
+    assert abs(model["telemetry"]["vehicle"][9]) < 0.02
 
 
 def test_time_and_order_are_checked():

@@ -2,7 +2,7 @@
 
 from typing import Any, Literal, Mapping, Sequence, final
 
-from .types import Output, Phase, SampleTimes, TrialRecord, Vector
+from .types import ImuSample, Output, Phase, SampleTimes, TrialRecord, Vector
 
 __version__: str
 __all__ = [
@@ -59,6 +59,7 @@ class Lander:
         platform_position_m: Vector | None = None,
         platform_velocity_mps: Vector | None = None,
         sample_times: SampleTimes | None = None,
+        imu: ImuSample | None = None,
     ) -> Output: ...
     @property
     def phase(self) -> Phase: ...

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Literal, Sequence, TypedDict
 
-__all__ = ["Command", "Output", "Phase", "SampleTimes", "TrialRecord", "Vector"]
+__all__ = ["Command", "ImuSample", "Output", "Phase", "SampleTimes", "TrialRecord", "Vector"]
 
 Phase = Literal[
     "Settle",
@@ -38,6 +38,16 @@ class SampleTimes(TypedDict, total=False):
     vehicle_attitude_s: float
     platform_position_s: float
     platform_velocity_s: float
+
+
+class ImuSample(TypedDict):
+    """What the IMU integrated since the previous tick, body FLU (PX4's
+    ``vehicle_imu``): the interval, s, and the delta angle (rad) and delta
+    velocity (m/s) over it."""
+
+    interval_s: float
+    delta_angle_rad: Vector
+    delta_velocity_mps: Vector
 
 
 class Command(TypedDict):
