@@ -50,14 +50,7 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
     /// A sensor with measurement-noise covariance `noise` (R x R), which
     /// must be symmetric positive definite.
     pub fn new(model: M, noise: SMatrix<f64, R, R>, gate: Gate) -> Result<Self, FilterError> {
-        if noise.iter().any(|x| !x.is_finite()) {
-            return Err(FilterError::NonFinite("measurement noise"));
-        }
-        if (noise - noise.transpose()).abs().max() > 1e-12 * noise.abs().max()
-            || noise.cholesky().is_none()
-        {
-            return Err(FilterError::NotPositiveDefinite("measurement noise"));
-        }
+        check_noise(&noise)?;
         let gate_threshold = match gate {
             Gate::Off => f64::INFINITY,
             Gate::ChiSquare(p) if p > 0.0 && p < 1.0 => crate::noise::chi_square_quantile(p, R),
@@ -167,6 +160,18 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
         self.sum_outer = SMatrix::zeros();
     }
 
+    /// Replaces the configured noise (symmetric positive definite; on error
+    /// the sensor is unchanged), and the estimate returns to it: for a
+    /// sensor whose noise follows its geometry, a camera's with the range
+    /// to what it sees, set before each update (such a sensor should not
+    /// adapt).
+    pub fn set_configured_noise(&mut self, noise: SMatrix<f64, R, R>) -> Result<(), FilterError> {
+        check_noise(&noise)?;
+        self.noise0 = noise;
+        self.noise = noise;
+        Ok(())
+    }
+
     /// Takes a new noise estimate, scaled back under the ceiling.
     pub(crate) fn set_noise(&mut self, mut noise: SMatrix<f64, R, R>) {
         let worst = (0..R)
@@ -181,4 +186,17 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
     pub(crate) fn threshold(&self) -> f64 {
         self.gate_threshold
     }
+}
+
+/// A measurement-noise covariance: finite, symmetric, positive definite.
+fn check_noise<const R: usize>(noise: &SMatrix<f64, R, R>) -> Result<(), FilterError> {
+    if noise.iter().any(|x| !x.is_finite()) {
+        return Err(FilterError::NonFinite("measurement noise"));
+    }
+    if (noise - noise.transpose()).abs().max() > 1e-12 * noise.abs().max()
+        || noise.cholesky().is_none()
+    {
+        return Err(FilterError::NotPositiveDefinite("measurement noise"));
+    }
+    Ok(())
 }

@@ -183,6 +183,26 @@ fn at_rest(adaptation: Adaptation) -> Filter<Cv, 6, 6, 0> {
     Filter::new(Cv, config, V6::zeros(), SMatrix::identity() * 1e-4).unwrap()
 }
 
+/// A noise set per update (a camera's, with its range) replaces the
+/// configured one; a bad one is refused and changes nothing.
+#[test]
+fn the_configured_noise_can_follow_the_geometry() {
+    let r0 = SMatrix::<f64, 3, 3>::identity() * 0.02f64.powi(2);
+    let mut s: Sensor<Position, 3, 3> = Sensor::new(Position, r0, Gate::Off).unwrap();
+    let far = SMatrix::<f64, 3, 3>::identity() * 0.1f64.powi(2);
+    s.set_configured_noise(far).unwrap();
+    assert_eq!(*s.noise(), far);
+    let mut not_definite = far;
+    not_definite[(1, 1)] = -1.0;
+    assert!(s.set_configured_noise(not_definite).is_err());
+    let mut nan = far;
+    nan[(0, 0)] = f64::NAN;
+    assert!(s.set_configured_noise(nan).is_err());
+    assert_eq!(*s.noise(), far);
+    s.reset_noise();
+    assert_eq!(*s.noise(), far);
+}
+
 /// Noise ten times the configured sigma: the ceiling holds the adapted
 /// variance at four times the configured one, where without it the
 /// estimate follows the noise up to about a hundred times.
