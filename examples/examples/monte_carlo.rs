@@ -48,8 +48,11 @@ enum ActuationArg {
 enum SensorsArg {
     /// Motion capture: the scenario ranges' noise and latency.
     Mocap,
-    /// RTK GNSS on vehicle and platform, the platform's over a radio link.
+    /// RTK GNSS on vehicle and platform, the platform's over a radio link;
+    /// an IMU.
     Gnss,
+    /// A camera on a fiducial, a rangefinder and an IMU; coarse GNSS.
+    Vision,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -136,6 +139,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             sensors: match a.sensors {
                 SensorsArg::Mocap => SensorSuite::Mocap,
                 SensorsArg::Gnss => SensorSuite::Gnss,
+                SensorsArg::Vision => SensorSuite::Vision,
             },
         },
     };

@@ -22,7 +22,8 @@ pub const MAX_TICKS: usize = 400;
 /// take-off asked for one in four), and the values (one in eight any f64,
 /// the rest plausible), and the times the vehicle's and the platform's
 /// positions were taken (none, up to 0.3 s old, or any f64), and an IMU
-/// sample (none, about 10 ms of hover, or any f64 in places).
+/// sample (none, about 10 ms of hover, or any f64 in places), a camera's
+/// view of the pad and a range (each one tick in four, ranges negative too).
 pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
     let mut r = Reader { data, pos: 0 };
     let mut time_s = 0.0;
@@ -46,6 +47,10 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
             vehicle_attitude: has(1).then(|| Vector4::new(1.0, 0.0, 0.0, 0.0) + r.vector4(0.1)),
             platform_position_m: has(2).then(|| r.vector(&pad, 0.5)),
             platform_velocity_mps: (present >> 6 == 1).then(|| r.vector(&Vector3::zeros(), 0.5)),
+            pad_in_camera_m: r
+                .some()
+                .then(|| r.vector(&Vector3::new(0.0, 0.0, 1.5), 0.5)),
+            range_m: r.some().then(|| r.value(1.5, 2.0)),
             sample_times: SampleTimes {
                 vehicle_position_s: r.sample_time(time_s),
                 platform_position_s: r.sample_time(time_s),
@@ -127,6 +132,11 @@ impl Reader<'_> {
             0 => self.raw(),
             _ => base + scale * (2.0 * self.unit() - 1.0),
         }
+    }
+
+    /// Whether an optional sample is there: one time in four.
+    fn some(&mut self) -> bool {
+        self.byte().is_multiple_of(4)
     }
 
     /// What the IMU integrated: none half the time, else mostly about 10 ms

@@ -26,6 +26,16 @@ pub struct LanderInput {
     /// accelerates at once, where its position shows it only as
     /// `a t^2 / 2` under the position noise.
     pub platform_velocity_mps: Option<Vector3<f64>>,
+    /// The pad centre seen by a camera on the vehicle, in the camera's
+    /// optical frame (x right, y down, z along the optical axis), m: a
+    /// fiducial detector's output
+    /// ([`crate::estimator::EstimatorConfig::camera`]).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub pad_in_camera_m: Option<Vector3<f64>>,
+    /// A rangefinder's range along the body's down axis, m, to the pad or
+    /// the ground beside it ([`crate::estimator::EstimatorConfig::rangefinder`]).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub range_m: Option<f64>,
     /// When each sample was taken, where its sensor says.
     #[cfg_attr(feature = "serde", serde(default))]
     pub sample_times: SampleTimes,
@@ -57,17 +67,23 @@ pub struct SampleTimes {
     pub platform_position_s: Option<f64>,
     /// Of the platform velocity, s.
     pub platform_velocity_s: Option<f64>,
+    /// Of the camera's view of the pad (the frame's exposure), s.
+    pub pad_in_camera_s: Option<f64>,
+    /// Of the range, s.
+    pub range_s: Option<f64>,
 }
 
 impl SampleTimes {
-    /// The four in the estimator's sensor order
+    /// All of them in the estimator's sensor order
     /// ([`crate::estimator::Measurement::sensor`]).
-    pub fn as_array(&self) -> [Option<f64>; 4] {
+    pub fn as_array(&self) -> [Option<f64>; crate::estimator::SENSORS] {
         [
             self.vehicle_position_s,
             self.vehicle_attitude_s,
             self.platform_position_s,
             self.platform_velocity_s,
+            self.pad_in_camera_s,
+            self.range_s,
         ]
     }
 }
@@ -199,6 +215,12 @@ pub struct Rejected {
     pub platform_position: bool,
     /// The platform velocity.
     pub platform_velocity: bool,
+    /// The camera's view of the pad.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub pad_in_camera: bool,
+    /// The range (also one not fused: no return, or a ray near the pad's edge).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub range: bool,
 }
 
 impl Rejected {
@@ -208,6 +230,8 @@ impl Rejected {
             || self.vehicle_attitude
             || self.platform_position
             || self.platform_velocity
+            || self.pad_in_camera
+            || self.range
     }
 }
 

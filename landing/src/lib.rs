@@ -35,6 +35,8 @@
 //!     vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)), // FLU -> ENU
 //!     platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
 //!     platform_velocity_mps: None,
+//!     pad_in_camera_m: None,
+//!     range_m: None,
 //!     sample_times: Default::default(),
 //!     imu: None,
 //! })?; // allocates nothing

@@ -72,6 +72,8 @@ fn each_tick_output_serialises_for_logging() {
             vehicle_attitude: Some(quat::identity()),
             platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
             platform_velocity_mps: None,
+            pad_in_camera_m: None,
+            range_m: None,
             sample_times: Default::default(),
             imu: None,
         })

@@ -30,6 +30,8 @@ fn input(t: f64) -> LanderInput {
         vehicle_attitude: Some(quat::identity()),
         platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
         platform_velocity_mps: None,
+        pad_in_camera_m: None,
+        range_m: None,
         sample_times: Default::default(),
         imu: None,
     }
@@ -242,12 +244,32 @@ fn bad_ticks_are_errors_that_change_nothing() {
             );
             let nan_v = LanderInput {
                 platform_velocity_mps: Some(Vector3::new(0.0, 0.0, f64::NAN)),
+                pad_in_camera_m: None,
+                range_m: None,
                 ..input(t)
             };
             assert_eq!(
                 probed.tick(&nan_v),
                 Err(LanderError::BadMeasurement("platform velocity"))
             );
+            let blind = LanderInput {
+                pad_in_camera_m: Some(Vector3::new(0.0, f64::NAN, 1.0)),
+                ..input(t)
+            };
+            assert_eq!(
+                probed.tick(&blind),
+                Err(LanderError::BadMeasurement("pad in camera"))
+            );
+            for range in [-0.5, 0.0, f64::INFINITY] {
+                let under = LanderInput {
+                    range_m: Some(range),
+                    ..input(t)
+                };
+                assert_eq!(
+                    probed.tick(&under),
+                    Err(LanderError::BadMeasurement("range"))
+                );
+            }
             for bad_time in [t + 0.01, f64::NAN, f64::NEG_INFINITY] {
                 let future = LanderInput {
                     sample_times: SampleTimes {
@@ -394,6 +416,8 @@ proptest! {
                 vehicle_attitude: (k == 0 || mask & 2 != 0).then(|| Vector4::from(q) + Vector4::new(1.5, 0.0, 0.0, 0.0)),
                 platform_position_m: (k == 0 || mask & 4 != 0).then(|| Vector3::from(pp)),
                 platform_velocity_mps: (mask & 8 != 0).then(|| Vector3::from(pp) * 0.1),
+                pad_in_camera_m: None,
+                range_m: None,
                 sample_times: Default::default(),
                 imu: None,
             };

@@ -26,6 +26,8 @@ fn at(t: f64, vehicle_m: Vector3<f64>) -> LanderInput {
         vehicle_attitude: Some(quat::identity()),
         platform_position_m: Some(PAD_M),
         platform_velocity_mps: None,
+        pad_in_camera_m: None,
+        range_m: None,
         sample_times: Default::default(),
         imu: None,
     }

@@ -47,11 +47,15 @@ impl PyLander {
     /// taken, on the clock of `time_s`; one left out was taken the
     /// configured measurement delay before the tick. `imu` (keys
     /// `interval_s`, `delta_angle_rad`, `delta_velocity_mps`, body FLU) is
-    /// what the IMU integrated since the last tick. Returns the output as a
+    /// what the IMU integrated since the last tick. `pad_in_camera_m` is the
+    /// pad centre in a downward camera's optical frame (x right, y down, z
+    /// along the axis), `range_m` a rangefinder's range along the body's
+    /// down axis; `sample_times` takes `pad_in_camera_s` and `range_s` too. Returns the output as a
     /// dict (`command`, `phase`, `telemetry`). On an exception the lander is
     /// as it was before the call.
     #[pyo3(signature = (time_s, vehicle_position_m=None, vehicle_attitude=None,
-        platform_position_m=None, platform_velocity_mps=None, sample_times=None, imu=None))]
+        platform_position_m=None, platform_velocity_mps=None, pad_in_camera_m=None, range_m=None,
+        sample_times=None, imu=None))]
     fn tick<'py>(
         &mut self,
         py: Python<'py>,
@@ -60,6 +64,8 @@ impl PyLander {
         vehicle_attitude: Option<[f64; 4]>,
         platform_position_m: Option<[f64; 3]>,
         platform_velocity_mps: Option<[f64; 3]>,
+        pad_in_camera_m: Option<[f64; 3]>,
+        range_m: Option<f64>,
         sample_times: Option<Bound<'py, PyAny>>,
         imu: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
@@ -81,6 +87,8 @@ impl PyLander {
             vehicle_attitude: vehicle_attitude.map(Vector4::from),
             platform_position_m: platform_position_m.map(Vector3::from),
             platform_velocity_mps: platform_velocity_mps.map(Vector3::from),
+            pad_in_camera_m: pad_in_camera_m.map(Vector3::from),
+            range_m,
             sample_times,
             imu,
         };

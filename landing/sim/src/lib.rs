@@ -30,6 +30,7 @@ mod imu;
 mod mismatch;
 mod platform;
 mod random;
+mod relative;
 mod rng;
 mod sensors;
 mod suites;
@@ -42,6 +43,7 @@ pub use mismatch::VehicleMismatch;
 pub use platform::{PlatformMotion, PlatformState, PlatformTrack, RAMP_S};
 pub use quad_model::autopilot::RateLoopConfig;
 pub use random::{MotionKind, ScenarioRanges, with_random_faults};
+pub use relative::{CameraSpec, RangefinderSpec};
 pub use rng::Rng;
 pub use sensors::{NoiseSigma, SensorSpec};
 pub use suites::SensorSuite;
@@ -113,6 +115,12 @@ pub struct Scenario {
     /// Its noise comes from a stream of its own: a scenario flies the same
     /// with it or without.
     pub imu: Option<ImuSpec>,
+    /// A downward camera that finds a fiducial on the pad
+    /// ([`landing::LanderInput::pad_in_camera_m`]), if the vehicle has one.
+    pub camera: Option<CameraSpec>,
+    /// A rangefinder along the body's down axis
+    /// ([`landing::LanderInput::range_m`]), if the vehicle has one.
+    pub rangefinder: Option<RangefinderSpec>,
     /// Height of the vehicle's centre of mass above its skids, m.
     pub gear_height_m: f64,
     /// Half the pad's side, m (the paper's pad: 0.25).
@@ -164,6 +172,8 @@ impl Scenario {
             platform_position: SensorSpec::gaussian(0.1),
             platform_velocity: None,
             imu: None,
+            camera: None,
+            rangefinder: None,
             gear_height_m: 0.1,
             pad_half_size_m: 0.25,
             max_time_s: 40.0,
@@ -266,6 +276,9 @@ enum Drive {
 /// Plant and contact step, s.
 const PHYSICS_STEP_S: f64 = 1e-3;
 
+/// Shortest range a simulated rangefinder reports, m.
+const MIN_RANGE_M: f64 = 0.05;
+
 /// Longest flight a scenario may ask for, s: a day (the log is kept in memory).
 pub const MAX_FLIGHT_S: f64 = 86_400.0;
 
@@ -290,6 +303,8 @@ pub struct Simulation {
     platform_position: Sensor<3>,
     platform_velocity: Option<Sensor<3>>,
     imu: Option<Imu>,
+    camera: Option<(CameraSpec, Sensor<3>)>,
+    rangefinder: Option<(RangefinderSpec, Sensor<1>)>,
 }
 
 impl Simulation {
@@ -339,6 +354,10 @@ impl Simulation {
             platform_position: Sensor::new(scenario.platform_position, false),
             platform_velocity: scenario.platform_velocity.map(|s| Sensor::new(s, false)),
             imu: scenario.imu.map(|s| Imu::new(s, scenario.seed)),
+            camera: scenario.camera.map(|c| (c, Sensor::new(c.sensor, false))),
+            rangefinder: scenario
+                .rangefinder
+                .map(|r| (r, Sensor::new(r.sensor, false))),
             scenario,
         })
     }
@@ -478,17 +497,24 @@ impl Simulation {
         );
         let pp = self.platform_position.deliver(t);
         let pv = self.platform_velocity.as_mut().and_then(|s| s.deliver(t));
+        let cam = self.camera.as_mut().and_then(|(_, s)| s.deliver(t));
+        let range = self.rangefinder.as_mut().and_then(|(_, s)| s.deliver(t));
         LanderInput {
             time_s: t,
             vehicle_position_m: p.map(|(_, z)| z),
             vehicle_attitude: q.map(|(_, z)| z),
             platform_position_m: pp.map(|(_, z)| z),
             platform_velocity_mps: pv.map(|(_, z)| z),
+            pad_in_camera_m: cam.map(|(_, z)| z),
+            // A rangefinder reports no less than its smallest range.
+            range_m: range.map(|(_, z)| z[0].max(MIN_RANGE_M)),
             sample_times: SampleTimes {
                 vehicle_position_s: p.map(|(t, _)| t),
                 vehicle_attitude_s: q.map(|(t, _)| t),
                 platform_position_s: pp.map(|(t, _)| t),
                 platform_velocity_s: pv.map(|(t, _)| t),
+                pad_in_camera_s: cam.map(|(t, _)| t),
+                range_s: range.map(|(t, _)| t),
             },
             imu: self.imu.as_mut().and_then(Imu::deliver),
         }
@@ -504,6 +530,21 @@ impl Simulation {
             .sample(t, &pad.position_m, distance, &mut self.rng);
         if let Some(s) = &mut self.platform_velocity {
             s.sample(t, &pad.velocity_mps, distance, &mut self.rng);
+        }
+        if let Some((spec, s)) = &mut self.camera {
+            let (seen, p) = spec.view(truth, pad);
+            s.sample_seen(t, &seen, seen.norm(), p, &mut self.rng);
+        }
+        let half = self.scenario.pad_half_size_m;
+        if let Some((spec, s)) = &mut self.rangefinder
+            && let Some(r) = spec.range(truth, pad, half)
+        {
+            s.sample(
+                t,
+                &nalgebra::SVector::<f64, 1>::new(r),
+                distance,
+                &mut self.rng,
+            );
         }
     }
 

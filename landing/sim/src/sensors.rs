@@ -157,12 +157,29 @@ impl<const N: usize> Sensor<N> {
         distance_m: f64,
         rng: &mut Rng,
     ) {
+        self.sample_seen(t_s, truth, distance_m, 1.0, rng);
+    }
+
+    /// [`Self::sample`] of something seen with probability `seen` (a
+    /// fiducial a camera may miss): a sample not seen is lost.
+    pub(crate) fn sample_seen(
+        &mut self,
+        t_s: f64,
+        truth: &SVector<f64, N>,
+        distance_m: f64,
+        seen: f64,
+        rng: &mut Rng,
+    ) {
         // Half a microsecond of slack: sample clocks and tick clocks are both
         // sums of floats.
         if t_s + 5e-7 < self.next_sample_s {
             return;
         }
         self.next_sample_s += 1.0 / self.spec.rate_hz;
+        // No draw for what is always seen: the other sensors' noise stays as it was.
+        if seen < 1.0 && !rng.chance(seen) {
+            return;
+        }
         let sigma = self.spec.sigma.at(t_s, distance_m);
         let dims = if self.rotation { 3 } else { N };
         let mut err = [0.0; 8];

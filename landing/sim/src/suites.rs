@@ -4,7 +4,7 @@
 
 use nalgebra::Vector3;
 
-use super::{ImuSpec, Rng, Scenario, SensorSpec};
+use super::{CameraSpec, ImuSpec, NoiseSigma, RangefinderSpec, Rng, Scenario, SensorSpec};
 
 /// The sensors of a drawn scenario ([`crate::ScenarioRanges::sensors`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -24,6 +24,14 @@ pub enum SensorSuite {
     /// the noise, biases and mounting of a flight controller's, drives the
     /// lander's prediction ([`landing::estimator::Prediction::Imu`]).
     Gnss,
+    /// A vehicle that finds the pad with its own camera: a downward camera
+    /// on a fiducial (20-30 Hz, 30-80 ms late, its noise 0.5 % to 1 % of
+    /// the range, lost outside a 35-45 degree half field of view, beyond
+    /// 5-8 m and within 0.3-0.5 m), a rangefinder (20-100 Hz, 1-3 cm, 1 %
+    /// outliers, 8-12 m), the gnss suite's IMU and attitude; only coarse
+    /// positions: the vehicle's from GNSS without RTK (0.3-1 m, 5-10 Hz),
+    /// the platform's (0.5-1.5 m, 1-5 Hz) over the radio link.
+    Vision,
 }
 
 impl SensorSuite {
@@ -32,6 +40,7 @@ impl SensorSuite {
         match self {
             SensorSuite::Mocap => "mocap",
             SensorSuite::Gnss => "gnss",
+            SensorSuite::Vision => "vision",
         }
     }
 
@@ -65,6 +74,66 @@ impl SensorSuite {
         scenario.platform_position = platform;
         scenario.platform_velocity = Some(scenario.platform_velocity_sensor(r.range(0.02, 0.05)));
         scenario.imu = Some(draw_imu(r));
+        if *self == SensorSuite::Vision {
+            fit_vision(scenario, r);
+        }
+    }
+}
+
+/// The vision suite on top of the gnss one's: coarse positions, no
+/// platform velocity, a camera and a rangefinder.
+fn fit_vision(scenario: &mut Scenario, r: &mut Rng) {
+    scenario.vehicle_position = SensorSpec {
+        rate_hz: r.range(5.0, 10.0),
+        ..SensorSpec::gaussian(r.range(0.3, 1.0))
+    }
+    .with_link_of(&scenario.vehicle_position);
+    scenario.platform_position = SensorSpec {
+        rate_hz: r.range(1.0, 5.0),
+        ..SensorSpec::gaussian(r.range(0.5, 1.5))
+    }
+    .with_link_of(&scenario.platform_position);
+    scenario.platform_velocity = None;
+    let per_m = r.range(0.005, 0.01);
+    scenario.camera = Some(CameraSpec {
+        sensor: SensorSpec {
+            rate_hz: r.range(20.0, 30.0),
+            latency_s: r.range(0.03, 0.08),
+            sigma: NoiseSigma::DistanceRamp {
+                near: 0.005,
+                far: 0.005 + per_m * 10.0,
+                near_m: 0.0,
+                far_m: 10.0,
+            },
+            ..SensorSpec::gaussian(0.0)
+        },
+        half_fov_rad: r.range(35.0, 45.0).to_radians(),
+        min_range_m: r.range(0.3, 0.5),
+        max_range_m: r.range(5.0, 8.0),
+        detection_probability: r.range(0.9, 0.98),
+    });
+    scenario.rangefinder = Some(RangefinderSpec {
+        sensor: SensorSpec {
+            rate_hz: r.range(20.0, 100.0),
+            latency_s: r.range(0.005, 0.02),
+            dropout_probability: 0.02,
+            outlier_probability: 0.01,
+            outlier_magnitude: 1.0,
+            ..SensorSpec::gaussian(r.range(0.01, 0.03))
+        },
+        max_range_m: r.range(8.0, 12.0),
+    });
+}
+
+impl SensorSpec {
+    /// This sensor's noise and rate over `link`'s latency, jitter and losses.
+    fn with_link_of(self, link: &SensorSpec) -> SensorSpec {
+        SensorSpec {
+            latency_s: link.latency_s,
+            latency_jitter_s: link.latency_jitter_s,
+            dropout_probability: link.dropout_probability,
+            ..self
+        }
     }
 }
 
@@ -93,7 +162,16 @@ impl Scenario {
     /// sensors, s: how far behind the lander's estimator must fuse
     /// ([`landing::estimator::EstimatorConfig::fusion_horizon_s`]).
     pub fn vehicle_latency_s(&self) -> f64 {
-        latest([self.vehicle_position, self.vehicle_attitude])
+        let relative = [
+            self.camera.map(|c| c.sensor),
+            self.rangefinder.map(|r| r.sensor),
+        ];
+        latest(
+            [Some(self.vehicle_position), Some(self.vehicle_attitude)]
+                .into_iter()
+                .chain(relative)
+                .flatten(),
+        )
     }
 
     /// The largest delay from sampling to delivery of the platform's

@@ -69,6 +69,26 @@ pub struct TrialSpec {
     pub sensors: SensorSuite,
 }
 
+/// Tells the estimator the scenario's camera (its noise's growth with the
+/// range) and rangefinder (noise, range, the pad's size).
+fn tell_relative_sensors(e: &mut landing::estimator::EstimatorConfig, scenario: &Scenario) {
+    if let Some(c) = scenario.camera
+        && let NoiseSigma::DistanceRamp {
+            near, far, far_m, ..
+        } = c.sensor.sigma
+    {
+        e.camera.sigma_m = near;
+        e.camera.sigma_per_m = (far - near) / far_m;
+    }
+    if let Some(r) = scenario.rangefinder {
+        if let NoiseSigma::Constant(sigma) = r.sensor.sigma {
+            e.rangefinder.sigma_m = sigma;
+        }
+        e.rangefinder.max_range_m = r.max_range_m;
+        e.rangefinder.pad_half_size_m = scenario.pad_half_size_m;
+    }
+}
+
 /// One trial's outcome and figures.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -202,6 +222,18 @@ impl TrialSpec {
         if let Some(imu) = scenario.imu {
             config.estimator.prediction = landing::estimator::Prediction::Imu;
             config.estimator.imu = imu.lander_config();
+        }
+        tell_relative_sensors(&mut config.estimator, scenario);
+        // Position sensors noisier than the configured sigma: the lander is
+        // told their figure (a user knows a GNSS receiver's).
+        let e = &mut config.estimator;
+        for (configured, sensor) in [
+            (&mut e.vehicle_position_sigma_m, scenario.vehicle_position),
+            (&mut e.platform_position_sigma_m, scenario.platform_position),
+        ] {
+            if let NoiseSigma::Constant(sigma) = sensor.sigma {
+                *configured = configured.max(sigma);
+            }
         }
         config
     }

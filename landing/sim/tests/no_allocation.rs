@@ -55,8 +55,9 @@ fn lander_ticks_on_an_imu_allocate_nothing() {
 }
 
 /// Flies a landing, a take-off and a second landing once to record the
-/// measurement stream (every sensor, the platform's velocity too, and the
-/// IMU's samples driving the prediction if `imu`), then replays it into a
+/// measurement stream (every sensor, the platform's velocity too, and with
+/// `imu` the IMU's samples driving the prediction, a camera on the pad and a
+/// rangefinder), then replays it into a
 /// fresh lander under the counter (the simulator itself may allocate),
 /// taking off where the flight did.
 fn replay_without_allocating(imu: bool) {
@@ -87,6 +88,25 @@ fn replay_without_allocating(imu: bool) {
         spec.accel_noise_mps2_per_sqrt_hz = 0.03;
         spec.accel_bias_mps2 = nalgebra::Vector3::new(0.05, -0.03, 0.08);
         scenario.imu = Some(spec);
+        // And the sensors that see the pad.
+        scenario.camera = Some(landing_sim::CameraSpec {
+            sensor: landing_sim::SensorSpec {
+                rate_hz: 25.0,
+                latency_s: 0.04,
+                ..landing_sim::SensorSpec::gaussian(0.01)
+            },
+            half_fov_rad: 0.7,
+            min_range_m: 0.3,
+            max_range_m: 6.0,
+            detection_probability: 0.95,
+        });
+        scenario.rangefinder = Some(landing_sim::RangefinderSpec {
+            sensor: landing_sim::SensorSpec {
+                rate_hz: 50.0,
+                ..landing_sim::SensorSpec::gaussian(0.02)
+            },
+            max_range_m: 10.0,
+        });
         config.estimator.prediction = landing::estimator::Prediction::Imu;
         config.estimator.imu = spec.lander_config();
     }
@@ -97,6 +117,8 @@ fn replay_without_allocating(imu: bool) {
     let inputs: Vec<LanderInput> = flight.log.iter().map(|row| row.input).collect();
     assert!(inputs.iter().any(|i| i.platform_velocity_mps.is_some()));
     assert_eq!(inputs.iter().any(|i| i.imu.is_some()), imu);
+    assert_eq!(inputs.iter().any(|i| i.pad_in_camera_m.is_some()), imu);
+    assert_eq!(inputs.iter().any(|i| i.range_m.is_some()), imu);
     let take_off_after: Vec<bool> = flight
         .log
         .windows(2)

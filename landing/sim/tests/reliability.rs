@@ -84,7 +84,7 @@ c
     /// nothing; a good one commands finite values.
     #[test]
     fn ticks_never_panic_and_never_output_nan(
-        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u8..128), 1..80),
+        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u16..512), 1..80),
         imu_prediction in any::<bool>(),
     ) {
         let mut config = small();
@@ -114,6 +114,8 @@ c
                     delta_angle_rad: Vector3::new(v[4], v[5], v[6]) * 1e-3,
                     delta_velocity_mps: Vector3::new(v[7], v[8], v[9]) * 1e-2,
                 }),
+                pad_in_camera_m: (mask & 128 != 0).then(|| Vector3::new(v[1], v[3], v[5])),
+                range_m: (mask & 256 != 0).then_some(v[4]),
             };
             match lander.tick(&input) {
                 Ok(out) => prop_assert!(finite_command(&out), "{out:?}"),
@@ -167,6 +169,8 @@ fn seeded_random_sequences_through_a_whole_landing() {
                 vehicle_attitude: row.input.vehicle_attitude,
                 platform_position_m: row.input.platform_position_m,
                 platform_velocity_mps: Some(Vector3::new(0.0, pick(&mut rng), 0.0)),
+                pad_in_camera_m: None,
+                range_m: None,
                 sample_times: SampleTimes {
                     platform_position_s: Some(pick(&mut rng)),
                     ..row.input.sample_times

@@ -3,15 +3,17 @@
 mod fault;
 mod imu;
 mod model;
+mod relative;
 mod timing;
 
 pub use fault::AngularFaultDetection;
 pub use imu::{ImuConfig, MAX_IMU_LEVER_ARM_M, Prediction};
 pub use model::{
-    JointInput, JointLayout, JointModel, PadSupport, PlatformPosition, PlatformVelocity,
-    VehicleAttitude, VehiclePosition,
+    JointInput, JointLayout, JointModel, PadInCamera, PadSupport, PlatformPosition,
+    PlatformVelocity, RangeToSurface, VehicleAttitude, VehiclePosition,
 };
-pub use timing::{Deferred, Fusion, Measurement};
+pub use relative::{CameraConfig, MAX_MOUNT_OFFSET_M, RangefinderConfig};
+pub use timing::{Deferred, Fusion, Measurement, SENSORS};
 
 use aukf::{
     Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
@@ -78,6 +80,11 @@ pub struct EstimatorConfig {
     pub prediction: Prediction,
     /// The IMU, for [`Prediction::Imu`].
     pub imu: ImuConfig,
+    /// The camera that sees the pad ([`Measurement::PadInCamera`]), if
+    /// its samples are given.
+    pub camera: CameraConfig,
+    /// The rangefinder ([`Measurement::Range`]), if its samples are given.
+    pub rangefinder: RangefinderConfig,
     /// Estimate the unmodelled accelerations of the vehicle, each as a
     /// random walk, and hand them to the controller, which then has no
     /// steady-state offset: linear (steady wind on the airframe, drag, a
@@ -229,6 +236,8 @@ impl Default for EstimatorConfig {
             platform_model: PlatformModel::ConstantVelocity,
             prediction: Prediction::RotorModel,
             imu: ImuConfig::default(),
+            camera: CameraConfig::default(),
+            rangefinder: RangefinderConfig::default(),
             estimate_disturbance: false,
             disturbance_drift_sigma: 0.15,
             initial_disturbance_sigma_mps2: 0.5,
@@ -265,6 +274,11 @@ impl Default for EstimatorConfig {
 /// How much less than the delay the held inputs may span, s: step sums are
 /// sums of floats.
 const DELAY_SLACK_S: f64 = 1e-9;
+
+/// Smallest downward component of a rangefinder ray that is fused (the
+/// cosine of 60 degrees of tilt): beyond, it meets the surface far from
+/// below the vehicle, and a small tilt error is a large range error.
+const MIN_RAY_DOWN: f64 = 0.5;
 
 /// Initial uncertainty of the (unmeasured) body rate, rad/s: what a
 /// vehicle holding its attitude shows.
@@ -337,6 +351,9 @@ struct Joint<const X: usize, const D: usize> {
     attitude: Sensor<VehicleAttitude, 4, 3>,
     platform_position: Sensor<PlatformPosition, 3, 3>,
     platform_velocity: Sensor<PlatformVelocity, 3, 3>,
+    camera: Sensor<PadInCamera, 3, 3>,
+    range_to_deck: Sensor<RangeToSurface, 1, 1>,
+    range_to_ground: Sensor<RangeToSurface, 1, 1>,
 }
 
 /// The four layouts: constant velocity or acceleration, with or without
@@ -456,8 +473,8 @@ impl Estimator {
             history: VecDeque::with_capacity(capacity),
             held_s: 0.0,
             clock_s: 0.0,
-            // Four sensors, a sample each per step.
-            pending: Pending::with_capacity(4 * capacity),
+            // A sample of each sensor per step.
+            pending: Pending::with_capacity(SENSORS * capacity),
             imu: ImuReading::default(),
             deferred: Deferred::default(),
             nis_monitor: NisMonitor::new(),
@@ -741,7 +758,64 @@ impl Estimator {
             Measurement::VehicleAttitude(z) => self.update_vehicle_attitude(z),
             Measurement::PlatformPosition(z) => self.update_platform_position(z),
             Measurement::PlatformVelocity(z) => self.update_platform_velocity(z),
+            Measurement::PadInCamera(z) => self.update_pad_in_camera(z),
+            Measurement::Range(r) => self.update_range(*r),
         }
+    }
+
+    /// Corrects with the pad centre seen by the camera, in its optical
+    /// frame (m; [`EstimatorConfig::camera`]), its noise set from the range.
+    pub fn update_pad_in_camera(
+        &mut self,
+        z: &Vector3<f64>,
+    ) -> Result<UpdateReport<3>, FilterError> {
+        if z.iter().any(|v| !v.is_finite()) {
+            return Err(FilterError::NonFinite("pad in camera"));
+        }
+        let sigma = self.config.camera.sigma_at_m(z.norm());
+        with_joint!(&mut self.inner, j => {
+            j.camera
+                .set_configured_noise(SMatrix::<f64, 3, 3>::identity() * (sigma * sigma))?;
+            j.now.set(None);
+            j.filter.update(&mut j.camera, z)
+        })
+    }
+
+    /// Corrects with the rangefinder's range (m; [`EstimatorConfig::rangefinder`]),
+    /// to the pad or the ground as the estimate says the ray meets. A
+    /// range at or past the sensor's maximum (no return), or a ray whose
+    /// estimated hit is near the pad's edge, is reported rejected and
+    /// changes nothing. The report's innovation is the range's, in its
+    /// first component.
+    pub fn update_range(&mut self, range_m: f64) -> Result<UpdateReport<3>, FilterError> {
+        if !(range_m.is_finite() && range_m > 0.0) {
+            return Err(FilterError::NonFinite("range (not finite or not positive)"));
+        }
+        let not_fused = UpdateReport {
+            innovation: Vector3::zeros(),
+            nis: f64::INFINITY,
+            rejected: true,
+            forced: false,
+        };
+        if range_m >= self.config.rangefinder.max_range_m {
+            return Ok(not_fused);
+        }
+        let z = SVector::<f64, 1>::new(range_m);
+        let surface = self.config.rangefinder;
+        let r = with_joint!(&mut self.inner, j => {
+            let Some(deck) = j.surface_below(&surface) else {
+                return Ok(not_fused);
+            };
+            j.now.set(None);
+            let sensor = if deck { &mut j.range_to_deck } else { &mut j.range_to_ground };
+            j.filter.update(sensor, &z)
+        })?;
+        Ok(UpdateReport {
+            innovation: Vector3::new(r.innovation[0], 0.0, 0.0),
+            nis: r.nis,
+            rejected: r.rejected,
+            forced: r.forced,
+        })
     }
 
     /// Corrects with a vehicle position (ENU, m).
@@ -959,6 +1033,8 @@ where
     VehicleAttitude: MeasurementModel<X, D, 4, 3>,
     PlatformPosition: MeasurementModel<X, D, 3, 3>,
     PlatformVelocity: MeasurementModel<X, D, 3, 3>,
+    PadInCamera: MeasurementModel<X, D, 3, 3>,
+    RangeToSurface: MeasurementModel<X, D, 1, 1>,
 {
     fn new(
         quad: &Quadrotor,
@@ -1018,7 +1094,45 @@ where
             )?
             .with_adaptation(false)
             .with_gate_reopening(c.gate_reopen_after),
+            // Its noise is set per sample from the range.
+            camera: Sensor::new(
+                PadInCamera {
+                    layout,
+                    position_m: c.camera.position_m,
+                    axes: c
+                        .camera
+                        .axes()
+                        .ok_or(FilterError::NonFinite("camera attitude"))?,
+                },
+                r(c.camera.sigma_m),
+                gate,
+            )?
+            .with_adaptation(false)
+            .with_gate_reopening(c.gate_reopen_after),
+            range_to_deck: Self::rangefinder(c, layout, true, gate)?,
+            range_to_ground: Self::rangefinder(c, layout, false, gate)?,
         })
+    }
+
+    /// The rangefinder's sensor for a ray that meets the pad or the ground.
+    fn rangefinder(
+        c: &EstimatorConfig,
+        layout: JointLayout,
+        deck: bool,
+        gate: Gate,
+    ) -> Result<Sensor<RangeToSurface, 1, 1>, FilterError> {
+        let r = &c.rangefinder;
+        Ok(Sensor::new(
+            RangeToSurface {
+                layout,
+                position_m: r.position_m,
+                deck,
+            },
+            SMatrix::<f64, 1, 1>::new(r.sigma_m * r.sigma_m),
+            gate,
+        )?
+        .with_noise_ceiling(c.max_position_noise_inflation)?
+        .with_gate_reopening(c.gate_reopen_after))
     }
 
     /// The process noise for the nominal step: piecewise-constant white
@@ -1170,7 +1284,29 @@ where
         self.attitude.reset_noise();
         self.platform_position.reset_noise();
         self.platform_velocity.reset_noise();
+        self.camera.reset_noise();
+        self.range_to_deck.reset_noise();
+        self.range_to_ground.reset_noise();
         Ok(())
+    }
+
+    /// Whether the rangefinder's ray meets the pad (`Some(true)`) or the
+    /// ground (`Some(false)`) by the filter's estimate, `None` if it is too
+    /// near the pad's edge to say or points nowhere near down.
+    fn surface_below(&self, c: &RangefinderConfig) -> Option<bool> {
+        let x = self.filter.state();
+        let ray = RangeToSurface {
+            layout: self.layout,
+            position_m: c.position_m,
+            deck: true,
+        };
+        let (from, down) = ray.ray(x);
+        if down[2] > -MIN_RAY_DOWN {
+            return None;
+        }
+        let pad = x.fixed_rows::<3>(self.layout.platform()).into_owned();
+        let hit = from + down * ((from[2] - pad[2]) / -down[2]);
+        c.surface((hit - pad).xy().norm())
     }
 
     /// Raises the standard deviation of the tangent coordinates `axes` to
@@ -1286,6 +1422,8 @@ impl EstimatorConfig {
             POSITIVE
         );
         c.imu.validate()?;
+        c.camera.validate()?;
+        c.rangefinder.validate()?;
         c.validate_process()
     }
 

@@ -562,6 +562,80 @@ pub struct PlatformVelocity {
     pub layout: JointLayout,
 }
 
+/// The pad centre seen by a camera on the vehicle: its position in the
+/// camera's optical frame (x right, y down, z along the optical axis), m,
+/// as a fiducial detector reports it.
+#[derive(Debug, Clone, Copy)]
+pub struct PadInCamera {
+    /// Where the platform block sits in the state.
+    pub layout: JointLayout,
+    /// The camera's position, body FLU, m.
+    pub position_m: Vector3<f64>,
+    /// The camera's optical axes in the body frame (columns x, y, z).
+    pub axes: nalgebra::Matrix3<f64>,
+}
+
+impl PadInCamera {
+    fn see<const X: usize>(&self, x: &SVector<f64, X>) -> Vector3<f64> {
+        let q = x.fixed_rows::<4>(quad_model::QUAT).into_owned();
+        let pad = x.fixed_rows::<3>(self.layout.platform());
+        let body = quat::rotation_matrix(&q).transpose() * (pad - x.fixed_rows::<3>(POS));
+        self.axes.transpose() * (body - self.position_m)
+    }
+}
+
+/// The range a rangefinder on the vehicle measures along the body's down
+/// axis to a horizontal surface: the pad's (`deck`) or the ground's, at
+/// height zero, m.
+#[derive(Debug, Clone, Copy)]
+pub struct RangeToSurface {
+    /// Where the platform block sits in the state.
+    pub layout: JointLayout,
+    /// The rangefinder's position, body FLU, m.
+    pub position_m: Vector3<f64>,
+    /// Whether the ray meets the pad (else the ground).
+    pub deck: bool,
+}
+
+impl RangeToSurface {
+    fn range<const X: usize>(&self, x: &SVector<f64, X>) -> f64 {
+        let (from, down) = self.ray(x);
+        let surface = if self.deck {
+            x[self.layout.platform() + 2]
+        } else {
+            0.0
+        };
+        (from[2] - surface) / -down[2]
+    }
+
+    /// The ray's origin and direction, ENU.
+    pub(crate) fn ray<const X: usize>(&self, x: &SVector<f64, X>) -> (Vector3<f64>, Vector3<f64>) {
+        let r = quat::rotation_matrix(&x.fixed_rows::<4>(quad_model::QUAT).into_owned());
+        (
+            x.fixed_rows::<3>(POS) + r * self.position_m,
+            -r.column(2).into_owned(),
+        )
+    }
+}
+
+/// `d h(x ⊞ dx) / d dx` at 0 by central differences on the tangent, for
+/// a plain-vector measurement: the EKF's Jacobian of the relative sensors,
+/// whose closed forms are long for what they are used for.
+fn measurement_jacobian<const X: usize, const D: usize, const Z: usize>(
+    x: &SVector<f64, X>,
+    h: impl Fn(&SVector<f64, X>) -> SVector<f64, Z>,
+) -> SMatrix<f64, Z, D> {
+    const STEP: f64 = 1e-6;
+    let mut j = SMatrix::<f64, Z, D>::zeros();
+    for i in 0..D {
+        let mut dx = SVector::<f64, D>::zeros();
+        dx[i] = STEP;
+        let (plus, minus) = boxplus_pair(x, &dx);
+        j.set_column(i, &((h(&plus) - h(&minus)) / (2.0 * STEP)));
+    }
+    j
+}
+
 /// `d z / d dx`: identity on three tangent components starting at `col`.
 fn selector<const D: usize>(col: usize) -> SMatrix<f64, 3, D> {
     let mut h = SMatrix::<f64, 3, D>::zeros();
@@ -600,6 +674,24 @@ macro_rules! joint_sensors {
             }
             fn jacobian(&self, _x: &SVector<f64, $x>) -> Option<SMatrix<f64, 3, $d>> {
                 Some(selector(self.layout.platform_tangent()))
+            }
+        }
+        impl MeasurementModel<$x, $d, 3, 3> for PadInCamera {
+            fn measure(&self, x: &SVector<f64, $x>) -> SVector<f64, 3> {
+                self.see(x)
+            }
+            fn jacobian(&self, x: &SVector<f64, $x>) -> Option<SMatrix<f64, 3, $d>> {
+                Some(measurement_jacobian::<$x, $d, 3>(x, |y| self.see(y)))
+            }
+        }
+        impl MeasurementModel<$x, $d, 1, 1> for RangeToSurface {
+            fn measure(&self, x: &SVector<f64, $x>) -> SVector<f64, 1> {
+                SVector::<f64, 1>::new(self.range(x))
+            }
+            fn jacobian(&self, x: &SVector<f64, $x>) -> Option<SMatrix<f64, 1, $d>> {
+                Some(measurement_jacobian::<$x, $d, 1>(x, |y| {
+                    SVector::<f64, 1>::new(self.range(y))
+                }))
             }
         }
         // The velocity follows the position in storage and tangent alike.

@@ -18,17 +18,28 @@ pub enum Measurement {
     PlatformPosition(Vector3<f64>),
     /// Platform velocity, ENU, m/s.
     PlatformVelocity(Vector3<f64>),
+    /// The pad centre in the camera's optical frame, m
+    /// ([`super::CameraConfig`]).
+    PadInCamera(Vector3<f64>),
+    /// The rangefinder's range along the body's down axis, m
+    /// ([`super::RangefinderConfig`]).
+    Range(f64),
 }
+
+/// How many sensors the joint filter has ([`Measurement::sensor`]).
+pub const SENSORS: usize = 6;
 
 impl Measurement {
     /// Its sensor's index: vehicle position, vehicle attitude, platform
-    /// position, platform velocity.
+    /// position, platform velocity, camera, rangefinder.
     pub fn sensor(&self) -> usize {
         match self {
             Measurement::VehiclePosition(_) => 0,
             Measurement::VehicleAttitude(_) => 1,
             Measurement::PlatformPosition(_) => 2,
             Measurement::PlatformVelocity(_) => 3,
+            Measurement::PadInCamera(_) => 4,
+            Measurement::Range(_) => 5,
         }
     }
 }
@@ -59,7 +70,7 @@ pub enum Fusion {
 pub struct Deferred {
     /// Per sensor (as [`Measurement::sensor`]): whether the innovation gate
     /// rejected one of its samples.
-    pub gated: [bool; 4],
+    pub gated: [bool; SENSORS],
     /// Samples whose update failed numerically (each dropped).
     pub faults: u32,
 }

@@ -240,6 +240,8 @@ impl Lander {
     ///     vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)),
     ///     platform_position_m: Some(Vector3::zeros()),
     ///     platform_velocity_mps: None,
+    ///     pad_in_camera_m: None,
+    ///     range_m: None,
     ///     sample_times: Default::default(),
     ///     imu: None,
     /// })?;
@@ -389,12 +391,14 @@ impl Lander {
             input
                 .platform_velocity_mps
                 .map(Measurement::PlatformVelocity),
+            input.pad_in_camera_m.map(Measurement::PadInCamera),
+            input.range_m.map(Measurement::Range),
         ];
         // What the queue fused as the filter stepped on, then this tick's.
         let deferred = self.estimator.take_deferred();
         let mut gated = deferred.gated;
         self.flight.estimator_faults += deferred.faults;
-        let mut taken = [false; 4];
+        let mut taken = [false; crate::estimator::SENSORS];
         for (k, m) in samples.into_iter().enumerate() {
             let Some(m) = m else { continue };
             let age = self.sample_age_s(input, k);
@@ -414,6 +418,8 @@ impl Lander {
             vehicle_attitude,
             platform_position,
             platform_velocity,
+            pad_in_camera,
+            range,
         ] = gated;
         // A sample refused as too old is not a sign of the sensor's life.
         if taken[0] {
@@ -427,6 +433,8 @@ impl Lander {
             vehicle_attitude,
             platform_position,
             platform_velocity,
+            pad_in_camera,
+            range,
         }
     }
 
@@ -587,14 +595,22 @@ fn check(input: &LanderInput) -> Result<(), LanderError> {
     {
         return Err(LanderError::BadMeasurement("platform velocity"));
     }
+    if input.pad_in_camera_m.is_some_and(|z| !finite(z.as_slice())) {
+        return Err(LanderError::BadMeasurement("pad in camera"));
+    }
+    if input.range_m.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
+        return Err(LanderError::BadMeasurement("range"));
+    }
     if let Some(imu) = &input.imu {
         imu.validate().map_err(LanderError::BadImu)?;
     }
-    const SENSORS: [&str; 4] = [
+    const SENSORS: [&str; crate::estimator::SENSORS] = [
         "vehicle position",
         "vehicle attitude",
         "platform position",
         "platform velocity",
+        "pad in camera",
+        "range",
     ];
     let now = input.time_s;
     for (sensor, time) in SENSORS.into_iter().zip(input.sample_times.as_array()) {

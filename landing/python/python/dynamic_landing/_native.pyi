@@ -58,6 +58,8 @@ class Lander:
         vehicle_attitude: Vector | None = None,
         platform_position_m: Vector | None = None,
         platform_velocity_mps: Vector | None = None,
+        pad_in_camera_m: Vector | None = None,
+        range_m: float | None = None,
         sample_times: SampleTimes | None = None,
         imu: ImuSample | None = None,
     ) -> Output: ...

@@ -38,6 +38,8 @@ class SampleTimes(TypedDict, total=False):
     vehicle_attitude_s: float
     platform_position_s: float
     platform_velocity_s: float
+    pad_in_camera_s: float
+    range_s: float
 
 
 class ImuSample(TypedDict):
