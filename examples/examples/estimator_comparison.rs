@@ -19,6 +19,12 @@
 //! the commands. RMSE over every tick from 2 s to touchdown, pooled over
 //! `--seeds` flights (default 10).
 //!
+//! Then, per sensor suite (`landing_sim::SensorSuite`: motion capture,
+//! RTK GNSS with an IMU, vision), the platform-velocity RMSE per axis of
+//! the lander's own estimator as it flew trials of the full range
+//! (`TrialSpec`, `LanderConfig::robust`, told the suite's sensors), pooled
+//! over the same number of flights.
+//!
 //! Run: `cargo run --release --example estimator_comparison -- [--seeds 10] [--json PATH]`
 
 use aukf::{Adaptation, Method, SigmaParams};
@@ -26,7 +32,8 @@ use clap::Parser;
 use examples::svg::{Chart, Series};
 use landing::LanderConfig;
 use landing::estimator::{Estimator, EstimatorConfig};
-use landing_sim::{LogRow, NoiseSigma, Scenario, Simulation};
+use landing_sim::trial::TrialSpec;
+use landing_sim::{LogRow, NoiseSigma, Scenario, SensorSuite, Simulation};
 use nalgebra::Vector3;
 use quad_model::{Input, Quadrotor};
 use serde_json::{Map, Value, json};
@@ -180,12 +187,59 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         scenarios.insert(name.to_string(), Value::Object(filters));
     }
+    let suites = suite_table(seeds)?;
     if let Some(path) = args.json {
-        let report = json!({ "scenarios": scenarios });
+        let report = json!({ "scenarios": scenarios, "suites": suites });
         std::fs::write(&path, serde_json::to_string_pretty(&report)?)?;
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// The lander's own platform-velocity RMSE per axis under each sensor
+/// suite, printed and returned as JSON.
+fn suite_table(seeds: u64) -> Result<Map<String, Value>, Box<dyn std::error::Error>> {
+    println!(
+        "\nthe lander's estimator per sensor suite: platform-velocity RMSE, m/s, over {seeds} flights of the full range (from {SKIP_S} s to touchdown)"
+    );
+    println!("| suite | x | y | z | mean |");
+    println!("|---|---|---|---|---|");
+    let mut out = Map::new();
+    for suite in [SensorSuite::Mocap, SensorSuite::Gnss, SensorSuite::Vision] {
+        let spec = TrialSpec {
+            sensors: suite,
+            no_deadline: true,
+            ..TrialSpec::default()
+        };
+        let (mut sum_sq, mut n) = (Vector3::zeros(), 0usize);
+        for seed in 1..=seeds {
+            let (scenario, _) = spec.scenario(seed);
+            let config = spec.config(LanderConfig::robust(), &scenario);
+            let flight = Simulation::new(config, scenario)?.run()?;
+            for row in &flight.log {
+                if row.output.command.motors_off {
+                    break;
+                }
+                if row.time_s >= SKIP_S {
+                    let err =
+                        row.output.telemetry.platform.velocity_mps - row.platform.velocity_mps;
+                    sum_sq += err.component_mul(&err);
+                    n += 1;
+                }
+            }
+        }
+        let r = (sum_sq / n.max(1) as f64).map(f64::sqrt);
+        println!(
+            "| {} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            suite.name(),
+            r.x,
+            r.y,
+            r.z,
+            r.mean()
+        );
+        out.insert(suite.name().into(), json!({ "rmse_mps": [r.x, r.y, r.z] }));
+    }
+    Ok(out)
 }
 
 fn print_table(name: &str, seeds: u64, rmse: &[Option<Vector3<f64>>], scores: &[Score]) {
