@@ -234,14 +234,24 @@ impl QuadParams {
 
 /// `value` in [0, 1], or [`ModelError::OutOfRange`] naming it.
 pub(crate) fn in_unit_interval(name: &'static str, value: f64) -> Result<(), ModelError> {
-    if (0.0..=1.0).contains(&value) {
+    in_range(name, value, 0.0, 1.0)
+}
+
+/// `value` in [min, max], or [`ModelError::OutOfRange`] naming it.
+pub(crate) fn in_range(
+    name: &'static str,
+    value: f64,
+    min: f64,
+    max: f64,
+) -> Result<(), ModelError> {
+    if (min..=max).contains(&value) {
         Ok(())
     } else {
         Err(ModelError::OutOfRange {
             name,
             value,
-            min: 0.0,
-            max: 1.0,
+            min,
+            max,
         })
     }
 }

@@ -6,6 +6,7 @@
 use nalgebra::{ComplexField, RealField};
 use nalgebra::{Matrix3, Vector3};
 
+use crate::params::in_range;
 use crate::{ModelError, POS, QUAT, RATE, State, VEL, quat};
 
 /// Largest body rate an IMU sample may show on an axis, rad/s: 2000 deg/s,
@@ -78,26 +79,16 @@ impl ImuSample {
         if !(self.interval_s.is_finite() && self.interval_s > 0.0) {
             return Err(ModelError::InvalidTimeStep(self.interval_s));
         }
-        let within = |name, value: f64, max| {
-            if value <= max {
-                Ok(())
-            } else {
-                Err(ModelError::OutOfRange {
-                    name,
-                    value,
-                    min: 0.0,
-                    max,
-                })
-            }
-        };
-        within(
+        in_range(
             "IMU mean body rate (rad/s)",
             self.rate_radps().amax(),
+            0.0,
             MAX_IMU_RATE_RADPS,
         )?;
-        within(
+        in_range(
             "IMU mean specific force (m/s^2)",
             self.specific_force_mps2().amax(),
+            0.0,
             MAX_IMU_SPECIFIC_FORCE_MPS2,
         )
     }

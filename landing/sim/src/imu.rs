@@ -59,24 +59,34 @@ impl ImuSpec {
     /// their size, where it sits.
     pub fn lander_config(&self) -> landing::estimator::ImuConfig {
         let mut c = landing::estimator::ImuConfig::default();
-        c.gyro_noise_radps_per_sqrt_hz = c
-            .gyro_noise_radps_per_sqrt_hz
-            .max(self.gyro_noise_radps_per_sqrt_hz);
-        c.accel_noise_mps2_per_sqrt_hz = c
-            .accel_noise_mps2_per_sqrt_hz
-            .max(self.accel_noise_mps2_per_sqrt_hz);
-        c.gyro_bias_walk_radps_per_sqrt_s = c
-            .gyro_bias_walk_radps_per_sqrt_s
-            .max(self.gyro_bias_walk_radps_per_sqrt_s);
-        c.accel_bias_walk_mps2_per_sqrt_s = c
-            .accel_bias_walk_mps2_per_sqrt_s
-            .max(self.accel_bias_walk_mps2_per_sqrt_s);
-        c.initial_gyro_bias_sigma_radps = c
-            .initial_gyro_bias_sigma_radps
-            .max(self.gyro_bias_radps.amax());
-        c.initial_accel_bias_sigma_mps2 = c
-            .initial_accel_bias_sigma_mps2
-            .max(self.accel_bias_mps2.amax());
+        for (told, actual) in [
+            (
+                &mut c.gyro_noise_radps_per_sqrt_hz,
+                self.gyro_noise_radps_per_sqrt_hz,
+            ),
+            (
+                &mut c.accel_noise_mps2_per_sqrt_hz,
+                self.accel_noise_mps2_per_sqrt_hz,
+            ),
+            (
+                &mut c.gyro_bias_walk_radps_per_sqrt_s,
+                self.gyro_bias_walk_radps_per_sqrt_s,
+            ),
+            (
+                &mut c.accel_bias_walk_mps2_per_sqrt_s,
+                self.accel_bias_walk_mps2_per_sqrt_s,
+            ),
+            (
+                &mut c.initial_gyro_bias_sigma_radps,
+                self.gyro_bias_radps.amax(),
+            ),
+            (
+                &mut c.initial_accel_bias_sigma_mps2,
+                self.accel_bias_mps2.amax(),
+            ),
+        ] {
+            *told = told.max(actual);
+        }
         c.lever_arm_m = self.lever_arm_m;
         c
     }

@@ -439,17 +439,26 @@ fn numeric_jacobian<const X: usize, const D: usize>(
     u: &JointInput,
     dt: f64,
 ) -> SMatrix<f64, D, D> {
-    const H: f64 = 1e-6;
-    let mut f = SMatrix::<f64, D, D>::zeros();
+    central_differences(x, |a, b| {
+        boxminus(&propagate(m, a, u, dt), &propagate(m, b, u, dt))
+    })
+}
+
+/// `d f / d dx` at `x` by central differences on the tangent, from
+/// `difference(x ⊞ h e_i, x ⊞ -h e_i) = f(x ⊞ h e_i) ⊟ f(x ⊞ -h e_i)`.
+fn central_differences<const X: usize, const D: usize, const R: usize>(
+    x: &SVector<f64, X>,
+    difference: impl Fn(&SVector<f64, X>, &SVector<f64, X>) -> SVector<f64, R>,
+) -> SMatrix<f64, R, D> {
+    const STEP: f64 = 1e-6;
+    let mut j = SMatrix::<f64, R, D>::zeros();
     for i in 0..D {
         let mut dx = SVector::<f64, D>::zeros();
-        dx[i] = H;
+        dx[i] = STEP;
         let (plus, minus) = boxplus_pair(x, &dx);
-        let column: SVector<f64, D> =
-            boxminus(&propagate(m, &plus, u, dt), &propagate(m, &minus, u, dt)) / (2.0 * H);
-        f.set_column(i, &column);
+        j.set_column(i, &(difference(&plus, &minus) / (2.0 * STEP)));
     }
-    f
+    j
 }
 
 /// The coordinated turn's platform block of the step Jacobian, exact for
@@ -625,15 +634,7 @@ fn measurement_jacobian<const X: usize, const D: usize, const Z: usize>(
     x: &SVector<f64, X>,
     h: impl Fn(&SVector<f64, X>) -> SVector<f64, Z>,
 ) -> SMatrix<f64, Z, D> {
-    const STEP: f64 = 1e-6;
-    let mut j = SMatrix::<f64, Z, D>::zeros();
-    for i in 0..D {
-        let mut dx = SVector::<f64, D>::zeros();
-        dx[i] = STEP;
-        let (plus, minus) = boxplus_pair(x, &dx);
-        j.set_column(i, &((h(&plus) - h(&minus)) / (2.0 * STEP)));
-    }
-    j
+    central_differences(x, |a, b| h(a) - h(b))
 }
 
 /// `d z / d dx`: identity on three tangent components starting at `col`.

@@ -65,12 +65,7 @@ impl CameraConfig {
             not_negative,
             NOT_NEGATIVE
         );
-        require!(
-            "estimator.camera.",
-            c.position_m,
-            |p: Vector3<f64>| p.iter().all(|x| x.is_finite()) && p.norm() <= MAX_MOUNT_OFFSET_M,
-            "must be finite and within MAX_MOUNT_OFFSET_M (1 m) of the centre of mass"
-        );
+        require!("estimator.camera.", c.position_m, mounted, MOUNTED);
         require!(
             "estimator.camera.",
             c.attitude,
@@ -120,6 +115,13 @@ impl Default for RangefinderConfig {
 /// [`RangefinderConfig::validate`] accept a sensor, m.
 pub const MAX_MOUNT_OFFSET_M: f64 = 1.0;
 
+/// Whether a sensor's position on the body is finite and near the centre.
+fn mounted(p: Vector3<f64>) -> bool {
+    p.iter().all(|x| x.is_finite()) && p.norm() <= MAX_MOUNT_OFFSET_M
+}
+
+const MOUNTED: &str = "must be finite and within MAX_MOUNT_OFFSET_M (1 m) of the centre of mass";
+
 impl RangefinderConfig {
     /// Which surface a ray that would meet the pad's plane `hit_m` from
     /// the pad's centre (horizontally) meets: the pad (`Some(true)`), the
@@ -156,12 +158,7 @@ impl RangefinderConfig {
             not_negative,
             NOT_NEGATIVE
         );
-        require!(
-            "estimator.rangefinder.",
-            c.position_m,
-            |p: Vector3<f64>| p.iter().all(|x| x.is_finite()) && p.norm() <= MAX_MOUNT_OFFSET_M,
-            "must be finite and within MAX_MOUNT_OFFSET_M (1 m) of the centre of mass"
-        );
+        require!("estimator.rangefinder.", c.position_m, mounted, MOUNTED);
         Ok(())
     }
 }
