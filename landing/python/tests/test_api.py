@@ -135,6 +135,9 @@ def test_a_flight_of_ticks_leaves_settle():
         (dict(imu={**HOVER_IMU, "delta_angle_rad": [0.0, math.nan, 0.0]}), dl.BadMeasurement),
         (dict(imu={**HOVER_IMU, "delta_angle_rad": [0.0, 0.0, 1.0]}), dl.BadMeasurement),
         (dict(imu={"interval_s": 0.01}), TypeError),
+        (dict(range_m=-0.2), dl.BadMeasurement),
+        (dict(pad_in_camera_m=[0.0, math.inf, 1.0]), dl.BadMeasurement),
+        (dict(pad_in_camera_m=[0.0, 1.0]), ValueError),
         (dict(imu={**HOVER_IMU, "gyro": [0.0, 0.0, 0.0]}), TypeError),
     ],
 )
