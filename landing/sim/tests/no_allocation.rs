@@ -66,6 +66,10 @@ fn replay_without_allocating(imu: bool) {
     let mut config = {
         let mut c = LanderConfig::default();
         c.horizon = 20;
+        // No wall-clock deadline: the replay must take the flight's path
+        // however loaded the machine is.
+        c.solver_time_limit_s = landing_sim::trial::NO_DEADLINE_S;
+        c.tick_time_limit_s = landing_sim::trial::NO_DEADLINE_S;
         c
     };
     config.estimator.platform_velocity_sigma_mps = 0.05;
