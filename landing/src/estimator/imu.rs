@@ -5,6 +5,7 @@ use nalgebra::Vector3;
 use quad_model::{Disturbance, ImuSample, Input, RATE, State, VEL, quat};
 
 use super::JointModel;
+use super::relative::{MOUNTED, mounted};
 use crate::LanderError;
 
 /// How the vehicle's motion is predicted between position and attitude samples.
@@ -80,9 +81,6 @@ impl Default for ImuConfig {
     }
 }
 
-/// Longest lever arm [`ImuConfig::validate`] accepts, m.
-pub const MAX_IMU_LEVER_ARM_M: f64 = 1.0;
-
 impl ImuConfig {
     /// Checks every field; the error names the first that is wrong.
     pub fn validate(&self) -> Result<(), LanderError> {
@@ -136,12 +134,7 @@ impl ImuConfig {
             positive,
             POSITIVE
         );
-        require!(
-            "estimator.imu.",
-            c.lever_arm_m,
-            |r: Vector3<f64>| r.iter().all(|x| x.is_finite()) && r.norm() <= MAX_IMU_LEVER_ARM_M,
-            "must be finite and at most MAX_IMU_LEVER_ARM_M (1 m) long"
-        );
+        require!("estimator.imu.", c.lever_arm_m, mounted, MOUNTED);
         Ok(())
     }
 }
@@ -249,6 +242,12 @@ impl ImuReading {
         let rate = x.fixed_rows::<3>(RATE) + rate_change * (0.5 * dt_s);
         let force = r.transpose() * (acceleration + g);
         ImuSample::constant(&(rate + biases.1), &(force + biases.0), dt_s)
+    }
+
+    /// A step without a sample: the next sample's rate change is not taken
+    /// across the gap.
+    pub fn skip(&mut self) {
+        self.previous_rate = None;
     }
 
     /// Forgets the samples and the readings.

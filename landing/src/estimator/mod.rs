@@ -7,7 +7,7 @@ mod relative;
 mod timing;
 
 pub use fault::AngularFaultDetection;
-pub use imu::{ImuConfig, MAX_IMU_LEVER_ARM_M, Prediction};
+pub use imu::{ImuConfig, Prediction};
 pub use model::{
     JointInput, JointLayout, JointModel, PadInCamera, PadSupport, PlatformPosition,
     PlatformVelocity, RangeToSurface, VehicleAttitude, VehiclePosition,
@@ -540,13 +540,15 @@ impl Estimator {
             let biases = self.imu_biases();
             let m = with_joint!(&self.inner, j => j.filter.model());
             let sample = self.imu.modelled_sample(m, &x, input, &biases, dt_s);
-            return self.step(
+            self.step(
                 &joint_input(
                     input,
                     Some((&sample.rate_radps(), &sample.specific_force_mps2())),
                 ),
                 dt_s,
-            );
+            )?;
+            self.imu.skip();
+            return Ok(());
         }
         self.step(&joint_input(input, None), dt_s)
     }

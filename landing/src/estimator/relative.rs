@@ -111,16 +111,18 @@ impl Default for RangefinderConfig {
     }
 }
 
-/// How far from the centre of mass [`CameraConfig::validate`] and
-/// [`RangefinderConfig::validate`] accept a sensor, m.
+/// How far from the centre of mass [`CameraConfig::validate`],
+/// [`RangefinderConfig::validate`] and [`super::ImuConfig::validate`]
+/// accept a sensor, m.
 pub const MAX_MOUNT_OFFSET_M: f64 = 1.0;
 
 /// Whether a sensor's position on the body is finite and near the centre.
-fn mounted(p: Vector3<f64>) -> bool {
+pub(super) fn mounted(p: Vector3<f64>) -> bool {
     p.iter().all(|x| x.is_finite()) && p.norm() <= MAX_MOUNT_OFFSET_M
 }
 
-const MOUNTED: &str = "must be finite and within MAX_MOUNT_OFFSET_M (1 m) of the centre of mass";
+pub(super) const MOUNTED: &str =
+    "must be finite and within MAX_MOUNT_OFFSET_M (1 m) of the centre of mass";
 
 impl RangefinderConfig {
     /// Which surface a ray that would meet the pad's plane `hit_m` from
