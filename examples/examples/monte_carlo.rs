@@ -4,7 +4,11 @@
 //! (`EstimatorConfig::measurement_delay_s`).
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
-//! [--scenario full|paper] [--sensors mocap|gnss] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--json PATH]`
+//! [--scenario full|paper] [--sensors mocap|gnss|vision] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--config PATH] [--json PATH]`
+//!
+//! `--config PATH` flies a JSON object of configuration fields in place of
+//! `LanderConfig::robust()`'s own (`examples::campaign::robust_with`): the
+//! same trials under another threshold or a rule switched off.
 //!
 //! `--sensors gnss` fits every trial with RTK GNSS on vehicle and platform
 //! (`landing_sim::SensorSuite::Gnss`: the platform's fix and velocity over a
@@ -103,6 +107,10 @@ struct Args {
     /// Write the report as JSON to this path.
     #[arg(long, value_name = "PATH")]
     json: Option<std::path::PathBuf>,
+    /// A JSON object of configuration fields to fly in place of
+    /// `LanderConfig::robust()`'s own (`{"abort": {"lateral_gate_m": 0.4}}`).
+    #[arg(long, value_name = "PATH")]
+    config: Option<std::path::PathBuf>,
 }
 
 fn positive_sigma(s: &str) -> Result<f64, String> {
@@ -149,7 +157,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if paper { "paper" } else { "full" },
         rayon::current_num_threads()
     );
-    let report = Report::of(examples::campaign::fly(&campaign));
+    let base = match &a.config {
+        Some(path) => examples::campaign::robust_with(&std::fs::read_to_string(path)?)
+            .map_err(|e| format!("{}: {e}", path.display()))?,
+        None => landing::LanderConfig::robust(),
+    };
+    let report = Report::of(examples::campaign::fly_with(&campaign, &base));
     print(&report);
     plot(&report.records, paper)?;
     if let Some(path) = &a.json {

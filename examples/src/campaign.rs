@@ -3,6 +3,7 @@
 //! --json` and `results` share.
 
 use indicatif::{ProgressBar, ProgressStyle};
+use landing::LanderConfig;
 pub use landing_sim::trial::{Drive, Trial, TrialSpec};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -110,8 +111,15 @@ pub struct Report {
     pub records: Vec<Trial>,
 }
 
-/// Flies the campaign on every core, with a progress bar on stderr.
+/// Flies the campaign on every core with [`LanderConfig::robust`], with a
+/// progress bar on stderr.
 pub fn fly(c: &Campaign) -> Vec<Trial> {
+    fly_with(c, &LanderConfig::robust())
+}
+
+/// [`fly`] with `base` in place of [`LanderConfig::robust`] (each trial
+/// adapts it to its sensors, as [`TrialSpec::config`] says).
+pub fn fly_with(c: &Campaign, base: &LanderConfig) -> Vec<Trial> {
     let bar = ProgressBar::new(c.trials as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {elapsed} ({eta} left)")
@@ -120,7 +128,7 @@ pub fn fly(c: &Campaign) -> Vec<Trial> {
     let mut trials: Vec<Trial> = (0..c.trials)
         .into_par_iter()
         .map(|i| {
-            let trial = c.trial.fly(c.seed + i as u64);
+            let trial = c.trial.fly_with(base.clone(), c.seed + i as u64);
             bar.inc(1);
             trial
         })
@@ -290,4 +298,58 @@ pub fn touchdown_chart(trials: &[Trial], campaign: &str) -> Chart {
 /// `x` with `digits` decimals, `-` when there is none.
 pub fn num(x: Option<f64>, digits: usize) -> String {
     x.map_or("-".into(), |v| format!("{v:.digits$}"))
+}
+
+/// [`LanderConfig::robust`] with the fields of the JSON object `patch` in
+/// its place, nested objects field by field (`{"abort": {"lateral_gate_m":
+/// 0.4}}` changes that one threshold). A field robust's configuration does
+/// not have is refused by name, as is a configuration that does not
+/// validate.
+pub fn robust_with(patch: &str) -> Result<LanderConfig, String> {
+    let patch: serde_json::Value = serde_json::from_str(patch).map_err(|e| e.to_string())?;
+    let mut config = serde_json::to_value(LanderConfig::robust()).map_err(|e| e.to_string())?;
+    merge(&mut config, patch, "")?;
+    let config: LanderConfig = serde_json::from_value(config).map_err(|e| e.to_string())?;
+    config.validate().map_err(|e| e.to_string())?;
+    Ok(config)
+}
+
+/// `patch` over `into`, objects key by key; a key `into` lacks is an error.
+fn merge(into: &mut serde_json::Value, patch: serde_json::Value, at: &str) -> Result<(), String> {
+    use serde_json::Value;
+    match (into, patch) {
+        (Value::Object(into), Value::Object(patch)) => {
+            for (key, value) in patch {
+                let path = format!("{at}{key}");
+                let slot = into
+                    .get_mut(&key)
+                    .ok_or_else(|| format!("unknown configuration field {path}"))?;
+                merge(slot, value, &format!("{path}."))?;
+            }
+            Ok(())
+        }
+        (into, patch) => {
+            *into = patch;
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_patch_changes_its_fields_and_refuses_unknown_ones() {
+        let c = robust_with(r#"{"abort": {"lateral_gate_m": 0.4}, "horizon": 40}"#).unwrap();
+        let mut expected = LanderConfig::robust();
+        expected.abort.lateral_gate_m = 0.4;
+        expected.horizon = 40;
+        assert_eq!(c, expected);
+        assert_eq!(robust_with("{}").unwrap(), LanderConfig::robust());
+        let e = robust_with(r#"{"abort": {"lateral_gate": 0.4}}"#).unwrap_err();
+        assert!(e.contains("abort.lateral_gate"), "{e}");
+        let e = robust_with(r#"{"horizon": 0}"#).unwrap_err();
+        assert!(e.contains("horizon"), "{e}");
+    }
 }
