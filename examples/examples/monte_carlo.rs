@@ -4,7 +4,7 @@
 //! (`EstimatorConfig::measurement_delay_s`).
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
-//! [--scenario full|paper] [--sensors mocap|gnss|vision] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--config PATH] [--json PATH]`
+//! [--scenario full|paper|deck] [--sensors mocap|gnss|vision] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--config PATH] [--json PATH]`
 //!
 //! `--config PATH` flies a JSON object of configuration fields in place of
 //! `LanderConfig::robust()`'s own (`examples::campaign::robust_with`): the
@@ -65,6 +65,9 @@ enum Ranges {
     Full,
     /// `ScenarioRanges::paper`: the paper's conditions.
     Paper,
+    /// `ScenarioRanges::deck`: a ship's deck heaving, pitching and rolling
+    /// under way.
+    Deck,
 }
 
 /// Seeded Monte Carlo landings with `LanderConfig::robust()`.
@@ -135,6 +138,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seed: a.seed,
         trial: TrialSpec {
             paper,
+            deck: a.scenario == Ranges::Deck,
             faults: a.faults,
             platform_velocity_sigma_mps: a.platform_velocity,
             no_deadline: a.no_deadline,
@@ -154,7 +158,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     eprintln!(
         "{} trials, scenario {}, {} threads",
         a.trials,
-        if paper { "paper" } else { "full" },
+        a.scenario.name(),
         rayon::current_num_threads()
     );
     let base = match &a.config {
@@ -164,7 +168,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let report = Report::of(examples::campaign::fly_with(&campaign, &base));
     print(&report);
-    plot(&report.records, paper)?;
+    plot(&report.records, a.scenario)?;
     if let Some(path) = &a.json {
         std::fs::write(path, serde_json::to_string_pretty(&report)?)?;
         println!("wrote {}", path.display());
@@ -183,11 +187,21 @@ fn print(r: &Report) {
     print!("\n{}", r.figure_table());
 }
 
-fn plot(trials: &[Trial], paper: bool) -> std::io::Result<()> {
-    let (campaign, name) = if paper {
-        ("paper scenario", "touchdowns_paper.svg")
-    } else {
-        ("full scenario", "touchdowns.svg")
+impl Ranges {
+    fn name(self) -> &'static str {
+        match self {
+            Ranges::Full => "full",
+            Ranges::Paper => "paper",
+            Ranges::Deck => "deck",
+        }
+    }
+}
+
+fn plot(trials: &[Trial], ranges: Ranges) -> std::io::Result<()> {
+    let (campaign, name) = match ranges {
+        Ranges::Paper => ("paper scenario", "touchdowns_paper.svg"),
+        Ranges::Deck => ("deck scenario", "touchdowns_deck.svg"),
+        Ranges::Full => ("full scenario", "touchdowns.svg"),
     };
     examples::campaign::touchdown_chart(trials, campaign)
         .save(format!("out/monte_carlo/{name}"))?;

@@ -68,6 +68,7 @@ const fn campaign(
         seed: 1,
         trial: TrialSpec {
             paper,
+            deck: false,
             faults,
             platform_velocity_sigma_mps: None,
             no_deadline: true,

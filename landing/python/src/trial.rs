@@ -9,9 +9,10 @@ use crate::errors::InvalidConfig;
 
 /// Flies the trial of `seed`: its scenario drawn from the ranges `spec`
 /// names (a dict of `landing_sim::trial::TrialSpec`'s fields: `paper`,
-/// `faults`, `actuation` ("rate-loop" or "rotor-thrusts"),
+/// `deck`, `faults`, `actuation` ("rate-loop" or "rotor-thrusts"),
 /// `nominal_vehicle`, `no_deadline`, `qp_time_limit_s`,
-/// `platform_velocity_sigma_mps`, `sensors` ("mocap" or "gnss"); what it
+/// `platform_velocity_sigma_mps`, `sensors` ("mocap", "gnss" or
+/// "vision"); what it
 /// leaves out is the full range
 /// with the deadline on), flown with `config` (default the robust preset)
 /// and judged as `monte_carlo` judges it. The GIL is released while it

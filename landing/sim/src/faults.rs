@@ -100,10 +100,10 @@ impl WarpedTrack {
         };
         let s = self.track.state(tau);
         PlatformState {
-            position_m: s.position_m,
             velocity_mps: s.velocity_mps * rate,
             acceleration_mps2: s.acceleration_mps2 * (rate * rate) + s.velocity_mps * accel,
-            heading_rad: s.heading_rad,
+            angular_velocity_radps: s.angular_velocity_radps * rate,
+            ..s
         }
     }
 }

@@ -25,6 +25,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod deck;
 mod faults;
 mod imu;
 mod mismatch;
@@ -37,12 +38,13 @@ mod suites;
 pub mod tracking;
 pub mod trial;
 
+pub use deck::{DECK_WAVES, DeckMotion, SeaState, Wave, WaveSum};
 pub use faults::{GustEvent, PlatformEvent, RotorFault};
 pub use imu::{Imu, ImuSpec};
 pub use mismatch::VehicleMismatch;
 pub use platform::{PlatformMotion, PlatformState, PlatformTrack, RAMP_S};
 pub use quad_model::autopilot::RateLoopConfig;
-pub use random::{MotionKind, ScenarioRanges, with_random_faults};
+pub use random::{MotionKind, ScenarioRanges, SeaRanges, with_random_faults};
 pub use relative::{CameraSpec, RangefinderSpec};
 pub use rng::Rng;
 pub use sensors::{NoiseSigma, SensorSpec};
@@ -199,13 +201,18 @@ impl Scenario {
 pub struct Contact {
     /// Time of contact, s.
     pub time_s: f64,
-    /// Centre of mass relative to the pad centre in the pad's frame, m.
+    /// Centre of mass relative to the pad centre in the pad's frame (its
+    /// plane), m.
     pub offset_on_pad_m: Vector2<f64>,
-    /// Horizontal distance from the pad centre, m.
+    /// Distance from the pad centre in the pad's plane, m.
     pub distance_m: f64,
-    /// Vehicle velocity relative to the platform, m/s.
+    /// Vehicle velocity relative to the pad's surface under the skids
+    /// (a deck's rotation included), ENU, m/s.
     pub relative_velocity_mps: Vector3<f64>,
-    /// Tilt of the vehicle, rad.
+    /// That relative velocity along the pad's normal (negative: closing),
+    /// m/s: on a level pad, its vertical part.
+    pub normal_speed_mps: f64,
+    /// Tilt of the vehicle against the pad's normal, rad.
     pub tilt_rad: f64,
     /// Whether the vehicle came down on the pad (not beside it on the ground).
     pub on_pad: bool,
@@ -631,52 +638,70 @@ impl Simulation {
         }
     }
 
-    /// Holds a vehicle that is down on the pad: it moves with the pad, level.
+    /// Holds a vehicle that is down on the pad: it moves with the pad, its
+    /// skids flat on it.
     fn ride(&mut self, pad: &PlatformState) {
         let Some(offset) = self.riding else { return };
-        let (sh, ch) = pad.heading_rad.sin_cos();
         let mut s = *self.plant.state();
         let q = s.fixed_rows::<4>(QUAT).into_owned();
-        // Yaw of body x, kept; roll and pitch settle onto the pad.
+        // Yaw of body x against the pad's x, kept; roll and pitch settle
+        // onto the pad.
         let fwd = quat::rotation_matrix(&q).column(0).into_owned();
-        let yaw = fwd[1].atan2(fwd[0]);
-        let world = Vector3::new(
-            ch * offset.x - sh * offset.y,
-            sh * offset.x + ch * offset.y,
-            0.0,
-        );
-        s.fixed_rows_mut::<3>(POS).copy_from(
-            &(pad.position_m + world + Vector3::new(0.0, 0.0, self.scenario.gear_height_m)),
-        );
-        s.fixed_rows_mut::<4>(QUAT)
-            .copy_from(&quat::from_euler(0.0, 0.0, yaw));
-        s.fixed_rows_mut::<3>(VEL).copy_from(&pad.velocity_mps);
-        s.fixed_rows_mut::<3>(quad_model::RATE).fill(0.0);
+        let yaw = fwd[1].atan2(fwd[0]) - pad.heading_rad;
+        let attitude = quat::multiply(&pad.attitude, &quat::from_euler(0.0, 0.0, yaw));
+        let on_pad = quat::rotation_matrix(&pad.attitude) * Vector3::new(offset.x, offset.y, 0.0);
+        let p = pad.position_m + on_pad + pad.normal() * self.scenario.gear_height_m;
+        s.fixed_rows_mut::<3>(POS).copy_from(&p);
+        s.fixed_rows_mut::<4>(QUAT).copy_from(&attitude);
+        s.fixed_rows_mut::<3>(VEL).copy_from(&pad.velocity_at(&p));
+        let body_rate = quat::rotation_matrix(&attitude).transpose() * pad.angular_velocity_radps;
+        s.fixed_rows_mut::<3>(quad_model::RATE)
+            .copy_from(&body_rate);
         // Infallible: a finite state with a unit quaternion.
         let _ = self.plant.set_state(s);
     }
 
     fn touch(&self, t: f64, pad: &PlatformState, motors_off: bool) -> Option<Contact> {
+        let sc = &self.scenario;
         let s = self.plant.state();
-        let p = s.fixed_rows::<3>(POS).into_owned();
-        let skid = p[2] - self.scenario.gear_height_m;
-        let rel = p - pad.position_m;
-        let (sh, ch) = pad.heading_rad.sin_cos();
-        let offset = Vector2::new(ch * rel[0] + sh * rel[1], -sh * rel[0] + ch * rel[1]);
-        let half = self.scenario.pad_half_size_m;
-        let over_pad = offset.x.abs() <= half && offset.y.abs() <= half;
-        // Coming down onto it: a vehicle lifting off the surface is not a contact.
-        let closing = s[VEL + 2] - pad.velocity_mps[2] <= 0.0;
-        let hit_pad = over_pad && skid <= pad.position_m[2] && closing;
-        let hit_ground = skid <= 0.0;
-        (hit_pad || hit_ground).then(|| Contact {
-            time_s: t,
-            offset_on_pad_m: offset,
-            distance_m: offset.norm(),
-            relative_velocity_mps: s.fixed_rows::<3>(VEL) - pad.velocity_mps,
-            tilt_rad: quat::tilt(&s.fixed_rows::<4>(QUAT).into_owned()),
-            on_pad: hit_pad,
-            motors_off,
-        })
+        contact(t, s, pad, sc.gear_height_m, sc.pad_half_size_m, motors_off)
     }
+}
+
+/// Whether a vehicle in state `vehicle` at time `t` touches the pad of
+/// `pad` (a square of half size `pad_half_size_m`, judged in its frame) or
+/// the ground (or the sea) at zero height with its skids, `gear_height_m`
+/// below its centre of mass; the contact if so. A pad that rises into the
+/// skids is a contact as much as skids that come down on it; skids lifting
+/// off the surface are not.
+pub fn contact(
+    t: f64,
+    vehicle: &State,
+    pad: &PlatformState,
+    gear_height_m: f64,
+    pad_half_size_m: f64,
+    motors_off: bool,
+) -> Option<Contact> {
+    let p = vehicle.fixed_rows::<3>(POS).into_owned();
+    let q = vehicle.fixed_rows::<4>(QUAT).into_owned();
+    let skid = p - Vector3::z() * gear_height_m;
+    let axes = quat::rotation_matrix(&pad.attitude);
+    let normal = axes.column(2).into_owned();
+    let rel = axes.transpose() * (p - pad.position_m);
+    let offset = Vector2::new(rel.x, rel.y);
+    let over_pad = offset.x.abs() <= pad_half_size_m && offset.y.abs() <= pad_half_size_m;
+    let relative_velocity = vehicle.fixed_rows::<3>(VEL) - pad.velocity_at(&skid);
+    let normal_speed = relative_velocity.dot(&normal);
+    let hit_pad = over_pad && (skid - pad.position_m).dot(&normal) <= 0.0 && normal_speed <= 0.0;
+    let hit_ground = skid.z <= 0.0;
+    (hit_pad || hit_ground).then(|| Contact {
+        time_s: t,
+        offset_on_pad_m: offset,
+        distance_m: offset.norm(),
+        relative_velocity_mps: relative_velocity,
+        normal_speed_mps: normal_speed,
+        tilt_rad: quat::body_z(&q).dot(&normal).clamp(-1.0, 1.0).acos(),
+        on_pad: hit_pad,
+        motors_off,
+    })
 }

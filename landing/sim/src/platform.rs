@@ -1,9 +1,12 @@
 //! The library of platform motions.
 
-use nalgebra::Vector3;
+use nalgebra::{Vector3, Vector4};
+use quad_model::quat;
+
+use crate::deck::DeckMotion;
 
 /// The platform's true state at one instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlatformState {
     /// Pad centre (its surface), ENU, m.
     pub position_m: Vector3<f64>,
@@ -13,11 +16,66 @@ pub struct PlatformState {
     pub acceleration_mps2: Vector3<f64>,
     /// Heading of the pad's x axis from east, counter-clockwise, rad.
     pub heading_rad: f64,
+    /// Attitude of the pad (its x axis forward, z its normal) to ENU,
+    /// Hamilton `[w, x, y, z]`: the heading alone for a ground platform.
+    pub attitude: Vector4<f64>,
+    /// Angular velocity of the pad, ENU, rad/s.
+    pub angular_velocity_radps: Vector3<f64>,
+}
+
+impl Default for PlatformState {
+    fn default() -> Self {
+        Self::level(
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+            0.0,
+            0.0,
+        )
+    }
+}
+
+impl PlatformState {
+    /// A level platform at `position_m` with this velocity, acceleration,
+    /// heading and heading rate.
+    pub fn level(
+        position_m: Vector3<f64>,
+        velocity_mps: Vector3<f64>,
+        acceleration_mps2: Vector3<f64>,
+        heading_rad: f64,
+        heading_rate_radps: f64,
+    ) -> Self {
+        Self {
+            position_m,
+            velocity_mps,
+            acceleration_mps2,
+            heading_rad,
+            attitude: quat::from_euler(0.0, 0.0, heading_rad),
+            angular_velocity_radps: Vector3::z() * heading_rate_radps,
+        }
+    }
+
+    /// The pad's normal (its z axis), ENU.
+    pub fn normal(&self) -> Vector3<f64> {
+        quat::body_z(&self.attitude)
+    }
+
+    /// The velocity of the pad's surface at `point_m` (ENU), m/s: the
+    /// centre's plus the rotation's.
+    pub fn velocity_at(&self, point_m: &Vector3<f64>) -> Vector3<f64> {
+        self.velocity_mps
+            + self
+                .angular_velocity_radps
+                .cross(&(point_m - self.position_m))
+    }
 }
 
 /// How the platform moves, from its start position. Speeds ramp up
 /// smoothly over [`RAMP_S`] from rest, as a vehicle's would.
 #[derive(Debug, Clone, Copy, PartialEq)]
+// The deck's wave sums make it large; a scenario is Copy plain data and
+// copied a few times per trial, never per step.
+#[allow(clippy::large_enum_variant)]
 pub enum PlatformMotion {
     /// Parked.
     Stationary,
@@ -54,6 +112,9 @@ pub enum PlatformMotion {
         /// Heading change of each turn, rad.
         turn_rad: f64,
     },
+    /// A ship's deck under way in a seaway ([`DeckMotion`]): the pad heaves,
+    /// pitches and rolls.
+    Deck(DeckMotion),
 }
 
 /// Time over which a motion's speed ramps from rest to cruise, s.
@@ -79,6 +140,7 @@ impl PlatformMotion {
             PlatformMotion::Circle { .. } => "circle",
             PlatformMotion::FigureEight { .. } => "figure-eight",
             PlatformMotion::Turtle { .. } => "turtle",
+            PlatformMotion::Deck(_) => "deck",
         }
     }
 
@@ -91,6 +153,7 @@ impl PlatformMotion {
             PlatformMotion::Stationary => {
                 (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), 0.0)
             }
+            PlatformMotion::Deck(deck) => return deck.state(start_m, t),
             PlatformMotion::Line {
                 speed_mps,
                 heading_rad,
@@ -137,12 +200,14 @@ impl PlatformMotion {
                 turn_rad,
             } => return turtle((*start_m, 0.0), t, speed_mps, straight_s, turn_s, turn_rad),
         };
-        PlatformState {
-            position_m: start_m + offset,
-            velocity_mps: vel,
-            acceleration_mps2: acc,
-            heading_rad: heading,
-        }
+        // The heading turns with the velocity: (v x a)_z / |v|^2.
+        let speed2 = vel.xy().norm_squared();
+        let heading_rate = if speed2 > 1e-12 {
+            (vel.x * acc.y - vel.y * acc.x) / speed2
+        } else {
+            0.0
+        };
+        PlatformState::level(start_m + offset, vel, acc, heading, heading_rate)
     }
 }
 
@@ -217,7 +282,7 @@ impl PlatformMotion {
 
 /// Arc length, speed and acceleration of a smooth ramp to `cruise`:
 /// speed `cruise * r(t / RAMP_S)` with the smoothstep `r(x) = 3x^2 - 2x^3`.
-fn ramp_arc(cruise: f64, t: f64) -> (f64, f64, f64) {
+pub(crate) fn ramp_arc(cruise: f64, t: f64) -> (f64, f64, f64) {
     if t >= RAMP_S {
         let s_ramp = 0.5 * cruise * RAMP_S; // integral of the smoothstep is 1/2
         return (s_ramp + cruise * (t - RAMP_S), cruise, 0.0);
@@ -298,19 +363,15 @@ fn turtle(
     let (h, dh) = heading(t);
     let dir = Vector3::new(h.cos(), h.sin(), 0.0);
     let normal = Vector3::new(-h.sin(), h.cos(), 0.0);
-    PlatformState {
-        position_m: p,
-        velocity_mps: dir * v,
-        acceleration_mps2: dir * dv + normal * (v * dh),
-        heading_rad: h,
-    }
+    PlatformState::level(p, dir * v, dir * dv + normal * (v * dh), h, dh)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Velocity and acceleration are the derivatives of position (central differences).
+    /// Velocity and acceleration are the derivatives of position, the
+    /// angular velocity that of the attitude (central differences).
     #[test]
     fn derivatives_are_consistent() {
         let start = Vector3::new(4.0, 6.0, 0.1);
@@ -346,6 +407,14 @@ mod tests {
                 assert!(
                     (a_fd - b.acceleration_mps2).norm() < 1e-5,
                     "{} a at {t}",
+                    motion.name()
+                );
+                // The attitude turns at the heading's rate.
+                let body = quat::boxminus(&c.attitude, &a.attitude) / (2.0 * h);
+                let w = quat::rotation_matrix(&b.attitude) * body;
+                assert!(
+                    (w - b.angular_velocity_radps).norm() < 1e-6,
+                    "{} rate at {t}",
                     motion.name()
                 );
                 // The tabulated track agrees with direct evaluation.

@@ -4,7 +4,8 @@ use nalgebra::Vector3;
 use quad_model::QuadParams;
 
 use super::{
-    Actuation, PlatformMotion, Rng, Scenario, SensorSpec, SensorSuite, VehicleMismatch, Wind,
+    Actuation, DeckMotion, PlatformMotion, Rng, Scenario, SeaState, SensorSpec, SensorSuite,
+    VehicleMismatch, Wind,
 };
 
 /// The ranges a random scenario is drawn from (uniformly unless said
@@ -41,6 +42,65 @@ pub struct ScenarioRanges {
     /// The sensors: motion capture with [`Self::position_sigma_m`] and
     /// [`Self::latency_s`], or a suite with its own ranges.
     pub sensors: SensorSuite,
+    /// The seaway of [`MotionKind::Deck`] (the ship's forward speed is
+    /// [`Self::speed_mps`]).
+    pub sea: SeaRanges,
+}
+
+/// The seaway and ship of [`MotionKind::Deck`], each drawn uniformly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeaRanges {
+    /// Significant heave (twice its standard deviation), m.
+    pub significant_heave_m: (f64, f64),
+    /// Peak period of heave and pitch, s.
+    pub period_s: (f64, f64),
+    /// Significant pitch and roll amplitudes, deg: the largest swings of a
+    /// few minutes are about 1.6 times as large.
+    pub significant_tilt_deg: (f64, f64),
+    /// Peak period of the roll, s.
+    pub roll_period_s: (f64, f64),
+    /// Height of the deck's mean level above the sea, m.
+    pub deck_height_m: (f64, f64),
+    /// The pad aft of the ship's centre of motion, m.
+    pub pad_aft_m: (f64, f64),
+}
+
+impl SeaRanges {
+    /// Calm to rough for a small vessel: significant heave 0.1 to 0.6 m,
+    /// periods 3 to 12 s, pitch and roll 0 to 5 degrees significant (up to
+    /// about 8 at their largest), the deck 0.8 to 1.5 m above the sea, the
+    /// pad up to 4 m aft of the centre of motion.
+    pub fn small_vessel() -> Self {
+        Self {
+            significant_heave_m: (0.1, 0.6),
+            period_s: (3.0, 12.0),
+            significant_tilt_deg: (0.0, 5.0),
+            roll_period_s: (4.0, 12.0),
+            deck_height_m: (0.8, 1.5),
+            pad_aft_m: (0.0, 4.0),
+        }
+    }
+
+    /// A deck under way at `speed_mps` along `heading_rad`, and its mean
+    /// height, drawn from its own stream of `seed`.
+    fn draw(&self, seed: u64, speed_mps: f64, heading_rad: f64) -> (DeckMotion, f64) {
+        let mut r = Rng::new(seed ^ 0xDEC4_5EA5_0000_0003);
+        let draw = |r: &mut Rng, (lo, hi): (f64, f64)| r.range(lo, hi.max(lo));
+        let sea = SeaState {
+            significant_heave_m: draw(&mut r, self.significant_heave_m),
+            heave_period_s: draw(&mut r, self.period_s),
+            significant_pitch_rad: draw(&mut r, self.significant_tilt_deg).to_radians(),
+            pitch_period_s: draw(&mut r, self.period_s),
+            significant_roll_rad: draw(&mut r, self.significant_tilt_deg).to_radians(),
+            roll_period_s: draw(&mut r, self.roll_period_s),
+        };
+        let height = draw(&mut r, self.deck_height_m);
+        let lever = Vector3::new(-draw(&mut r, self.pad_aft_m), 0.0, 0.0);
+        (
+            DeckMotion::draw(&sea, speed_mps, heading_rad, lever, &mut r),
+            height,
+        )
+    }
 }
 
 /// A kind of platform motion, before its parameters are drawn.
@@ -56,6 +116,9 @@ pub enum MotionKind {
     FigureEight,
     /// [`PlatformMotion::Turtle`], the paper's TurtleBot-like motion.
     Turtle,
+    /// [`PlatformMotion::Deck`]: a ship under way, its seaway drawn from
+    /// [`ScenarioRanges::sea`].
+    Deck,
 }
 
 impl ScenarioRanges {
@@ -86,6 +149,19 @@ impl ScenarioRanges {
             mismatch: VehicleMismatch::typical(),
             actuation: Actuation::RateLoop(Default::default()),
             sensors: SensorSuite::Mocap,
+            sea: SeaRanges::small_vessel(),
+        }
+    }
+
+    /// [`Self::full`] on a ship's deck ([`MotionKind::Deck`]): under way at
+    /// up to 5 m/s in a seaway from calm to rough for a small vessel
+    /// ([`SeaRanges::small_vessel`]); the vehicle starts 1.5 to 3 m above the
+    /// deck.
+    pub fn deck() -> Self {
+        Self {
+            motions: vec![MotionKind::Deck],
+            speed_mps: (0.0, 5.0),
+            ..Self::full()
         }
     }
 
@@ -109,6 +185,7 @@ impl ScenarioRanges {
             mismatch: VehicleMismatch::none(),
             actuation: Actuation::RotorThrusts,
             sensors: SensorSuite::Mocap,
+            sea: SeaRanges::small_vessel(),
         }
     }
 
@@ -121,6 +198,7 @@ impl ScenarioRanges {
         let kind = self.motions[(r.next_u64() % self.motions.len().max(1) as u64) as usize];
         let speed = draw(&mut r, self.speed_mps);
         let heading = r.range(-std::f64::consts::PI, std::f64::consts::PI);
+        let mut deck_height = 0.0;
         let platform = match kind {
             MotionKind::Stationary => PlatformMotion::Stationary,
             MotionKind::Line => PlatformMotion::Line {
@@ -142,14 +220,25 @@ impl ScenarioRanges {
                 }
             }
             MotionKind::Turtle => PlatformMotion::turtle(speed),
+            MotionKind::Deck => {
+                let (deck, height) = self.sea.draw(seed, speed, heading);
+                deck_height = height;
+                PlatformMotion::Deck(deck)
+            }
         };
         let platform_start = Vector3::new(4.0, 6.0, 0.1);
+        let platform_start = match platform {
+            PlatformMotion::Deck(_) => {
+                Vector3::new(platform_start.x, platform_start.y, deck_height)
+            }
+            _ => platform_start,
+        };
         let d = draw(&mut r, self.start_distance_m);
         let bearing = r.range(-std::f64::consts::PI, std::f64::consts::PI);
         let vehicle_start = Vector3::new(
             platform_start.x + d * bearing.cos(),
             platform_start.y + d * bearing.sin(),
-            draw(&mut r, self.start_height_m),
+            deck_height + draw(&mut r, self.start_height_m),
         );
         let sigma = draw(&mut r, self.position_sigma_m);
         let latency = draw(&mut r, self.latency_s);

@@ -14,7 +14,8 @@ use crate::{
 pub const MAX_SPEED_MPS: f64 = 1.0;
 /// Largest tilt at contact of a success, deg.
 pub const MAX_TILT_DEG: f64 = 10.0;
-/// With faults: vertical speed relative to the pad above which a contact is unsafe, m/s.
+/// With faults: speed relative to the pad along its normal (vertical on a
+/// level pad) above which a contact is unsafe, m/s.
 pub const UNSAFE_VERTICAL_MPS: f64 = 0.5;
 /// With faults: tilt above which a contact is unsafe, deg.
 pub const UNSAFE_TILT_DEG: f64 = 30.0;
@@ -51,6 +52,9 @@ impl Drive {
 pub struct TrialSpec {
     /// The paper's conditions ([`ScenarioRanges::paper`]) instead of the full range.
     pub paper: bool,
+    /// A ship's deck ([`ScenarioRanges::deck`]) instead of the full range
+    /// (before [`Self::paper`]).
+    pub deck: bool,
     /// A random mix of faults ([`crate::with_random_faults`]).
     pub faults: bool,
     /// A platform velocity sensor of this sigma, m/s, and the lander told so.
@@ -108,7 +112,8 @@ pub struct Trial {
     pub tilt_deg: Option<f64>,
     /// Contact time less the prescribed touchdown time, s.
     pub time_error_s: Option<f64>,
-    /// Vertical speed relative to the pad at contact, m/s.
+    /// Speed relative to the pad at contact along its normal (its
+    /// vertical on a level pad; negative closing), m/s.
     pub vertical_speed_mps: Option<f64>,
     /// Go-arounds flown.
     pub go_arounds: u32,
@@ -133,7 +138,9 @@ impl TrialSpec {
     /// The `monte_carlo` flags that fly this trial (beside `--trials` and `--seed`).
     pub fn flags(&self) -> String {
         let mut f = String::new();
-        if self.paper {
+        if self.deck {
+            f += " --scenario deck";
+        } else if self.paper {
             f += " --scenario paper";
         }
         if self.faults {
@@ -162,7 +169,9 @@ impl TrialSpec {
 
     /// The scenario of `seed` and the names of the faults it carries.
     pub fn scenario(&self, seed: u64) -> (Scenario, Vec<String>) {
-        let mut ranges = if self.paper {
+        let mut ranges = if self.deck {
+            ScenarioRanges::deck()
+        } else if self.paper {
             ScenarioRanges::paper()
         } else {
             ScenarioRanges::full()
@@ -275,7 +284,7 @@ impl TrialSpec {
 fn judge(seed: u64, scenario: String, r: &SimResult, faults: Vec<String>) -> Trial {
     let unsafe_contact = |c: &Contact| {
         !c.on_pad
-            || c.relative_velocity_mps.z.abs() > UNSAFE_VERTICAL_MPS
+            || c.normal_speed_mps.abs() > UNSAFE_VERTICAL_MPS
             || c.tilt_rad.to_degrees() > UNSAFE_TILT_DEG
     };
     let first_unsafe = r.contacts.iter().copied().find(|c| unsafe_contact(c));
@@ -303,7 +312,7 @@ fn judge(seed: u64, scenario: String, r: &SimResult, faults: Vec<String>) -> Tri
         rel_speed_mps: c.map(|c| c.relative_velocity_mps.norm()),
         tilt_deg: c.map(|c| c.tilt_rad.to_degrees()),
         time_error_s: c.zip(r.prescribed_touchdown_s).map(|(c, t)| c.time_s - t),
-        vertical_speed_mps: c.map(|c| c.relative_velocity_mps.z),
+        vertical_speed_mps: c.map(|c| c.normal_speed_mps),
         go_arounds: r.log.last().map_or(0, |x| x.output.telemetry.go_arounds),
         faults,
         offset_m: c.map(|c| (c.offset_on_pad_m.x, c.offset_on_pad_m.y)),
@@ -324,6 +333,16 @@ pub fn describe(s: &Scenario) -> String {
         M::FigureEight { size_m, period_s } => {
             0.5 * size_m * 2f64.sqrt() * std::f64::consts::TAU / period_s
         }
+        M::Deck(d) => d.speed_mps,
+    };
+    let sea = match s.platform {
+        M::Deck(d) => format!(
+            " (heave {:.2} m, pitch {:.1} deg, roll {:.1} deg)",
+            d.heave.significant(),
+            d.pitch.significant().to_degrees(),
+            d.roll.significant().to_degrees()
+        ),
+        _ => String::new(),
     };
     let sigma = match s.vehicle_position.sigma {
         N::Constant(v) => format!("{v:.3} m"),
@@ -354,7 +373,7 @@ pub fn describe(s: &Scenario) -> String {
         ),
     };
     format!(
-        "{} {:.2} m/s, sigma {}, wind {:.1} m/s, latency {:.0} ms{platform_link}, {actuation}, mass {:.2} kg",
+        "{} {:.2} m/s{sea}, sigma {}, wind {:.1} m/s, latency {:.0} ms{platform_link}, {actuation}, mass {:.2} kg",
         s.platform.name(),
         speed,
         sigma,

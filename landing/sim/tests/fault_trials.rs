@@ -34,7 +34,7 @@ fn fly_fault_trial_with(seed: u64, change: impl FnOnce(&mut Scenario, &mut Lande
     for c in &r.contacts {
         assert!(
             c.on_pad
-                && c.relative_velocity_mps.z.abs() <= UNSAFE_VERTICAL_MPS
+                && c.normal_speed_mps.abs() <= UNSAFE_VERTICAL_MPS
                 && c.tilt_rad.to_degrees() <= UNSAFE_TILT_DEG,
             "seed {seed} {faults:?}: unsafe contact {c:?}; phases {:?}",
             r.phases
