@@ -18,7 +18,7 @@ use std::path::Path;
 
 use clap::Parser;
 use examples::stats::{max, mean, quantile};
-use examples::svg::{Chart, Series};
+use examples::svg::{Chart, Series, by_phase};
 use landing::{LanderConfig, Phase};
 use landing_sim::{LogRow, Scenario, SimResult, Simulation};
 use quad_model::Quadrotor;
@@ -235,43 +235,6 @@ fn write_csv(r: &SimResult, path: &Path) -> std::io::Result<()> {
         );
     }
     std::fs::write(path, s)
-}
-
-/// The colour a phase is drawn in.
-fn phase_color(p: Phase) -> &'static str {
-    match p {
-        Phase::Settle | Phase::Approach => "gray",
-        Phase::Track => "steelblue",
-        Phase::Descend => "crimson",
-        Phase::Touchdown | Phase::Landed | Phase::MotorsOff => "black",
-        Phase::GoAround => "darkorange",
-        Phase::Hold => "purple",
-        Phase::TakeOff => "seagreen",
-        _ => "gray",
-    }
-}
-
-/// `f(row)` as one line series per phase segment, so that the phases show.
-fn by_phase(r: &SimResult, label: &str, f: impl Fn(&LogRow) -> (f64, f64)) -> Vec<Series> {
-    let mut out: Vec<Series> = Vec::new();
-    let mut current: Option<Phase> = None;
-    for row in &r.log {
-        let p = row.output.phase;
-        if current != Some(p) {
-            // Start each segment at the previous one's end, so the line is unbroken.
-            let joint = out.last().and_then(|s| s.points.last().copied());
-            out.push(Series::line(
-                &format!("{label} ({p:?})"),
-                phase_color(p),
-                joint.into_iter().collect(),
-            ));
-            current = Some(p);
-        }
-        if let Some(s) = out.last_mut() {
-            s.points.push(f(row));
-        }
-    }
-    out
 }
 
 fn plot(r: &SimResult, quad: &Quadrotor, dir: &Path) -> std::io::Result<()> {

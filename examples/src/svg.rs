@@ -7,6 +7,8 @@
 
 use std::path::Path;
 
+use landing::Phase;
+use landing_sim::{LogRow, SimResult};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
@@ -240,6 +242,43 @@ fn draw<'a, 'b: 'a>(
             });
     }
     Ok(())
+}
+
+/// The colour a phase is drawn in.
+pub fn phase_color(p: Phase) -> &'static str {
+    match p {
+        Phase::Settle | Phase::Approach => "gray",
+        Phase::Track => "steelblue",
+        Phase::Descend => "crimson",
+        Phase::Touchdown | Phase::Landed | Phase::MotorsOff => "black",
+        Phase::GoAround => "darkorange",
+        Phase::Hold => "purple",
+        Phase::TakeOff => "seagreen",
+        _ => "gray",
+    }
+}
+
+/// `f(row)` as one line series per phase segment, so that the phases show.
+pub fn by_phase(r: &SimResult, label: &str, f: impl Fn(&LogRow) -> (f64, f64)) -> Vec<Series> {
+    let mut out: Vec<Series> = Vec::new();
+    let mut current: Option<Phase> = None;
+    for row in &r.log {
+        let p = row.output.phase;
+        if current != Some(p) {
+            // Start each segment at the previous one's end, so the line is unbroken.
+            let joint = out.last().and_then(|s| s.points.last().copied());
+            out.push(Series::line(
+                &format!("{label} ({p:?})"),
+                phase_color(p),
+                joint.into_iter().collect(),
+            ));
+            current = Some(p);
+        }
+        if let Some(s) = out.last_mut() {
+            s.points.push(f(row));
+        }
+    }
+    out
 }
 
 #[cfg(test)]
