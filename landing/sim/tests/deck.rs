@@ -138,3 +138,113 @@ fn a_deck_rising_into_the_skids_is_a_contact() {
         .is_none()
     );
 }
+
+/// RMS errors of the pad height predicted `ahead_s` (1 s and 2 s) over
+/// the second minute of two, the pad's height sampled at 100 Hz under
+/// `sigma_m` of noise: the deck predictor (`method`) and, for reference,
+/// `LanderConfig::robust`'s platform estimate extrapolated (what the
+/// lander has today), the fraction of the predictor's 1 s errors within
+/// two of its sigmas, and the pad height's own standard deviation (the
+/// error of predicting its mean).
+fn prediction_errors(deck: &DeckMotion, sigma_m: f64) -> ([f64; 2], [f64; 2], f64, f64) {
+    use landing::estimator::{DeckPredictor, DeckPredictorConfig, Estimator};
+    let start = Vector3::new(0.0, 0.0, 1.0);
+    let truth = |t: f64| deck.state(&start, t);
+    let mut config = DeckPredictorConfig::default();
+    config.height_sigma_m = sigma_m;
+    let mut predictor = DeckPredictor::new(&config, truth(0.0).position_m.z).unwrap();
+    let quad = quad_model::Quadrotor::new(quad_model::QuadParams::paper()).unwrap();
+    let mut ec = LanderConfig::robust().estimator;
+    ec.platform_position_sigma_m = sigma_m;
+    let hover = truth(0.0).position_m + Vector3::new(0.0, 0.0, 2.0);
+    let mut estimator = Estimator::new(
+        &quad,
+        &ec,
+        &hover,
+        &quat::identity(),
+        &truth(0.0).position_m,
+    )
+    .unwrap();
+    let mut rng = Rng::new(31);
+    let (mut ours, mut held, mut within, mut n) = ([0.0; 2], [0.0; 2], 0.0, 0.0);
+    let (mut sum, mut sum2) = (0.0, 0.0);
+    for k in 1..=12_000 {
+        let t = k as f64 * 0.01;
+        let pad = truth(t).position_m;
+        let z = pad + Vector3::from_fn(|_, _| sigma_m * rng.normal());
+        predictor.predict(0.01).unwrap();
+        predictor.update(z.z).unwrap();
+        estimator.predict(&quad.hover_input(), 0.01).unwrap();
+        estimator
+            .update_vehicle_position(&(hover + Vector3::from_fn(|_, _| 0.01 * rng.normal())))
+            .unwrap();
+        estimator
+            .update_vehicle_attitude(&quat::identity())
+            .unwrap();
+        estimator.update_platform_position(&z).unwrap();
+        if t > 60.0 && k % 10 == 0 {
+            for (i, ahead) in [1.0, 2.0].into_iter().enumerate() {
+                let real = truth(t + ahead).position_m.z;
+                let p = predictor.ahead(ahead);
+                ours[i] += (p.height_m - real).powi(2);
+                held[i] += (estimator.platform().predict(ahead).position_m.z - real).powi(2);
+                if i == 0 && (p.height_m - real).abs() <= 2.0 * p.sigma_m {
+                    within += 1.0;
+                }
+            }
+            sum += pad.z;
+            sum2 += pad.z * pad.z;
+            n += 1.0;
+        }
+    }
+    let spread = (sum2 / n - (sum / n).powi(2)).max(0.0).sqrt();
+    (
+        ours.map(|e| (e / n).sqrt()),
+        held.map(|e| (e / n).sqrt()),
+        within / n,
+        spread,
+    )
+}
+
+#[test]
+fn the_deck_predictor_sees_the_heave_coming() {
+    // Three seaways, the pad 3 m aft (its pitch adds heave), under 5 cm of
+    // noise. Extrapolating today's platform estimate is worse than
+    // predicting the mean level (its acceleration swings with the waves).
+    // The oscillators predict a second ahead within about half the
+    // heave's spread on 8-11 s seas (a broad spectrum: two seconds ahead
+    // they are no better than the mean), and their sigma covers the error.
+    for (i, (heave, period, tilt_deg)) in [(0.2, 5.0, 1.0f64), (0.4, 8.0, 3.0), (0.6, 11.0, 5.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let sea = SeaState {
+            significant_heave_m: heave,
+            heave_period_s: period,
+            significant_pitch_rad: tilt_deg.to_radians(),
+            pitch_period_s: period * 0.9,
+            significant_roll_rad: tilt_deg.to_radians(),
+            roll_period_s: period * 1.2,
+        };
+        let deck = DeckMotion::draw(
+            &sea,
+            3.0,
+            0.0,
+            Vector3::new(-3.0, 0.0, 0.0),
+            &mut Rng::new(40 + i as u64),
+        );
+        let (ours, held, within, spread) = prediction_errors(&deck, 0.05);
+        let what = format!(
+            "heave {heave} m at {period} s: predicted {ours:.3?} m, extrapolated {held:.3?} m, \
+             spread {spread:.3} m, within 2 sigma {within:.2}"
+        );
+        // Half today's error or less, a second and two ahead.
+        assert!(ours[0] < 0.5 * held[0] && ours[1] < 0.5 * held[1], "{what}");
+        // A second ahead, skill over the mean level where the heave is
+        // slow enough to be seen coming; none on a 5 s chop.
+        if period >= 8.0 {
+            assert!(ours[0] < 0.65 * spread, "{what}");
+        }
+        assert!(within > 0.9, "{what}");
+    }
+}

@@ -1,11 +1,13 @@
 //! The paper's joint vehicle-platform estimator on `aukf`.
 
+mod deck;
 mod fault;
 mod imu;
 mod model;
 mod relative;
 mod timing;
 
+pub use deck::{DECK_OSCILLATORS, DeckPrediction, DeckPredictor, DeckPredictorConfig};
 pub use fault::AngularFaultDetection;
 pub use imu::{ImuConfig, Prediction};
 pub use model::{
