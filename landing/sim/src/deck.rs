@@ -188,50 +188,6 @@ impl DeckMotion {
 mod tests {
     use super::*;
 
-    fn deck() -> DeckMotion {
-        let sea = SeaState {
-            significant_heave_m: 0.4,
-            heave_period_s: 7.0,
-            significant_pitch_rad: 4f64.to_radians(),
-            pitch_period_s: 6.0,
-            significant_roll_rad: 6f64.to_radians(),
-            roll_period_s: 8.0,
-        };
-        DeckMotion::draw(
-            &sea,
-            3.0,
-            0.7,
-            Vector3::new(-4.0, 0.5, 1.0),
-            &mut Rng::new(3),
-        )
-    }
-
-    /// Velocity, acceleration and angular velocity are the derivatives of
-    /// position and attitude (central differences).
-    #[test]
-    fn derivatives_are_consistent() {
-        let (d, start) = (deck(), Vector3::new(1.0, 2.0, 1.5));
-        let h = 1e-5;
-        for t in [0.3, 1.7, 4.2, 9.9, 31.4] {
-            let (a, b, c) = (
-                d.state(&start, t - h),
-                d.state(&start, t),
-                d.state(&start, t + h),
-            );
-            let v = (c.position_m - a.position_m) / (2.0 * h);
-            let acc = (c.velocity_mps - a.velocity_mps) / (2.0 * h);
-            assert!((v - b.velocity_mps).norm() < 1e-6, "t {t}: velocity");
-            assert!(
-                (acc - b.acceleration_mps2).norm() < 1e-5,
-                "t {t}: acceleration"
-            );
-            // q(t + h) = q(t) exp(body rate h): the body rate, in ENU.
-            let body = quat::boxminus(&c.attitude, &a.attitude) / (2.0 * h);
-            let w = quat::rotation_matrix(&b.attitude) * body;
-            assert!((w - b.angular_velocity_radps).norm() < 1e-6, "t {t}: rate");
-        }
-    }
-
     /// A drawn sum has the significant amplitude asked for: its standard
     /// deviation over a long record is half of it.
     #[test]

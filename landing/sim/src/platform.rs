@@ -370,6 +370,21 @@ fn turtle(
 mod tests {
     use super::*;
 
+    /// A ship under way at 3 m/s in a moderate sea, the pad off its
+    /// centre of motion on every axis.
+    fn a_deck() -> DeckMotion {
+        let sea = crate::SeaState {
+            significant_heave_m: 0.4,
+            heave_period_s: 7.0,
+            significant_pitch_rad: 4f64.to_radians(),
+            pitch_period_s: 6.0,
+            significant_roll_rad: 6f64.to_radians(),
+            roll_period_s: 8.0,
+        };
+        let lever = Vector3::new(-4.0, 0.5, 1.0);
+        DeckMotion::draw(&sea, 3.0, 0.7, lever, &mut crate::Rng::new(3))
+    }
+
     /// Velocity and acceleration are the derivatives of position, the
     /// angular velocity that of the attitude (central differences).
     #[test]
@@ -389,6 +404,7 @@ mod tests {
                 period_s: 20.0,
             },
             PlatformMotion::turtle(0.26),
+            PlatformMotion::Deck(a_deck()),
         ] {
             for t in [0.7, 1.9, 3.3, 4.1, 7.7, 12.2] {
                 let h = 1e-4;
