@@ -3,7 +3,7 @@
 //! and the pad at a lever arm from the ship's centre of motion, so that
 //! pitch and roll move it up and down and sideways too.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use quad_model::quat;
 
 use crate::Rng;
@@ -156,17 +156,7 @@ impl DeckMotion {
         let centre_a = bow * a + Vector3::z() * ddz;
         let attitude = quat::from_euler(ph, th, psi);
         // Z-Y-X Euler angles at a constant heading: w = Rz (theta' y + Ry(theta) x phi').
-        let rz = Matrix3::new(
-            psi.cos(),
-            -psi.sin(),
-            0.0,
-            psi.sin(),
-            psi.cos(),
-            0.0,
-            0.0,
-            0.0,
-            1.0,
-        );
+        let rz = quat::rotation_matrix(&quat::from_euler(0.0, 0.0, psi));
         let roll_axis = Vector3::new(th.cos(), 0.0, -th.sin());
         let w_local = Vector3::y() * dth + roll_axis * dph;
         let dw_local =

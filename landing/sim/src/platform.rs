@@ -425,7 +425,7 @@ mod tests {
                     "{} a at {t}",
                     motion.name()
                 );
-                // The attitude turns at the heading's rate.
+                // The attitude turns at the angular velocity.
                 let body = quat::boxminus(&c.attitude, &a.attitude) / (2.0 * h);
                 let w = quat::rotation_matrix(&b.attitude) * body;
                 assert!(

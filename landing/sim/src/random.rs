@@ -226,13 +226,13 @@ impl ScenarioRanges {
                 PlatformMotion::Deck(deck)
             }
         };
-        let platform_start = Vector3::new(4.0, 6.0, 0.1);
-        let platform_start = match platform {
-            PlatformMotion::Deck(_) => {
-                Vector3::new(platform_start.x, platform_start.y, deck_height)
-            }
-            _ => platform_start,
+        // A ground platform's pad 0.1 m up; a deck's centre of motion at its mean height.
+        let platform_z = if kind == MotionKind::Deck {
+            deck_height
+        } else {
+            0.1
         };
+        let platform_start = Vector3::new(4.0, 6.0, platform_z);
         let d = draw(&mut r, self.start_distance_m);
         let bearing = r.range(-std::f64::consts::PI, std::f64::consts::PI);
         let vehicle_start = Vector3::new(

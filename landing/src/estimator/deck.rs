@@ -128,11 +128,17 @@ fn oscillator(k: usize) -> (usize, usize, usize) {
     (i, i + 1, i + 2)
 }
 
-/// Oscillator `k` of `x` turned on by `tau` seconds: its cosine and sine parts.
-fn turned(x: &DeckState, k: usize, tau: f64) -> (f64, f64) {
-    let (c, s, w) = oscillator(k);
-    let (sn, cs) = (x[w].max(MIN_FREQUENCY_RADPS) * tau).sin_cos();
-    (x[c] * cs - x[s] * sn, x[c] * sn + x[s] * cs)
+/// Oscillator `k`'s frequency in `x`, kept above [`MIN_FREQUENCY_RADPS`], rad/s.
+fn frequency(x: &DeckState, k: usize) -> f64 {
+    x[oscillator(k).2].max(MIN_FREQUENCY_RADPS)
+}
+
+/// Oscillator `k` of `x` turned on by `tau` seconds: its cosine and sine
+/// parts, and the turn's (sine, cosine).
+fn turned(x: &DeckState, k: usize, tau: f64) -> ((f64, f64), (f64, f64)) {
+    let (c, s, _) = oscillator(k);
+    let (sn, cs) = (frequency(x, k) * tau).sin_cos();
+    ((x[c] * cs - x[s] * sn, x[c] * sn + x[s] * cs), (sn, cs))
 }
 
 impl ProcessModel<N, N, 0> for Bank {
@@ -141,7 +147,7 @@ impl ProcessModel<N, N, 0> for Bank {
         y[0] += x[1] * dt_s;
         for k in 0..DECK_OSCILLATORS {
             let (c, s, _) = oscillator(k);
-            (y[c], y[s]) = turned(x, k, dt_s);
+            (y[c], y[s]) = turned(x, k, dt_s).0;
         }
         y
     }
@@ -156,8 +162,7 @@ impl ProcessModel<N, N, 0> for Bank {
         f[(0, 1)] = dt_s;
         for k in 0..DECK_OSCILLATORS {
             let (c, s, w) = oscillator(k);
-            let (sn, cs) = (x[w].max(MIN_FREQUENCY_RADPS) * dt_s).sin_cos();
-            let (ct, st) = turned(x, k, dt_s);
+            let ((ct, st), (sn, cs)) = turned(x, k, dt_s);
             f[(c, c)] = cs;
             f[(c, s)] = -sn;
             f[(s, c)] = sn;
@@ -300,10 +305,9 @@ impl DeckPredictor {
         let (mut height, mut rate) = (x[0] + x[1] * tau, x[1]);
         for k in 0..DECK_OSCILLATORS {
             let (c, s, w) = oscillator(k);
-            let (ct, st) = turned(x, k, tau);
-            let (sn, cs) = (x[w].max(MIN_FREQUENCY_RADPS) * tau).sin_cos();
+            let ((ct, st), (sn, cs)) = turned(x, k, tau);
             height += ct;
-            rate -= x[w] * st;
+            rate -= frequency(x, k) * st;
             (g[c], g[s], g[w]) = (cs, -sn, -tau * st);
         }
         let c = &self.config;
