@@ -1,14 +1,15 @@
 //! Monte Carlo landings: N seeded trials drawn from `ScenarioRanges`
 //! (platform motion and speed, start, noise, wind, latency), flown with
-//! `LanderConfig::robust()` on both cores, told each trial's sensor latency
+//! `LanderConfig::robust()` on both cores (`LanderConfig::ship()` for
+//! `--scenario deck`), told each trial's sensor latency
 //! (`EstimatorConfig::measurement_delay_s`).
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
 //! [--scenario full|paper|deck] [--sensors mocap|gnss|vision] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--config PATH] [--json PATH]`
 //!
 //! `--config PATH` flies a JSON object of configuration fields in place of
-//! `LanderConfig::robust()`'s own (`examples::campaign::robust_with`): the
-//! same trials under another threshold or a rule switched off.
+//! the preset's own (`examples::campaign::patched`): the same trials under
+//! another threshold or a rule switched off.
 //!
 //! `--sensors gnss` fits every trial with RTK GNSS on vehicle and platform
 //! (`landing_sim::SensorSuite::Gnss`: the platform's fix and velocity over a
@@ -70,7 +71,7 @@ enum Ranges {
     Deck,
 }
 
-/// Seeded Monte Carlo landings with `LanderConfig::robust()`.
+/// Seeded Monte Carlo landings with `LanderConfig::robust()` (`ship()` on decks).
 #[derive(Debug, Parser)]
 struct Args {
     /// Number of trials.
@@ -110,8 +111,8 @@ struct Args {
     /// Write the report as JSON to this path.
     #[arg(long, value_name = "PATH")]
     json: Option<std::path::PathBuf>,
-    /// A JSON object of configuration fields to fly in place of
-    /// `LanderConfig::robust()`'s own (`{"abort": {"lateral_gate_m": 0.4}}`).
+    /// A JSON object of configuration fields to fly in place of the
+    /// preset's own (`{"abort": {"lateral_gate_m": 0.4}}`).
     #[arg(long, value_name = "PATH")]
     config: Option<std::path::PathBuf>,
 }
@@ -161,10 +162,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         a.scenario.name(),
         rayon::current_num_threads()
     );
+    let preset = if a.scenario == Ranges::Deck {
+        landing::LanderConfig::ship()
+    } else {
+        landing::LanderConfig::robust()
+    };
     let base = match &a.config {
-        Some(path) => examples::campaign::robust_with(&std::fs::read_to_string(path)?)
+        Some(path) => examples::campaign::patched(&preset, &std::fs::read_to_string(path)?)
             .map_err(|e| format!("{}: {e}", path.display()))?,
-        None => landing::LanderConfig::robust(),
+        None => preset,
     };
     let report = Report::of(examples::campaign::fly_with(&campaign, &base));
     print(&report);

@@ -1,6 +1,7 @@
 //! A landing on a ship's deck: one trial of `ScenarioRanges::deck` (a ship
 //! under way whose deck heaves, pitches and rolls), flown with
-//! `LanderConfig::robust()`.
+//! `LanderConfig::ship()` (the deck's heave predicted, the touchdown
+//! time chosen).
 //!
 //! Prints the phase timeline and the touchdown judged in the deck's frame,
 //! and draws into `out/ship_landing/`: the deck's height under the pad
@@ -38,7 +39,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..TrialSpec::default()
     };
     let (scenario, _) = spec.scenario(args.seed);
-    let config = spec.config(LanderConfig::robust(), &scenario);
+    let config = spec.config(LanderConfig::ship(), &scenario);
     println!("Ship landing, seed {}: {}", args.seed, describe(&scenario));
     let (gear, half) = (scenario.gear_height_m, scenario.pad_half_size_m);
     let r = Simulation::new(config, scenario)?.run()?;

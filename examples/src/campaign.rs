@@ -306,8 +306,13 @@ pub fn num(x: Option<f64>, digits: usize) -> String {
 /// not have is refused by name, as is a configuration that does not
 /// validate.
 pub fn robust_with(patch: &str) -> Result<LanderConfig, String> {
+    patched(&LanderConfig::robust(), patch)
+}
+
+/// [`robust_with`] over `base`.
+pub fn patched(base: &LanderConfig, patch: &str) -> Result<LanderConfig, String> {
     let patch: serde_json::Value = serde_json::from_str(patch).map_err(|e| e.to_string())?;
-    let mut config = serde_json::to_value(LanderConfig::robust()).map_err(|e| e.to_string())?;
+    let mut config = serde_json::to_value(base).map_err(|e| e.to_string())?;
     merge(&mut config, patch, "")?;
     let config: LanderConfig = serde_json::from_value(config).map_err(|e| e.to_string())?;
     config.validate().map_err(|e| e.to_string())?;

@@ -10,7 +10,11 @@ use quad_model::quat;
 
 #[test]
 fn configurations_round_trip_through_json() {
-    for config in [LanderConfig::default(), LanderConfig::robust()] {
+    for config in [
+        LanderConfig::default(),
+        LanderConfig::robust(),
+        LanderConfig::ship(),
+    ] {
         let text = serde_json::to_string_pretty(&config).unwrap();
         let back: LanderConfig = serde_json::from_str(&text).unwrap();
         assert_eq!(back, config);

@@ -69,7 +69,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 14] = [
+    let cases: [(&str, Breaker); 18] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -99,6 +99,19 @@ fn bad_configuration_is_refused_by_name() {
         }),
         ("estimator.platform_vertical_manoeuvre_sigma", |c| {
             c.estimator.platform_vertical_manoeuvre_sigma = f64::NAN
+        }),
+        ("estimator.deck.longest_period_s", |c| {
+            let mut deck = landing::estimator::DeckPredictorConfig::default();
+            deck.longest_period_s = 1.0;
+            c.estimator.deck = Some(deck);
+        }),
+        ("descent.touchdown_search_s", |c| {
+            // More candidates than a tick may check.
+            c.descent.touchdown_search_s = 100.0;
+        }),
+        ("descent.heave_ride_s", |c| c.descent.heave_ride_s = 0.0),
+        ("approach.deck_top_sigmas", |c| {
+            c.approach.deck_top_sigmas = -1.0
         }),
     ];
     for (field, break_it) in cases {

@@ -36,8 +36,8 @@ pub struct PyLanderConfig {
 
 #[pymethods]
 impl PyLanderConfig {
-    /// `overrides` (a dict, or JSON text) over `preset` ("robust" or
-    /// "paper"), for `vehicle` (a dict as `vehicle()` returns) if given.
+    /// `overrides` (a dict, or JSON text) over `preset` ("robust", "ship"
+    /// or "paper"), for `vehicle` (a dict as `vehicle()` returns) if given.
     #[new]
     #[pyo3(signature = (overrides=None, *, preset="robust", vehicle=None))]
     fn new(
@@ -47,10 +47,11 @@ impl PyLanderConfig {
     ) -> PyResult<Self> {
         let mut config = match preset {
             "robust" => LanderConfig::robust(),
+            "ship" => LanderConfig::ship(),
             "paper" => LanderConfig::default(),
             other => {
                 return Err(InvalidConfig::new_err(format!(
-                    "unknown preset `{other}`: \"robust\" or \"paper\""
+                    "unknown preset `{other}`: \"robust\", \"ship\" or \"paper\""
                 )));
             }
         };

@@ -28,10 +28,13 @@ def test_a_partial_dict_changes_only_what_it_names():
 
 
 def test_configurations_round_trip_through_dicts_and_json():
-    for config in [dl.LanderConfig(), dl.LanderConfig(preset="paper")]:
+    presets = [dl.LanderConfig(preset=p) for p in ["robust", "ship", "paper"]]
+    for config in presets:
         assert dl.LanderConfig(config.to_dict()) == config
         assert dl.LanderConfig(config.to_json()) == config
-    assert dl.LanderConfig(preset="paper") != dl.LanderConfig()
+    assert presets[0] == dl.LanderConfig()
+    assert presets[1] != presets[0] and presets[2] != presets[0]
+    assert presets[1].to_dict()["estimator"]["deck"]["shortest_period_s"] == 3.0
 
 
 def test_matrices_are_rows_in_and_out():

@@ -145,7 +145,9 @@ fn a_deck_rising_into_the_skids_is_a_contact() {
 /// `LanderConfig::robust`'s platform estimate extrapolated (what the
 /// lander has today), the fraction of the predictor's 1 s errors within
 /// two of its sigmas, and the pad height's own standard deviation (the
-/// error of predicting its mean).
+/// error of predicting its mean). On the way it checks that an estimator
+/// configured for a deck (`LanderConfig::ship`) predicts the platform's
+/// height as the predictor does.
 fn prediction_errors(deck: &DeckMotion, sigma_m: f64) -> ([f64; 2], [f64; 2], f64, f64) {
     use landing::estimator::{DeckPredictor, DeckPredictorConfig, Estimator};
     let start = Vector3::new(0.0, 0.0, 1.0);
@@ -165,6 +167,17 @@ fn prediction_errors(deck: &DeckMotion, sigma_m: f64) -> ([f64; 2], [f64; 2], f6
         &truth(0.0).position_m,
     )
     .unwrap();
+    let mut sc = LanderConfig::ship().estimator;
+    sc.platform_position_sigma_m = sigma_m;
+    sc.deck = Some(config);
+    let mut ship = Estimator::new(
+        &quad,
+        &sc,
+        &hover,
+        &quat::identity(),
+        &truth(0.0).position_m,
+    )
+    .unwrap();
     let mut rng = Rng::new(31);
     let (mut ours, mut held, mut within, mut n) = ([0.0; 2], [0.0; 2], 0.0, 0.0);
     let (mut sum, mut sum2) = (0.0, 0.0);
@@ -174,18 +187,20 @@ fn prediction_errors(deck: &DeckMotion, sigma_m: f64) -> ([f64; 2], [f64; 2], f6
         let z = pad + Vector3::from_fn(|_, _| sigma_m * rng.normal());
         predictor.predict(0.01).unwrap();
         predictor.update(z.z).unwrap();
-        estimator.predict(&quad.hover_input(), 0.01).unwrap();
-        estimator
-            .update_vehicle_position(&(hover + Vector3::from_fn(|_, _| 0.01 * rng.normal())))
-            .unwrap();
-        estimator
-            .update_vehicle_attitude(&quat::identity())
-            .unwrap();
-        estimator.update_platform_position(&z).unwrap();
+        let vehicle = hover + Vector3::from_fn(|_, _| 0.01 * rng.normal());
+        for e in [&mut estimator, &mut ship] {
+            e.predict(&quad.hover_input(), 0.01).unwrap();
+            e.update_vehicle_position(&vehicle).unwrap();
+            e.update_vehicle_attitude(&quat::identity()).unwrap();
+            e.update_platform_position(&z).unwrap();
+        }
         if t > 60.0 && k % 10 == 0 {
             for (i, ahead) in [1.0, 2.0].into_iter().enumerate() {
                 let real = truth(t + ahead).position_m.z;
                 let p = predictor.ahead(ahead);
+                let deck = ship.platform().predict(ahead);
+                approx::assert_abs_diff_eq!(deck.position_m.z, p.height_m, epsilon = 1e-9);
+                approx::assert_abs_diff_eq!(deck.velocity_mps.z, p.rate_mps, epsilon = 1e-9);
                 ours[i] += (p.height_m - real).powi(2);
                 held[i] += (estimator.platform().predict(ahead).position_m.z - real).powi(2);
                 if i == 0 && (p.height_m - real).abs() <= 2.0 * p.sigma_m {
@@ -246,5 +261,63 @@ fn the_deck_predictor_sees_the_heave_coming() {
             assert!(ours[0] < 0.65 * spread, "{what}");
         }
         assert!(within > 0.9, "{what}");
+    }
+}
+
+/// A rougher sea: 0.4 m of significant heave at 7 s, 3 degrees of pitch
+/// and roll, the ship at 3 m/s, the pad 3 m aft.
+fn rough_deck(seed: u64) -> DeckMotion {
+    let sea = SeaState {
+        significant_heave_m: 0.4,
+        heave_period_s: 7.0,
+        significant_pitch_rad: 3f64.to_radians(),
+        pitch_period_s: 6.0,
+        significant_roll_rad: 3f64.to_radians(),
+        roll_period_s: 9.0,
+    };
+    DeckMotion::draw(
+        &sea,
+        3.0,
+        0.3,
+        Vector3::new(-3.0, 0.0, 0.0),
+        &mut Rng::new(seed),
+    )
+}
+
+#[test]
+fn the_ship_preset_meets_a_heaving_deck_softly() {
+    // The deck's own heave over the flight is several times the contact
+    // speed asked for: the descent meets it at its predicted height and
+    // speed, and the vehicle waits over the heave's top, not the swell.
+    let mut c = LanderConfig::ship();
+    c.solver_time_limit_s = 1.0;
+    c.tick_time_limit_s = 1.0;
+    for seed in [3, 4] {
+        let deck = rough_deck(seed);
+        let heave_rate = (0..4000)
+            .map(|k| {
+                deck.state(&Vector3::zeros(), k as f64 * 0.01)
+                    .velocity_mps
+                    .z
+                    .abs()
+            })
+            .fold(0.0, f64::max);
+        let r = Simulation::new(c.clone(), deck_scenario(deck))
+            .unwrap()
+            .run()
+            .unwrap();
+        let contact = r
+            .contact
+            .unwrap_or_else(|| panic!("no contact: {:?}", r.phases));
+        assert!(r.landed_on_pad(), "{contact:?}, phases {:?}", r.phases);
+        assert!(
+            heave_rate > 0.4,
+            "the deck heaves at up to {heave_rate} m/s"
+        );
+        assert!(
+            r.contacts.iter().all(|c| c.normal_speed_mps.abs() < 0.5),
+            "{:?}",
+            r.contacts
+        );
     }
 }

@@ -11,7 +11,8 @@
 //! component has more oscillators than the samples can tell apart.
 
 use aukf::{
-    Adaptation, Filter, FilterConfig, Gate, MeasurementModel, Method, ProcessModel, Sensor,
+    Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
+    Sensor,
 };
 use nalgebra::{SMatrix, SVector};
 
@@ -24,6 +25,11 @@ pub const DECK_OSCILLATORS: usize = 6;
 /// State size: level, level rate, and per oscillator its cosine and sine
 /// parts and its frequency.
 const N: usize = 2 + 3 * DECK_OSCILLATORS;
+
+/// Standard deviations of the heave over its level that [`Heave::top_m`]
+/// takes for its highest: a narrow-band sea's crests exceed three in about
+/// one in a hundred (Rayleigh: `exp(-9/2)`).
+pub const HEAVE_PEAK_FACTOR: f64 = 3.0;
 
 /// Slowest frequency an oscillator's estimate may take, rad/s (a 60 s period).
 const MIN_FREQUENCY_RADPS: f64 = core::f64::consts::TAU / 60.0;
@@ -81,19 +87,29 @@ impl DeckPredictorConfig {
     /// Checks every field; the error names the first that is wrong.
     pub fn validate(&self) -> Result<(), LanderError> {
         let c = self;
-        require!("deck.", c.shortest_period_s, positive, POSITIVE);
+        require!("estimator.deck.", c.shortest_period_s, positive, POSITIVE);
         require!(
-            "deck.",
+            "estimator.deck.",
             c.longest_period_s,
             |v| positive(v) && v > c.shortest_period_s,
             "must be finite and longer than shortest_period_s"
         );
-        require!("deck.", c.height_sigma_m, positive, POSITIVE);
-        require!("deck.", c.wave_drift_sigma, positive, POSITIVE);
-        require!("deck.", c.level_drift_sigma, positive, POSITIVE);
-        require!("deck.", c.frequency_drift_sigma, positive, POSITIVE);
-        require!("deck.", c.initial_wave_sigma_m, positive, POSITIVE);
-        require!("deck.", c.nominal_dt_s, positive, POSITIVE);
+        require!("estimator.deck.", c.height_sigma_m, positive, POSITIVE);
+        require!("estimator.deck.", c.wave_drift_sigma, positive, POSITIVE);
+        require!("estimator.deck.", c.level_drift_sigma, positive, POSITIVE);
+        require!(
+            "estimator.deck.",
+            c.frequency_drift_sigma,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.deck.",
+            c.initial_wave_sigma_m,
+            positive,
+            POSITIVE
+        );
+        require!("estimator.deck.", c.nominal_dt_s, positive, POSITIVE);
         Ok(())
     }
 
@@ -104,6 +120,68 @@ impl DeckPredictorConfig {
             let x = k as f64 / (DECK_OSCILLATORS - 1) as f64;
             core::f64::consts::TAU / (self.longest_period_s * ratio.powf(x))
         })
+    }
+}
+
+/// The heave as the predictor last estimated it, without its
+/// uncertainty: what [`crate::estimator::PlatformEstimate`] carries so that
+/// its prediction follows the deck ([`Heave::ahead`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Heave {
+    /// The mean level, m.
+    pub level_m: f64,
+    /// Its rate, m/s.
+    pub level_rate_mps: f64,
+    /// Per oscillator: its cosine part (what it adds to the height now, m),
+    /// its sine part (m) and its angular frequency (rad/s).
+    pub oscillators: [[f64; 3]; DECK_OSCILLATORS],
+}
+
+impl Heave {
+    /// Height (m), vertical velocity (m/s) and acceleration (m/s^2)
+    /// `ahead_s` from now (negative: before), in closed form.
+    pub fn ahead(&self, ahead_s: f64) -> [f64; 3] {
+        let t = ahead_s;
+        let mut out = [
+            self.level_m + self.level_rate_mps * t,
+            self.level_rate_mps,
+            0.0,
+        ];
+        for [c, s, w] in self.oscillators {
+            let w = w.max(MIN_FREQUENCY_RADPS);
+            let (sn, cs) = (w * t).sin_cos();
+            let (ct, st) = (c * cs - s * sn, c * sn + s * cs);
+            out[0] += ct;
+            out[1] -= w * st;
+            out[2] -= w * w * ct;
+        }
+        out
+    }
+
+    /// The highest the heave reaches, m: the level plus the smaller of the
+    /// oscillators' amplitudes summed (what they reach in phase, a strict
+    /// bound) and [`HEAVE_PEAK_FACTOR`] times their standard deviation
+    /// (what a sea of many components, which rarely fall in phase, reaches).
+    pub fn top_m(&self) -> f64 {
+        let amplitudes = self.oscillators.map(|[c, s, _]| c.hypot(s));
+        let sum: f64 = amplitudes.iter().sum();
+        let sigma = (amplitudes.iter().map(|a| a * a).sum::<f64>() / 2.0).sqrt();
+        self.level_m + sum.min(HEAVE_PEAK_FACTOR * sigma)
+    }
+
+    /// The same heave `ahead_s` on: its level moved and its oscillators
+    /// turned.
+    pub fn turned(&self, ahead_s: f64) -> Heave {
+        let t = ahead_s;
+        Heave {
+            level_m: self.level_m + self.level_rate_mps * t,
+            level_rate_mps: self.level_rate_mps,
+            oscillators: self.oscillators.map(|[c, s, w]| {
+                let (sn, cs) = (w.max(MIN_FREQUENCY_RADPS) * t).sin_cos();
+                [c * cs - s * sn, c * sn + s * cs, w]
+            }),
+        }
     }
 }
 
@@ -174,28 +252,46 @@ impl ProcessModel<N, N, 0> for Bank {
     }
 }
 
-/// The height: the level plus every oscillator's cosine part.
+/// The height `lag_s` before the state's time: the level and every
+/// oscillator turned back by the lag (a late sample's model).
 #[derive(Debug, Clone, Copy)]
-struct Height;
-
-fn height_row() -> SMatrix<f64, 1, N> {
-    SMatrix::from_fn(|_, j| {
-        if j == 0 || (j >= 2 && (j - 2) % 3 == 0) {
-            1.0
-        } else {
-            0.0
-        }
-    })
+struct Height {
+    lag_s: f64,
 }
 
 impl MeasurementModel<N, N, 1, 1> for Height {
     fn measure(&self, x: &DeckState) -> SVector<f64, 1> {
-        height_row() * x
+        SVector::from([heave(x).ahead(-self.lag_s)[0]])
     }
 
-    fn jacobian(&self, _x: &DeckState) -> Option<SMatrix<f64, 1, N>> {
-        Some(height_row())
+    fn jacobian(&self, x: &DeckState) -> Option<SMatrix<f64, 1, N>> {
+        Some(height_gradient(x, -self.lag_s).transpose())
     }
+}
+
+/// The heave state `x` holds.
+fn heave(x: &DeckState) -> Heave {
+    Heave {
+        level_m: x[0],
+        level_rate_mps: x[1],
+        oscillators: core::array::from_fn(|k| {
+            let (c, s, _) = oscillator(k);
+            [x[c], x[s], frequency(x, k)]
+        }),
+    }
+}
+
+/// The gradient of the height `tau` seconds on with respect to the state.
+fn height_gradient(x: &DeckState, tau: f64) -> DeckState {
+    let mut g = DeckState::zeros();
+    g[0] = 1.0;
+    g[1] = tau;
+    for k in 0..DECK_OSCILLATORS {
+        let (c, s, w) = oscillator(k);
+        let ((_, st), (sn, cs)) = turned(x, k, tau);
+        (g[c], g[s], g[w]) = (cs, -sn, -tau * st);
+    }
+    g
 }
 
 /// Estimates a deck's heave from its height samples and predicts it ahead.
@@ -257,7 +353,8 @@ impl DeckPredictor {
             p,
         )?;
         let r = SMatrix::<f64, 1, 1>::new(config.height_sigma_m.powi(2));
-        let sensor = Sensor::new(Height, r, Gate::ChiSquare(0.9999))?.with_gate_reopening(5);
+        let sensor =
+            Sensor::new(Height { lag_s: 0.0 }, r, Gate::ChiSquare(0.9999))?.with_gate_reopening(5);
         Ok(Self {
             filter,
             sensor,
@@ -268,15 +365,39 @@ impl DeckPredictor {
     /// Moves the estimate `dt_s` on (the process noise is built for
     /// [`DeckPredictorConfig::nominal_dt_s`]).
     pub fn predict(&mut self, dt_s: f64) -> Result<(), LanderError> {
-        Ok(self.filter.predict(&SVector::zeros(), dt_s)?)
+        Ok(self.step(dt_s)?)
     }
 
-    /// Corrects with one sample of the pad's height, m; whether the gate
-    /// took it.
+    /// [`Self::predict`], with the filter's error.
+    pub(crate) fn step(&mut self, dt_s: f64) -> Result<(), FilterError> {
+        self.filter.predict(&SVector::zeros(), dt_s)
+    }
+
+    /// Corrects with one sample of the pad's height, m, taken now; whether
+    /// the gate took it.
     pub fn update(&mut self, height_m: f64) -> Result<bool, LanderError> {
+        self.update_at(height_m, 0.0)
+    }
+
+    /// Corrects with a sample of the pad's height (m) taken `age_s` ago
+    /// (not negative): compared with the heave turned back by its age, so a
+    /// late sample does not drag the estimate behind the deck.
+    pub fn update_at(&mut self, height_m: f64, age_s: f64) -> Result<bool, LanderError> {
+        self.correct_at(height_m, age_s).map_err(|e| match e {
+            FilterError::NonFinite(what) => LanderError::BadMeasurement(what),
+            e => e.into(),
+        })
+    }
+
+    /// [`Self::update_at`], with the filter's error.
+    pub(crate) fn correct_at(&mut self, height_m: f64, age_s: f64) -> Result<bool, FilterError> {
         if !height_m.is_finite() {
-            return Err(LanderError::BadMeasurement("deck height"));
+            return Err(FilterError::NonFinite("deck height"));
         }
+        if !(age_s.is_finite() && age_s >= 0.0) {
+            return Err(FilterError::NonFinite("deck height's age"));
+        }
+        self.sensor.model.lag_s = age_s;
         let report = self
             .filter
             .update(&mut self.sensor, &SVector::from([height_m]))?;
@@ -289,6 +410,11 @@ impl DeckPredictor {
         self.filter.state()
     }
 
+    /// The heave as estimated now.
+    pub fn heave(&self) -> Heave {
+        heave(self.filter.state())
+    }
+
     /// The height now and its rate.
     pub fn now(&self) -> DeckPrediction {
         self.ahead(0.0)
@@ -299,17 +425,8 @@ impl DeckPredictor {
     pub fn ahead(&self, ahead_s: f64) -> DeckPrediction {
         let tau = ahead_s.max(0.0);
         let x = self.filter.state();
-        let mut g = SVector::<f64, N>::zeros();
-        g[0] = 1.0;
-        g[1] = tau;
-        let (mut height, mut rate) = (x[0] + x[1] * tau, x[1]);
-        for k in 0..DECK_OSCILLATORS {
-            let (c, s, w) = oscillator(k);
-            let ((ct, st), (sn, cs)) = turned(x, k, tau);
-            height += ct;
-            rate -= frequency(x, k) * st;
-            (g[c], g[s], g[w]) = (cs, -sn, -tau * st);
-        }
+        let [height, rate, _] = heave(x).ahead(tau);
+        let g = height_gradient(x, tau);
         let c = &self.config;
         let drift = c.level_drift_sigma.powi(2) * tau.powi(3) / 3.0
             + DECK_OSCILLATORS as f64 * c.wave_drift_sigma.powi(2) * tau;
@@ -325,6 +442,116 @@ impl DeckPredictor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two swells and a slow one about 1 m: the kind of sum a deck heaves by.
+    fn multi_sine(t: f64) -> f64 {
+        use core::f64::consts::TAU;
+        1.0 + 0.25 * (TAU * t / 7.0).sin()
+            + 0.12 * (TAU * t / 4.5 + 1.0).sin()
+            + 0.05 * (TAU * t / 12.0 + 2.0).sin()
+    }
+
+    /// Deterministic noise of about `sigma`: a sum of incommensurate sines.
+    fn noise(k: usize, sigma: f64) -> f64 {
+        let k = k as f64;
+        sigma * ((k * 0.7).sin() + (k * 1.9 + 0.3).sin() + (k * 3.7 + 1.1).sin()) * 0.8
+    }
+
+    /// A predictor fed `height` for `seconds` at 100 Hz, each sample
+    /// `age_s` late and fused at its age (or as if taken now).
+    fn fed(
+        height: impl Fn(f64) -> f64,
+        seconds: f64,
+        age_s: f64,
+        at_its_age: bool,
+    ) -> DeckPredictor {
+        let mut deck = DeckPredictor::new(&DeckPredictorConfig::default(), height(0.0)).unwrap();
+        for k in 1..=(seconds * 100.0) as usize {
+            let t = k as f64 * 0.01;
+            deck.predict(0.01).unwrap();
+            let z = height(t - age_s) + noise(k, 0.05);
+            let age = if at_its_age { age_s } else { 0.0 };
+            deck.update_at(z, age).unwrap();
+        }
+        deck
+    }
+
+    #[test]
+    fn the_heave_predicts_in_closed_form_as_the_predictor_does() {
+        let deck = fed(multi_sine, 60.0, 0.0, true);
+        let heave = deck.heave();
+        for t in [0.0, 0.3, 1.0, 2.5] {
+            let [z, vz, az] = heave.ahead(t);
+            assert_eq!(z, deck.ahead(t).height_m);
+            assert_eq!(vz, deck.ahead(t).rate_mps);
+            // Its own derivatives, by central differences.
+            let h = 1e-4;
+            let (lo, hi) = (heave.ahead(t - h), heave.ahead(t + h));
+            approx::assert_abs_diff_eq!(vz, (hi[0] - lo[0]) / (2.0 * h), epsilon = 1e-6);
+            approx::assert_abs_diff_eq!(az, (hi[1] - lo[1]) / (2.0 * h), epsilon = 1e-6);
+            // Turned on, it predicts the rest of the way.
+            let turned = heave.turned(t).ahead(1.0);
+            for (a, b) in turned.iter().zip(heave.ahead(t + 1.0)) {
+                approx::assert_abs_diff_eq!(*a, b, epsilon = 1e-12);
+            }
+        }
+        // Its top bounds it, and is near the sum's own top (0.42 m above 1 m).
+        let top = heave.top_m();
+        assert!((0..6000).all(|k| heave.ahead(k as f64 * 0.01)[0] <= top + 1e-12));
+        assert!((top - 1.42).abs() < 0.15, "top {top}");
+    }
+
+    #[test]
+    fn a_late_sample_is_fused_at_its_time() {
+        // 0.2 s late: taken as now, the estimate trails the deck by 0.2 s
+        // (up to 0.25 m / s x 0.2 s of the swell's rate, 7 cm); fused at
+        // its age, it does not.
+        let error = |at_its_age: bool| {
+            let deck = fed(multi_sine, 90.0, 0.2, at_its_age);
+            (deck.now().height_m - multi_sine(90.0)).abs()
+                + (deck.ahead(1.0).height_m - multi_sine(91.0)).abs()
+        };
+        let (at_age, as_now) = (error(true), error(false));
+        assert!(
+            at_age < 0.05 && at_age < 0.5 * as_now,
+            "{at_age} against {as_now}"
+        );
+    }
+
+    #[test]
+    fn a_pad_that_does_not_heave_is_predicted_as_it_is() {
+        // A truck: flat, then up a 2 % ramp at 1 m/s, then flat again, under
+        // 5 cm of noise. The oscillators take up some of the ramp's kinks,
+        // so the prediction is off by up to 3 noise sigmas two seconds
+        // ahead (2 one second ahead), never by more than its own sigma,
+        // and the heave's top stays within a few centimetres of its level.
+        let truck = |t: f64| 0.5 + 0.02 * (t - 20.0).clamp(0.0, 15.0);
+        let mut deck = DeckPredictor::new(&DeckPredictorConfig::default(), truck(0.0)).unwrap();
+        let mut worst = [0.0f64; 2];
+        for k in 1..=6000 {
+            let t = k as f64 * 0.01;
+            deck.predict(0.01).unwrap();
+            deck.update(truck(t) + noise(k, 0.05)).unwrap();
+            if t > 10.0 {
+                for (i, ahead) in [1.0, 2.0].into_iter().enumerate() {
+                    let p = deck.ahead(ahead);
+                    let e = (p.height_m - truck(t + ahead)).abs();
+                    assert!(
+                        e < p.sigma_m,
+                        "{e} m against sigma {} m at {t} s",
+                        p.sigma_m
+                    );
+                    worst[i] = worst[i].max(e);
+                }
+            }
+        }
+        let heave = deck.heave();
+        assert!(
+            worst[0] < 0.1 && worst[1] < 0.16,
+            "worst errors {worst:?} m"
+        );
+        assert!(heave.top_m() - heave.level_m < 0.05, "{heave:?}");
+    }
 
     #[test]
     fn bad_samples_and_settings_are_refused_and_change_nothing() {

@@ -7,7 +7,9 @@ mod model;
 mod relative;
 mod timing;
 
-pub use deck::{DECK_OSCILLATORS, DeckPrediction, DeckPredictor, DeckPredictorConfig};
+pub use deck::{
+    DECK_OSCILLATORS, DeckPrediction, DeckPredictor, DeckPredictorConfig, HEAVE_PEAK_FACTOR, Heave,
+};
 pub use fault::AngularFaultDetection;
 pub use imu::{ImuConfig, Prediction};
 pub use model::{
@@ -224,6 +226,11 @@ pub struct EstimatorConfig {
     /// sets it with its gear height), m. Default 0.25, the half size of the
     /// paper's pad; 0 switches it off.
     pub pad_support_radius_m: f64,
+    /// A deck that heaves: the pad's height, vertical velocity and
+    /// acceleration, now and ahead, from a [`DeckPredictor`] fed the
+    /// platform's height samples, in place of the platform model's
+    /// extrapolation. Default none (a pad that does not oscillate).
+    pub deck: Option<DeckPredictorConfig>,
 }
 
 /// The largest [`EstimatorConfig::measurement_delay_s`] and
@@ -269,6 +276,7 @@ impl Default for EstimatorConfig {
             fusion_horizon_s: 0.0,
             max_platform_shift_s: 0.3,
             pad_support_radius_m: 0.25,
+            deck: None,
         }
     }
 }
@@ -306,23 +314,56 @@ pub struct PlatformEstimate {
     /// coordinated-turn model).
     #[cfg_attr(feature = "serde", serde(default))]
     pub turn_rate_radps: f64,
+    /// The deck's heave, with [`EstimatorConfig::deck`]: the height,
+    /// vertical velocity and acceleration above are its, and so is their
+    /// prediction ([`Self::predict`]).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub heave: Option<Heave>,
 }
 
 impl PlatformEstimate {
     /// The estimate's kinematic prediction `dt_s` ahead: the velocity and
     /// the rest of the acceleration turning at the turn rate (constant
     /// velocity or constant acceleration, in one exact step, where it is
-    /// zero; a turn in steps of at most [`TURN_PREDICTION_STEP_S`]).
+    /// zero; a turn in steps of at most [`TURN_PREDICTION_STEP_S`]); the
+    /// vertical along the heave, where there is one.
     pub fn predict(&self, dt_s: f64) -> PlatformEstimate {
-        if self.turn_rate_radps == 0.0 || !dt_s.is_finite() {
-            return platform_step(self, dt_s);
-        }
-        let steps = (dt_s.abs() / TURN_PREDICTION_STEP_S).ceil().clamp(1.0, 1e4);
         let mut e = *self;
-        for _ in 0..steps as usize {
-            e = platform_step(&e, dt_s / steps);
+        if self.turn_rate_radps == 0.0 || !dt_s.is_finite() {
+            e = platform_step(self, dt_s);
+        } else {
+            let steps = (dt_s.abs() / TURN_PREDICTION_STEP_S).ceil().clamp(1.0, 1e4);
+            for _ in 0..steps as usize {
+                e = platform_step(&e, dt_s / steps);
+            }
+        }
+        if let Some(heave) = &self.heave {
+            e.heave = Some(heave.turned(dt_s));
+            e.set_vertical(heave.ahead(dt_s));
         }
         e
+    }
+
+    /// The estimate with the heave taken out: at the heave's highest
+    /// ([`Heave::top_m`]) plus `margin_m`, moving with its level. What a
+    /// vehicle waiting over a heaving deck holds its height over (it need
+    /// not follow every swell, and the deck never rises into it); with no
+    /// heave, the estimate itself.
+    pub fn steady(&self, margin_m: f64) -> PlatformEstimate {
+        let Some(heave) = &self.heave else {
+            return *self;
+        };
+        let mut e = *self;
+        e.set_vertical([heave.top_m() + margin_m, heave.level_rate_mps, 0.0]);
+        e.heave = None;
+        e
+    }
+
+    /// Height (m), vertical velocity (m/s) and acceleration (m/s^2) set.
+    fn set_vertical(&mut self, [z, vz, az]: [f64; 3]) {
+        self.position_m[2] = z;
+        self.velocity_mps[2] = vz;
+        self.acceleration_mps2[2] = az;
     }
 }
 
@@ -426,6 +467,8 @@ pub struct Estimator {
     watch_angular_faults: bool,
     /// Angular faults declared since the first measurements.
     angular_faults: u32,
+    /// The deck's heave, at the present ([`EstimatorConfig::deck`]).
+    deck: Option<DeckPredictor>,
 }
 
 impl std::fmt::Debug for Estimator {
@@ -482,6 +525,7 @@ impl Estimator {
             nis_monitor: NisMonitor::new(),
             watch_angular_faults: true,
             angular_faults: 0,
+            deck: deck_predictor(config, platform_position_m)?,
         })
     }
 
@@ -496,7 +540,10 @@ impl Estimator {
     ) -> Result<(), FilterError> {
         let x0 = first_vehicle_state(vehicle_position_m, vehicle_attitude, platform_position_m)?;
         let c = self.config;
+        let deck = deck_predictor(&c, platform_position_m)
+            .map_err(|_| FilterError::NonFinite("platform position"))?;
         with_joint!(&mut self.inner, j => j.reset(&c, &x0, platform_position_m))?;
+        self.deck = deck;
         self.history.clear();
         self.held_s = 0.0;
         self.clock_s = 0.0;
@@ -603,7 +650,7 @@ impl Estimator {
         let horizon = self.config.horizon_s();
         if horizon == 0.0 {
             with_joint!(&mut self.inner, j => j.predict(input, dt_s))?;
-            self.clock_s += dt_s;
+            self.advance_clock(dt_s)?;
             return Ok(());
         }
         // Held inputs are checked as they arrive, not when applied later.
@@ -613,7 +660,7 @@ impl Estimator {
         }
         self.history.push_back((dt_s, *input));
         self.held_s += dt_s;
-        self.clock_s += dt_s;
+        self.advance_clock(dt_s)?;
         with_joint!(&mut self.inner, j => j.now.set(None));
         // Keep at least the horizon in hand, as little more as the steps allow.
         while let Some(&(dt, _)) = self.history.front() {
@@ -623,6 +670,15 @@ impl Estimator {
             self.apply_oldest()?;
         }
         Ok(())
+    }
+
+    /// The present moves on by `dt_s`, and the deck's heave with it.
+    fn advance_clock(&mut self, dt_s: f64) -> Result<(), FilterError> {
+        self.clock_s += dt_s;
+        match &mut self.deck {
+            Some(deck) => deck.step(dt_s),
+            None => Ok(()),
+        }
     }
 
     /// The IMU's estimated biases: accelerometer (m/s^2) and gyro (rad/s),
@@ -706,6 +762,17 @@ impl Estimator {
                 "sample age (negative or not finite)",
             ));
         }
+        let fusion = self.fuse_joint(m, age_s)?;
+        if let (Measurement::PlatformPosition(z), Some(deck)) = (m, &mut self.deck)
+            && fusion != Fusion::TooOld
+        {
+            deck.correct_at(z[2], age_s)?;
+        }
+        Ok(fusion)
+    }
+
+    /// [`Self::fuse`] into the joint filter.
+    fn fuse_joint(&mut self, m: Measurement, age_s: f64) -> Result<Fusion, FilterError> {
         let taken_s = self.clock_s - age_s;
         let behind_s = self.clock_s - self.held_s - taken_s;
         if behind_s > DELAY_SLACK_S {
@@ -760,7 +827,7 @@ impl Estimator {
         match m {
             Measurement::VehiclePosition(z) => self.update_vehicle_position(z),
             Measurement::VehicleAttitude(z) => self.update_vehicle_attitude(z),
-            Measurement::PlatformPosition(z) => self.update_platform_position(z),
+            Measurement::PlatformPosition(z) => self.correct_platform_position(z),
             Measurement::PlatformVelocity(z) => self.update_platform_velocity(z),
             Measurement::PadInCamera(z) => self.update_pad_in_camera(z),
             Measurement::Range(r) => self.update_range(*r),
@@ -873,8 +940,20 @@ impl Estimator {
         self.angular_faults
     }
 
-    /// Corrects with a platform position (ENU, m).
+    /// Corrects with a platform position (ENU, m), taken at the filter's
+    /// time (the deck's heave, at the present, takes it as that old).
     pub fn update_platform_position(
+        &mut self,
+        z: &Vector3<f64>,
+    ) -> Result<UpdateReport<3>, FilterError> {
+        if let Some(deck) = &mut self.deck {
+            deck.correct_at(z[2], self.held_s)?;
+        }
+        self.correct_platform_position(z)
+    }
+
+    /// [`Self::update_platform_position`] in the joint filter.
+    fn correct_platform_position(
         &mut self,
         z: &Vector3<f64>,
     ) -> Result<UpdateReport<3>, FilterError> {
@@ -908,7 +987,13 @@ impl Estimator {
     /// The platform's estimated state now (predicted through the
     /// measurement delay).
     pub fn platform(&self) -> PlatformEstimate {
-        with_joint!(&self.inner, j => platform(&j.present(&self.history), &j.layout))
+        let mut e = with_joint!(&self.inner, j => platform(&j.present(&self.history), &j.layout));
+        if let Some(deck) = &self.deck {
+            let heave = deck.heave();
+            e.set_vertical(heave.ahead(0.0));
+            e.heave = Some(heave);
+        }
+        e
     }
 
     /// Standard deviations of the platform's position (m) and velocity (m/s) estimates.
@@ -916,10 +1001,14 @@ impl Estimator {
         with_joint!(&self.inner, j => {
             let p = j.filter.covariance();
             let o = j.layout.platform_tangent();
-            crate::PlatformSigma {
+            let mut sigma = crate::PlatformSigma {
                 position_m: Vector3::from_fn(|i, _| p[(o + i, o + i)].sqrt()),
                 velocity_mps: Vector3::from_fn(|i, _| p[(o + 3 + i, o + 3 + i)].sqrt()),
+            };
+            if let Some(deck) = &self.deck {
+                sigma.position_m[2] = deck.now().sigma_m;
             }
+            sigma
         })
     }
 
@@ -1352,6 +1441,17 @@ fn add_kinematic_noise<const D: usize>(
     }
 }
 
+/// The deck predictor [`EstimatorConfig::deck`] asks for, at the platform's
+/// first height.
+fn deck_predictor(
+    c: &EstimatorConfig,
+    platform_position_m: &Vector3<f64>,
+) -> Result<Option<DeckPredictor>, LanderError> {
+    c.deck
+        .map(|d| DeckPredictor::new(&d, platform_position_m[2]))
+        .transpose()
+}
+
 /// A level-at-rest vehicle state at the first measured pose.
 fn first_vehicle_state(
     position_m: &Vector3<f64>,
@@ -1428,6 +1528,9 @@ impl EstimatorConfig {
         c.imu.validate()?;
         c.camera.validate()?;
         c.rangefinder.validate()?;
+        if let Some(deck) = &c.deck {
+            deck.validate()?;
+        }
         c.validate_process()
     }
 

@@ -230,6 +230,7 @@ pub(crate) fn platform<const X: usize>(
         velocity_mps: v,
         acceleration_mps2: a,
         turn_rate_radps,
+        heave: None,
     }
 }
 
@@ -270,7 +271,7 @@ pub(crate) fn platform_step(e: &PlatformEstimate, dt_s: f64) -> PlatformEstimate
         position_m: e.position_m + (v + v_next) * (0.5 * dt_s),
         velocity_mps: v_next,
         acceleration_mps2: rest_next + Vector3::new(-w * v_next[1], w * v_next[0], 0.0),
-        turn_rate_radps: w,
+        ..*e
     }
 }
 
@@ -721,6 +722,7 @@ mod tests {
             velocity_mps: v,
             acceleration_mps2: a,
             turn_rate_radps: w,
+            heave: None,
         }
     }
 

@@ -37,7 +37,7 @@ impl Lander {
     fn approach_profile(&self) -> Climb {
         let a = self.config.approach;
         let x = self.estimator.vehicle();
-        let pl = self.estimator.platform();
+        let pl = self.station();
         let from_m = x[POS + 2] - pl.position_m[2];
         let rising_mps = (x[VEL + 2] - pl.velocity_mps[2]).max(0.0);
         // A rest-to-rest quintic peaks at 1.875 times its mean speed.

@@ -150,18 +150,36 @@ impl Lander {
         let (then, then_s) = d.platform;
         let old = then.predict(now - then_s);
         let new = self.estimator.platform();
-        Ok(BoundaryState {
+        let mut start = BoundaryState {
             position_m: here.position_m - old.position_m + new.position_m,
             velocity_mps: here.velocity_mps - old.velocity_mps + new.velocity_mps,
             acceleration_mps2: here.acceleration_mps2 - old.acceleration_mps2
                 + new.acceleration_mps2,
-        })
+        };
+        if new.heave.is_some() {
+            // Over a heaving deck, carried with each correction of the
+            // heave's estimate from high above it, the vehicle would follow
+            // the swell; flown as planned near its end, a late correction
+            // would bend the plan's last instants beyond the thrust.
+            let ride = self.config.descent.heave_ride_s;
+            let remaining_s = previous.trajectory.duration_s() - (now - previous.start_time_s);
+            let carried = (2.0 - remaining_s / ride).clamp(0.0, 1.0);
+            let blend =
+                |planned: f64, carried_value: f64| planned + carried * (carried_value - planned);
+            start.position_m[2] = blend(here.position_m[2], start.position_m[2]);
+            start.velocity_mps[2] = blend(here.velocity_mps[2], start.velocity_mps[2]);
+            // Not its acceleration: the heave's swings with every
+            // correction of its quickest oscillators (their frequency
+            // squared), and a plan started on it would refuse itself.
+            start.acceleration_mps2[2] = here.acceleration_mps2[2];
+        }
+        Ok(start)
     }
 
     /// A replan that fails the check is not taken: the last feasible plan
     /// is held, and the descent is abandoned only once that plan no longer
-    /// ends where the platform is predicted to be (but in the flare, where
-    /// the reference is the sinking target itself, not the plan).
+    /// ends where the platform is predicted to be (not from the flare on,
+    /// where the reference is the sinking target itself, not the plan).
     fn take_replan(
         &mut self,
         now: f64,
@@ -186,7 +204,7 @@ impl Lander {
             }
             Err(_) => f64::INFINITY,
         };
-        if !(t_f..t_c).contains(&now) && drift > self.config.descent.max_endpoint_drift_m {
+        if now < t_f && drift > self.config.descent.max_endpoint_drift_m {
             return Err(AbortReason::InfeasibleDescent);
         }
         Ok(())
@@ -238,13 +256,19 @@ impl Lander {
         start: &BoundaryState,
         target: &impl Fn(f64) -> BoundaryState,
     ) -> Result<(&Plan, bool), MjtError> {
-        let deck = self.deck();
+        let pl = self.estimator.platform();
+        let deck = self.deck(&pl);
+        let gear_m = self.config.descent.gear_height_m;
         let limits = self.limits;
         let mut verdict = None;
         let result = self.planner.replan_if(now, start, target, |traj| {
             let v = mjt::check(traj, &limits, deck.as_ref())
                 .ok()
-                .map(|f| f.verdict);
+                .map(|f| f.verdict)
+                .map(|v| match pl.heave {
+                    Some(heave) if v.is_feasible() => heave_clearance(traj, &heave, gear_m),
+                    _ => v,
+                });
             verdict = Some(v);
             v.is_some_and(|v| v.is_feasible())
         });
@@ -313,16 +337,20 @@ impl Lander {
         })
     }
 
-    fn deck(&self) -> Option<mjt::DeckProfile> {
-        let pl = self.estimator.platform();
-        mjt::DeckProfile::new(
+    /// The platform's height as `mjt` checks clearance against exactly: its
+    /// prediction, of degree two at most. Not a heaving deck's, which no
+    /// low-degree polynomial holds over a descent of several seconds
+    /// ([`heave_clearance`] checks that one).
+    fn deck(&self, pl: &crate::PlatformEstimate) -> Option<mjt::DeckProfile> {
+        if pl.heave.is_some() {
+            return None;
+        }
+        let (z, v, a) = (
             pl.position_m[2],
             pl.velocity_mps[2],
             pl.acceleration_mps2[2],
-            0.0,
-            self.config.descent.gear_height_m,
-        )
-        .ok()
+        );
+        mjt::DeckProfile::new(z, v, a, 0.0, self.config.descent.gear_height_m).ok()
     }
 
     /// Descend: the plan, then the sinking target.
@@ -345,6 +373,45 @@ impl Lander {
                 trim,
             );
         }
+    }
+}
+
+/// Samples per second of a descent at which [`heave_clearance`] compares
+/// the skids with the heave: a tenth of the shortest swell's period.
+const HEAVE_CHECK_RATE_HZ: f64 = 30.0;
+
+/// How far under the predicted heave the skids may pass before the check
+/// refuses a plan, m: the prediction is uncertain by more, and a plan that
+/// meets the deck at its end grazes it to within the sampling's error.
+const HEAVE_CLEARANCE_TOLERANCE_M: f64 = 0.01;
+
+/// Whether the skids of `traj` stay above the heave until its end,
+/// sampled at [`HEAVE_CHECK_RATE_HZ`] (the deck is a sum of sinusoids, not
+/// a polynomial `mjt` finds the roots of): feasible, or the deck
+/// clearance violated where the skids are deepest.
+fn heave_clearance(
+    traj: &mjt::Trajectory,
+    heave: &crate::estimator::Heave,
+    gear_m: f64,
+) -> Verdict {
+    let duration_s = traj.duration_s();
+    let samples = (duration_s * HEAVE_CHECK_RATE_HZ).ceil().max(1.0) as usize;
+    let mut worst = (0.0, duration_s);
+    for i in 0..samples {
+        let t = duration_s * i as f64 / samples as f64;
+        let below_m = heave.ahead(t)[0] + gear_m - traj.sample(t).position_m[2];
+        if below_m > worst.0 {
+            worst = (below_m, t);
+        }
+    }
+    if worst.0 > HEAVE_CLEARANCE_TOLERANCE_M {
+        Verdict::Infeasible(mjt::Violation {
+            limit: mjt::Limit::DeckClearance,
+            excess: worst.0,
+            time_s: worst.1,
+        })
+    } else {
+        Verdict::Feasible
     }
 }
 

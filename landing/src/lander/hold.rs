@@ -20,8 +20,7 @@ impl Lander {
     /// stopping where it was.
     pub(super) fn hold_at(&mut self, at: Vector3<f64>, reason: AbortReason) {
         self.leave_pad();
-        let safe_z =
-            self.estimator.platform().position_m[2] + self.config.approach.tracking_height_m;
+        let safe_z = self.station().position_m[2] + self.config.approach.tracking_height_m;
         let mut position_m = at;
         let mut climb = Climb::default();
         if at[2] < safe_z {
@@ -79,10 +78,11 @@ impl Lander {
     /// and vertical speed `vz_mps` (ENU; relative to the platform inside)
     /// to the tracking height over the platform, from now.
     pub(super) fn climb_from_height(&self, z_m: f64, vz_mps: f64) -> Climb {
-        let pl = self.estimator.platform();
+        let pl = self.station();
         let above_m = z_m - pl.position_m[2];
         let mut rate_mps = vz_mps - pl.velocity_mps[2];
-        if above_m <= self.config.descent.gear_height_m {
+        let pad_z = self.estimator.platform().position_m[2];
+        if z_m - pad_z <= self.config.descent.gear_height_m {
             // Estimated on (or in) the pad: the filter knows no contact
             // and takes the pad's push for disturbances, so its sink is
             // not braked for.

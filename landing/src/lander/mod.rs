@@ -273,7 +273,11 @@ impl Lander {
         let td = &self.config.touchdown;
         self.flight.noise_baseline.update(&noise, dt, td);
         self.predict_platform();
+        let near_pad = self.mode.near_pad();
         self.advance(now);
+        if self.mode.near_pad() != near_pad {
+            self.predict_platform();
+        }
         let (command, solver) = self.control();
         // Once down, the pad carries the weight: predict as if hovering.
         self.flight.applied = if command.motors_off {
@@ -493,12 +497,30 @@ impl Lander {
         }
     }
 
+    /// The platform's prediction over the horizon: the deck itself while
+    /// descending and down on it, its steady top ([`Self::station`])
+    /// away from it.
     fn predict_platform(&mut self) {
-        let pl = self.estimator.platform();
+        let pl = if self.mode.near_pad() {
+            self.estimator.platform()
+        } else {
+            self.station()
+        };
         let dt = self.config.control_period_s;
         for (k, slot) in self.prediction.iter_mut().enumerate() {
             *slot = pl.predict(k as f64 * dt);
         }
+    }
+
+    /// The platform the phases away from the pad fly over: over a heaving
+    /// deck, its steady top ([`crate::PlatformEstimate::steady`], with
+    /// [`crate::config::ApproachConfig::deck_top_sigmas`]); otherwise the
+    /// estimate itself.
+    pub(super) fn station(&self) -> PlatformEstimate {
+        let sigma_m = self.estimator.platform_sigma().position_m[2];
+        self.estimator
+            .platform()
+            .steady(self.config.approach.deck_top_sigmas * sigma_m)
     }
 
     /// The tracking point above the platform, `k` stages ahead.

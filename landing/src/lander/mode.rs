@@ -70,6 +70,12 @@ impl Mode {
             Self::Touchdown { .. } | Self::Landed { .. } | Self::MotorsOff
         )
     }
+
+    /// Whether the vehicle flies down to the pad or is on it: the phases
+    /// that follow the deck itself rather than its steady top.
+    pub(super) fn near_pad(&self) -> bool {
+        matches!(self, Self::Descend(_) | Self::Settle) || self.motors_stopped()
+    }
 }
 
 /// A condition that must hold for a time: it starts counting when the

@@ -79,28 +79,17 @@ impl Lander {
             && self.nmpc.active_horizon() >= ab.min_descent_horizon.min(self.config.horizon)
     }
 
-    /// Plans the descent from the estimate; starts it if the plan passes
-    /// the feasibility check. Whether it started.
+    /// Plans the descent from the estimate to the touchdown time
+    /// [`Self::touchdown_time`] chooses; starts it if there is one.
+    /// Whether it started.
     fn try_descend(&mut self, now: f64, x: &State) -> bool {
-        // Contact at the prescribed time; the minimum-jerk part ends the
-        // flare's time before it.
-        let t_c = now + self.config.descent.duration_s;
-        let t_f = t_c - self.config.descent.flare_time_s();
-        if self.planner.reset(t_f).is_err() {
-            // The dwell goes on, and the next tick tries again.
-            return true;
-        }
         let start = BoundaryState::new(
             x.fixed_rows::<3>(POS).into_owned(),
             x.fixed_rows::<3>(VEL).into_owned(),
         );
-        let target = self.touchdown_target(now, None);
-        if !self
-            .replan(now, &start, &target)
-            .is_ok_and(|(_, fresh)| fresh)
-        {
+        let Some(t_c) = self.touchdown_time(now, &start) else {
             return false;
-        }
+        };
         self.flight.nmpc_failures = 0;
         self.mode = Mode::Descend(Descent {
             touchdown_time_s: t_c,
@@ -110,6 +99,60 @@ impl Lander {
             pre_contact_disturbances: None,
         });
         true
+    }
+
+    /// The touchdown time among the candidates
+    /// ([`crate::config::DescentConfig::touchdown_search_s`]) whose plan
+    /// passes the feasibility check and where the platform's predicted
+    /// vertical motion is quietest: its vertical speed (relative to its
+    /// level's), plus its upward acceleration weighed in seconds. The
+    /// earliest of equals; none if no candidate is feasible. The planner
+    /// holds the chosen one's plan.
+    fn touchdown_time(&mut self, now: f64, start: &BoundaryState) -> Option<f64> {
+        let d = self.config.descent;
+        let candidates = (d.touchdown_search_s / d.touchdown_search_step_s + 1e-9).floor() as usize;
+        let pl = self.estimator.platform();
+        let (level_m, level_mps) = pl
+            .heave
+            .map_or((pl.position_m[2], pl.velocity_mps[2]), |h| {
+                (h.level_m, h.level_rate_mps)
+            });
+        // Over a heaving deck the vehicle waits over the heave's top, not
+        // its level: the way down is longer by that much, and takes
+        // proportionally longer than the nominal descent's.
+        let lift_m = (self.station().position_m[2] - level_m).max(0.0);
+        let nominal_m = self.config.approach.tracking_height_m - d.gear_height_m;
+        let shortest_s = d.duration_s * (1.0 + lift_m / nominal_m);
+        let mut best: Option<(f64, f64)> = None;
+        let mut held = None;
+        for i in 0..=candidates {
+            let t_c = now + shortest_s + i as f64 * d.touchdown_search_step_s;
+            if !self.plan_descent(now, t_c, start) {
+                continue;
+            }
+            held = Some(t_c);
+            let at = pl.predict(t_c - now);
+            let score = (at.velocity_mps[2] - level_mps).abs()
+                + d.quiescence_acceleration_weight_s * at.acceleration_mps2[2].max(0.0);
+            if best.is_none_or(|(s, _)| score < s) {
+                best = Some((score, t_c));
+            }
+        }
+        let (_, t_c) = best?;
+        (held == Some(t_c) || self.plan_descent(now, t_c, start)).then_some(t_c)
+    }
+
+    /// Whether a descent from `start` now to touchdown at `t_c` passes the
+    /// feasibility check; the planner holds it if it does. The
+    /// minimum-jerk part ends the flare's time before contact.
+    fn plan_descent(&mut self, now: f64, t_c: f64, start: &BoundaryState) -> bool {
+        let t_f = t_c - self.config.descent.flare_time_s();
+        if self.planner.reset(t_f).is_err() {
+            return false;
+        }
+        let target = self.touchdown_target(now, None);
+        self.replan(now, start, &target)
+            .is_ok_and(|(_, fresh)| fresh)
     }
 
     /// Track: the tracking point over the platform's prediction.

@@ -35,7 +35,7 @@ class LanderConfig:
         cls,
         overrides: Mapping[str, Any] | str | None = None,
         *,
-        preset: Literal["robust", "paper"] = "robust",
+        preset: Literal["robust", "ship", "paper"] = "robust",
         vehicle: Mapping[str, Any] | None = None,
     ) -> LanderConfig: ...
     def with_vehicle(self, vehicle: Mapping[str, Any]) -> LanderConfig: ...
