@@ -127,10 +127,11 @@ impl Lander {
         let mut held = None;
         for i in 0..=candidates {
             let t_c = now + shortest_s + i as f64 * d.touchdown_search_step_s;
-            if !self.plan_descent(now, t_c, start) {
+            // A refused candidate leaves the planner without a plan.
+            held = self.plan_descent(now, t_c, start).then_some(t_c);
+            if held.is_none() {
                 continue;
             }
-            held = Some(t_c);
             let at = pl.predict(t_c - now);
             let score = (at.velocity_mps[2] - level_mps).abs()
                 + d.quiescence_acceleration_weight_s * at.acceleration_mps2[2].max(0.0);
