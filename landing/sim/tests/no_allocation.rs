@@ -46,12 +46,17 @@ fn the_counter_counts() {
 
 #[test]
 fn lander_ticks_allocate_nothing() {
-    replay_without_allocating(false);
+    replay_without_allocating(false, false);
 }
 
 #[test]
 fn lander_ticks_on_an_imu_allocate_nothing() {
-    replay_without_allocating(true);
+    replay_without_allocating(true, false);
+}
+
+#[test]
+fn lander_ticks_over_a_heaving_deck_allocate_nothing() {
+    replay_without_allocating(false, true);
 }
 
 /// Flies a landing, a take-off and a second landing once to record the
@@ -59,12 +64,17 @@ fn lander_ticks_on_an_imu_allocate_nothing() {
 /// `imu` the IMU's samples driving the prediction, a camera on the pad and a
 /// rangefinder), then replays it into a
 /// fresh lander under the counter (the simulator itself may allocate),
-/// taking off where the flight did.
-fn replay_without_allocating(imu: bool) {
+/// taking off where the flight did. With `deck`, from a heaving deck with
+/// `LanderConfig::ship()` (the deck predicted, the touchdown time searched).
+fn replay_without_allocating(imu: bool, deck: bool) {
     use landing::{Lander, LanderConfig, LanderInput, Phase};
-    use landing_sim::{ImuSpec, Scenario, Simulation};
+    use landing_sim::{ImuSpec, PlatformMotion, Scenario, Simulation};
     let mut config = {
-        let mut c = LanderConfig::default();
+        let mut c = if deck {
+            LanderConfig::ship()
+        } else {
+            LanderConfig::default()
+        };
         c.horizon = 20;
         // No wall-clock deadline: the replay must take the flight's path
         // however loaded the machine is.
@@ -79,8 +89,30 @@ fn replay_without_allocating(imu: bool) {
     let mut scenario = Scenario {
         max_time_s: 30.0,
         take_off_after_landed_s: Some(1.0),
-        ..Scenario::with_motion(3, landing_sim::PlatformMotion::Stationary)
+        ..Scenario::with_motion(3, PlatformMotion::Stationary)
     };
+    if deck {
+        let sea = landing_sim::SeaState {
+            significant_heave_m: 0.2,
+            heave_period_s: 7.0,
+            significant_pitch_rad: 1f64.to_radians(),
+            pitch_period_s: 6.0,
+            significant_roll_rad: 1f64.to_radians(),
+            roll_period_s: 8.0,
+        };
+        let motion = landing_sim::DeckMotion::draw(
+            &sea,
+            1.0,
+            0.0,
+            nalgebra::Vector3::new(-2.0, 0.0, 0.0),
+            &mut landing_sim::Rng::new(5),
+        );
+        scenario.platform = PlatformMotion::Deck(motion);
+        // The deck a metre above the sea, which its swell must not reach.
+        scenario.platform_start_m.z = 1.0;
+        scenario.vehicle_start_m.z += 1.0;
+        scenario.max_time_s = 90.0;
+    }
     scenario.platform_velocity = Some(scenario.platform_velocity_sensor(0.05));
     scenario.platform_position.latency_s = 0.03;
     if let Some(v) = &mut scenario.platform_velocity {

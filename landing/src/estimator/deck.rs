@@ -50,6 +50,9 @@ pub struct DeckPredictorConfig {
     pub longest_period_s: f64,
     /// Noise of the height samples, m. Default 0.1.
     pub height_sigma_m: f64,
+    /// Noise of the vertical speed samples ([`DeckPredictor::update_rate_at`]),
+    /// m/s. Default 0.1.
+    pub rate_sigma_mps: f64,
     /// Drift of each oscillator's cosine and sine parts, m per sqrt(s).
     /// Default 0.03: a wave group's amplitude changes over tens of seconds.
     pub wave_drift_sigma: f64,
@@ -73,6 +76,7 @@ impl Default for DeckPredictorConfig {
             shortest_period_s: 3.0,
             longest_period_s: 14.0,
             height_sigma_m: 0.1,
+            rate_sigma_mps: 0.1,
             wave_drift_sigma: 0.03,
             level_drift_sigma: 0.01,
             frequency_drift_sigma: 0.005,
@@ -95,6 +99,7 @@ impl DeckPredictorConfig {
             "must be finite and longer than shortest_period_s"
         );
         require!("estimator.deck.", c.height_sigma_m, positive, POSITIVE);
+        require!("estimator.deck.", c.rate_sigma_mps, positive, POSITIVE);
         require!("estimator.deck.", c.wave_drift_sigma, positive, POSITIVE);
         require!("estimator.deck.", c.level_drift_sigma, positive, POSITIVE);
         require!(
@@ -252,20 +257,26 @@ impl ProcessModel<N, N, 0> for Bank {
     }
 }
 
-/// The height `lag_s` before the state's time: the level and every
-/// oscillator turned back by the lag (a late sample's model).
+/// The height, or its rate, `lag_s` before the state's time: the level
+/// and every oscillator turned back by the lag (a late sample's model).
 #[derive(Debug, Clone, Copy)]
-struct Height {
+struct DeckSample {
     lag_s: f64,
+    rate: bool,
 }
 
-impl MeasurementModel<N, N, 1, 1> for Height {
+impl MeasurementModel<N, N, 1, 1> for DeckSample {
     fn measure(&self, x: &DeckState) -> SVector<f64, 1> {
-        SVector::from([heave(x).ahead(-self.lag_s)[0]])
+        SVector::from([heave(x).ahead(-self.lag_s)[usize::from(self.rate)]])
     }
 
     fn jacobian(&self, x: &DeckState) -> Option<SMatrix<f64, 1, N>> {
-        Some(height_gradient(x, -self.lag_s).transpose())
+        let g = if self.rate {
+            rate_gradient(x, -self.lag_s)
+        } else {
+            height_gradient(x, -self.lag_s)
+        };
+        Some(g.transpose())
     }
 }
 
@@ -294,7 +305,23 @@ fn height_gradient(x: &DeckState, tau: f64) -> DeckState {
     g
 }
 
-/// Estimates a deck's heave from its height samples and predicts it ahead.
+/// The gradient of the vertical rate `tau` seconds on with respect to the
+/// state (a frequency held at its floor has none).
+fn rate_gradient(x: &DeckState, tau: f64) -> DeckState {
+    let mut g = DeckState::zeros();
+    g[1] = 1.0;
+    for k in 0..DECK_OSCILLATORS {
+        let (c, s, w) = oscillator(k);
+        let ((ct, st), (sn, cs)) = turned(x, k, tau);
+        let omega = frequency(x, k);
+        let free = if x[w] > MIN_FREQUENCY_RADPS { 1.0 } else { 0.0 };
+        (g[c], g[s], g[w]) = (-omega * sn, -omega * cs, -(st + omega * tau * ct) * free);
+    }
+    g
+}
+
+/// Estimates a deck's heave from its height samples (and, where it is
+/// measured, its vertical speed) and predicts it ahead.
 ///
 /// ```
 /// use landing::estimator::{DeckPredictor, DeckPredictorConfig};
@@ -313,7 +340,8 @@ fn height_gradient(x: &DeckState, tau: f64) -> DeckState {
 #[derive(Debug, Clone)]
 pub struct DeckPredictor {
     filter: Filter<Bank, N, N, 0>,
-    sensor: Sensor<Height, 1, 1>,
+    height: Sensor<DeckSample, 1, 1>,
+    rate: Sensor<DeckSample, 1, 1>,
     config: DeckPredictorConfig,
 }
 
@@ -352,12 +380,17 @@ impl DeckPredictor {
             x0,
             p,
         )?;
-        let r = SMatrix::<f64, 1, 1>::new(config.height_sigma_m.powi(2));
-        let sensor =
-            Sensor::new(Height { lag_s: 0.0 }, r, Gate::ChiSquare(0.9999))?.with_gate_reopening(5);
+        let sensor = |rate: bool, sigma: f64| {
+            let model = DeckSample { lag_s: 0.0, rate };
+            let r = SMatrix::<f64, 1, 1>::new(sigma * sigma);
+            Ok::<_, FilterError>(
+                Sensor::new(model, r, Gate::ChiSquare(0.9999))?.with_gate_reopening(5),
+            )
+        };
         Ok(Self {
             filter,
-            sensor,
+            height: sensor(false, config.height_sigma_m)?,
+            rate: sensor(true, config.rate_sigma_mps)?,
             config: *config,
         })
     }
@@ -383,24 +416,37 @@ impl DeckPredictor {
     /// (not negative): compared with the heave turned back by its age, so a
     /// late sample does not drag the estimate behind the deck.
     pub fn update_at(&mut self, height_m: f64, age_s: f64) -> Result<bool, LanderError> {
-        self.correct_at(height_m, age_s).map_err(|e| match e {
-            FilterError::NonFinite(what) => LanderError::BadMeasurement(what),
-            e => e.into(),
-        })
+        self.correct_at(false, height_m, age_s).map_err(bad_sample)
     }
 
-    /// [`Self::update_at`], with the filter's error.
-    pub(crate) fn correct_at(&mut self, height_m: f64, age_s: f64) -> Result<bool, FilterError> {
-        if !height_m.is_finite() {
-            return Err(FilterError::NonFinite("deck height"));
+    /// Corrects with a sample of the pad's vertical speed (m/s, up) taken
+    /// `age_s` ago, from the ship's own navigation: the heave's phase,
+    /// which its noisy heights show only late.
+    pub fn update_rate_at(&mut self, rate_mps: f64, age_s: f64) -> Result<bool, LanderError> {
+        self.correct_at(true, rate_mps, age_s).map_err(bad_sample)
+    }
+
+    /// [`Self::update_at`] (`rate` false) or [`Self::update_rate_at`],
+    /// with the filter's error.
+    pub(crate) fn correct_at(
+        &mut self,
+        rate: bool,
+        value: f64,
+        age_s: f64,
+    ) -> Result<bool, FilterError> {
+        if !value.is_finite() {
+            return Err(FilterError::NonFinite("deck height or rate"));
         }
         if !(age_s.is_finite() && age_s >= 0.0) {
-            return Err(FilterError::NonFinite("deck height's age"));
+            return Err(FilterError::NonFinite("deck sample's age"));
         }
-        self.sensor.model.lag_s = age_s;
-        let report = self
-            .filter
-            .update(&mut self.sensor, &SVector::from([height_m]))?;
+        let sensor = if rate {
+            &mut self.rate
+        } else {
+            &mut self.height
+        };
+        sensor.model.lag_s = age_s;
+        let report = self.filter.update(sensor, &SVector::from([value]))?;
         Ok(!report.rejected)
     }
 
@@ -436,6 +482,14 @@ impl DeckPredictor {
             rate_mps: rate,
             sigma_m: variance.max(0.0).sqrt(),
         }
+    }
+}
+
+/// A filter's refusal of a bad sample as the lander's.
+fn bad_sample(e: FilterError) -> LanderError {
+    match e {
+        FilterError::NonFinite(what) => LanderError::BadMeasurement(what),
+        e => e.into(),
     }
 }
 
@@ -499,6 +553,54 @@ mod tests {
         let top = heave.top_m();
         assert!((0..6000).all(|k| heave.ahead(k as f64 * 0.01)[0] <= top + 1e-12));
         assert!((top - 1.42).abs() < 0.15, "top {top}");
+    }
+
+    #[test]
+    fn the_samples_gradients_are_their_derivatives() {
+        let deck = fed(multi_sine, 30.0, 0.0, true);
+        let x = *deck.state();
+        for tau in [-0.2, 0.0, 0.7] {
+            for rate in [false, true] {
+                let model = DeckSample { lag_s: -tau, rate };
+                let g = model.jacobian(&x).unwrap();
+                for j in 0..N {
+                    let h = 1e-6 * x[j].abs().max(1.0);
+                    let (mut hi, mut lo) = (x, x);
+                    hi[j] += h;
+                    lo[j] -= h;
+                    let numeric = (model.measure(&hi)[0] - model.measure(&lo)[0]) / (2.0 * h);
+                    approx::assert_abs_diff_eq!(g[j], numeric, epsilon = 1e-6);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_measured_rate_shows_the_heave_s_phase() {
+        // Heights under 5 cm of noise, and the same deck's vertical speed
+        // under 5 cm/s: the rate estimate follows the swell several times
+        // closer than from the heights alone.
+        let rate = |t: f64| (multi_sine(t + 1e-5) - multi_sine(t - 1e-5)) / 2e-5;
+        let error = |with_rate: bool| {
+            let mut deck = DeckPredictor::new(&DeckPredictorConfig::default(), 1.0).unwrap();
+            let (mut sum, mut n) = (0.0, 0.0);
+            for k in 1..=6000 {
+                let t = k as f64 * 0.01;
+                deck.predict(0.01).unwrap();
+                deck.update(multi_sine(t) + noise(k, 0.05)).unwrap();
+                if with_rate {
+                    deck.update_rate_at(rate(t) + noise(k + 7, 0.05), 0.0)
+                        .unwrap();
+                }
+                if t > 30.0 {
+                    sum += (deck.now().rate_mps - rate(t)).powi(2);
+                    n += 1.0;
+                }
+            }
+            (sum / n).sqrt()
+        };
+        let (with, without) = (error(true), error(false));
+        assert!(with < 0.4 * without, "{with} against {without} m/s");
     }
 
     #[test]
@@ -568,6 +670,8 @@ mod tests {
             ));
         }
         assert!(deck.predict(-0.01).is_err());
+        assert!(deck.update_rate_at(f64::NAN, 0.0).is_err());
+        assert!(deck.update_at(1.0, -0.1).is_err());
         assert_eq!((*deck.state(), deck.now()), before);
         assert!(DeckPredictor::new(&DeckPredictorConfig::default(), f64::NAN).is_err());
         let inverted = DeckPredictorConfig {

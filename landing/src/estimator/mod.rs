@@ -763,10 +763,14 @@ impl Estimator {
             ));
         }
         let fusion = self.fuse_joint(m, age_s)?;
-        if let (Measurement::PlatformPosition(z), Some(deck)) = (m, &mut self.deck)
+        if let Some(deck) = &mut self.deck
             && fusion != Fusion::TooOld
         {
-            deck.correct_at(z[2], age_s)?;
+            match m {
+                Measurement::PlatformPosition(z) => deck.correct_at(false, z[2], age_s)?,
+                Measurement::PlatformVelocity(v) => deck.correct_at(true, v[2], age_s)?,
+                _ => true,
+            };
         }
         Ok(fusion)
     }
@@ -828,7 +832,7 @@ impl Estimator {
             Measurement::VehiclePosition(z) => self.update_vehicle_position(z),
             Measurement::VehicleAttitude(z) => self.update_vehicle_attitude(z),
             Measurement::PlatformPosition(z) => self.correct_platform_position(z),
-            Measurement::PlatformVelocity(z) => self.update_platform_velocity(z),
+            Measurement::PlatformVelocity(z) => self.correct_platform_velocity(z),
             Measurement::PadInCamera(z) => self.update_pad_in_camera(z),
             Measurement::Range(r) => self.update_range(*r),
         }
@@ -947,7 +951,7 @@ impl Estimator {
         z: &Vector3<f64>,
     ) -> Result<UpdateReport<3>, FilterError> {
         if let Some(deck) = &mut self.deck {
-            deck.correct_at(z[2], self.held_s)?;
+            deck.correct_at(false, z[2], self.held_s)?;
         }
         self.correct_platform_position(z)
     }
@@ -969,6 +973,17 @@ impl Estimator {
     /// that starts to brake or accelerate shows in its velocity at once,
     /// and in its position only as `a t^2 / 2`.
     pub fn update_platform_velocity(
+        &mut self,
+        z: &Vector3<f64>,
+    ) -> Result<UpdateReport<3>, FilterError> {
+        if let Some(deck) = &mut self.deck {
+            deck.correct_at(true, z[2], self.held_s)?;
+        }
+        self.correct_platform_velocity(z)
+    }
+
+    /// [`Self::update_platform_velocity`] in the joint filter.
+    fn correct_platform_velocity(
         &mut self,
         z: &Vector3<f64>,
     ) -> Result<UpdateReport<3>, FilterError> {

@@ -178,8 +178,9 @@ impl Lander {
 
     /// A replan that fails the check is not taken: the last feasible plan
     /// is held, and the descent is abandoned only once that plan no longer
-    /// ends where the platform is predicted to be (not from the flare on,
-    /// where the reference is the sinking target itself, not the plan).
+    /// ends where the platform is predicted to be (not in the flare, where
+    /// the reference is the sinking target itself, not the plan; past the
+    /// prescribed time, horizontally only).
     fn take_replan(
         &mut self,
         now: f64,
@@ -200,11 +201,18 @@ impl Lander {
                 if fresh {
                     d.platform = (new, now);
                 }
-                (end - (target(t_f).position_m + gear)).norm()
+                let mut off = end - (target(t_f).position_m + gear);
+                if now >= t_c {
+                    // Past the prescribed time the height is the sinking
+                    // target's, and the plan's end lies in the past, where
+                    // a heave's height estimate keeps changing.
+                    off[2] = 0.0;
+                }
+                off.norm()
             }
             Err(_) => f64::INFINITY,
         };
-        if now < t_f && drift > self.config.descent.max_endpoint_drift_m {
+        if !(t_f..t_c).contains(&now) && drift > self.config.descent.max_endpoint_drift_m {
             return Err(AbortReason::InfeasibleDescent);
         }
         Ok(())
