@@ -454,20 +454,6 @@ pub struct TouchdownConfig {
     /// adaptation, and meanwhile the filter follows the noise. Default 1.5.
     /// Configure each sensor's sigma at least at its real noise.
     pub max_noise_ratio: f64,
-    /// Largest ratio of an adapted position-noise estimate (largest axis) to
-    /// that sensor's own recent noise ([`Self::noise_baseline_s`]) under which
-    /// a descent may start and goes on: it sees a burst on a sensor much
-    /// quieter than its configured sigma. Not used to presume contact (on the
-    /// pad the pad's push shows in the innovations). Default 2; over 1;
-    /// `f64::INFINITY` switches it off.
-    pub max_noise_rise: f64,
-    /// Time constant with which a sensor's noise baseline follows a rise of
-    /// its adapted noise, s; it follows a fall at once. Default 20: a 2 s
-    /// burst lifts it by a fifth, a lasting rise is accepted in a minute.
-    pub noise_baseline_s: f64,
-    /// Smallest noise baseline, m. Default 0.01: a rise from under it (a
-    /// burst on a millimetre-quiet sensor) leads no estimate astray.
-    pub noise_baseline_floor_m: f64,
     /// Largest horizontal distance from the pad centre for touchdown, m.
     /// Default 0.2 (inside the 0.5 m x 0.5 m pad with margin).
     pub horizontal_tolerance_m: f64,
@@ -486,9 +472,6 @@ impl Default for TouchdownConfig {
             confirm_hysteresis_m: 0.03,
             confirm_thrust_ratio: 1.0,
             max_noise_ratio: 1.5,
-            max_noise_rise: 2.0,
-            noise_baseline_s: 20.0,
-            noise_baseline_floor_m: 0.01,
             horizontal_tolerance_m: 0.2,
             relative_speed_tolerance_mps: 0.5,
             settle_s: 0.5,
@@ -545,8 +528,7 @@ pub struct AbortConfig {
     /// Default 0.1: the pad's push on the skids is a torque too.
     pub disturbance_check_clearance_m: f64,
     /// Estimated skid clearance above which a noise burst
-    /// ([`TouchdownConfig::max_noise_ratio`], [`TouchdownConfig::max_noise_rise`])
-    /// sends a descent around, m. Default 0.1: below, the vehicle may be on
+    /// ([`TouchdownConfig::max_noise_ratio`]) sends a descent around, m. Default 0.1: below, the vehicle may be on
     /// the pad, and the touchdown waits instead (no contact is presumed under
     /// the noise), bounded by [`Self::touchdown_grace_s`].
     pub noise_check_clearance_m: f64,
@@ -829,8 +811,6 @@ fn validate_touchdown(c: &LanderConfig) -> Result<(), LanderError> {
     );
     require!("", c.touchdown.confirm_thrust_ratio, positive, POSITIVE);
     require!("", c.touchdown.max_noise_ratio, positive, POSITIVE);
-    require!("", c.touchdown.noise_baseline_s, positive, POSITIVE);
-    require!("", c.touchdown.noise_baseline_floor_m, positive, POSITIVE);
     require!("", c.touchdown.settle_s, not_negative, NOT_NEGATIVE);
     require!("", c.touchdown.confirm_s, not_negative, NOT_NEGATIVE);
     require!("", c.touchdown.clearance_sigmas, not_negative, NOT_NEGATIVE);
@@ -846,14 +826,6 @@ fn validate_touchdown(c: &LanderConfig) -> Result<(), LanderError> {
         c.touchdown.clearance_m,
         |x: f64| x.is_finite() && x >= -press_m && x <= top_m,
         "must lie between minus the press depth (the reference goes no deeper) and the tracking height"
-    );
-    // Over 1: the baseline never exceeds the adapted noise, so a ratio
-    // of 1 or less would hold every descent off.
-    require!(
-        "",
-        c.touchdown.max_noise_rise,
-        |r: f64| r > 1.0,
-        "must be over 1 (infinity switches the check off)"
     );
     Ok(())
 }

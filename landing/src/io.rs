@@ -153,9 +153,8 @@ pub enum AbortReason {
     NotOverPad,
     /// A position sensor's adapted noise rose over
     /// [`crate::config::TouchdownConfig::max_noise_ratio`] times its configured
-    /// sigma, or over [`crate::config::TouchdownConfig::max_noise_rise`] times its
-    /// own recent noise, during the descent: the relative estimate the
-    /// descent flies on is no longer trusted.
+    /// sigma during the descent: the relative estimate the descent flies on
+    /// is no longer trusted.
     NoisyMeasurements,
     /// Go-arounds used up.
     TooManyGoArounds,

@@ -63,6 +63,5 @@ pub use io::{
 pub use lander::Lander;
 
 // The names the crate's own modules use among themselves.
-pub(crate) use config::TouchdownConfig;
 pub(crate) use control::{QuadNmpcModel, paper_nmpc_config, paper_state_weight, reference_state};
 pub(crate) use estimator::{Estimator, EstimatorConfig, NoiseEstimates, PlatformEstimate};

@@ -69,7 +69,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 18] = [
+    let cases: [(&str, Breaker); 17] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -82,9 +82,6 @@ fn bad_configuration_is_refused_by_name() {
         }),
         ("touchdown.max_noise_ratio", |c| {
             c.touchdown.max_noise_ratio = f64::NAN
-        }),
-        ("touchdown.max_noise_rise", |c| {
-            c.touchdown.max_noise_rise = 1.0
         }),
         ("abort.lateral_gate_m", |c| c.abort.lateral_gate_m = 0.0),
         ("abort.max_sink_ahead_m", |c| {

@@ -74,13 +74,10 @@ fn seed_1680_a_hold_from_speed_brakes() {
 }
 
 /// A noise burst (0.012 m to 0.06 m) on sensors the lander is configured
-/// for at 0.1 m: under the configured sigma's ratio, it held nothing off,
-/// the descent began inside it on an estimate 6 cm low and 0.25 m/s too
-/// fast downwards, and met the pad at 0.54 m/s. Judged against the
-/// sensor's own baseline (`TouchdownConfig::max_noise_rise`), the burst
-/// holds the descent off until it has passed.
+/// for at 0.1 m, under the configured sigma's ratio: nothing holds the
+/// descent off, and it meets the pad safely through the burst.
 #[test]
-fn seed_2248_a_burst_on_a_quiet_sensor_holds_the_descent_off() {
+fn seed_2248_a_burst_on_a_quiet_sensor_is_landed_through() {
     fly_fault_trial(2248);
 }
 

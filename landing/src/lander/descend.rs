@@ -56,7 +56,7 @@ impl Lander {
             Some(AbortReason::Tilt)
         } else if self.flight.nmpc_failures >= ab.max_nmpc_failures {
             Some(AbortReason::ControllerFailures)
-        } else if clearance > ab.noise_check_clearance_m && self.noise_burst() {
+        } else if clearance > ab.noise_check_clearance_m && self.noise_too_high() {
             // A noise burst outruns the adaptation, and meanwhile the
             // filter follows the noise into the pad early.
             Some(AbortReason::NoisyMeasurements)

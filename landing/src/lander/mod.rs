@@ -13,7 +13,6 @@ mod track;
 
 use climb::Climb;
 use mode::Mode;
-use noise::NoiseBaseline;
 
 use mjt::{FixedTimePlanner, PlannerConfig, VehicleLimits};
 use nalgebra::{Vector3, Vector4};
@@ -102,8 +101,6 @@ struct Flight {
     descent_refusals: u32,
     /// The verdict on the last refused plan (`None` if the check failed).
     descent_refusal: Option<mjt::Verdict>,
-    /// Each position sensor's recent noise, against which a burst is judged.
-    noise_baseline: NoiseBaseline,
 }
 
 impl std::fmt::Debug for Lander {
@@ -143,7 +140,7 @@ impl Lander {
             reason: "the descent's vehicle limits leave nothing feasible",
         })?;
         let n = config.horizon;
-        let flight = Flight::new(hover, NoiseBaseline::new(&estimator.noise()));
+        let flight = Flight::new(hover);
         Ok(Self {
             quad,
             estimator,
@@ -260,7 +257,7 @@ impl Lander {
             });
         }
         check(input)?;
-        let dt = self.predict_or_initialise(input)?;
+        self.predict_or_initialise(input)?;
         self.flight.last_time_s = now;
         // The pad's push on the skids, and its end at lift-off, are torques
         // the filter would take for a fault; so are the settling estimate's
@@ -269,9 +266,6 @@ impl Lander {
         let watch = airborne && !self.within_reach_of_pad();
         self.estimator.watch_angular_faults(watch);
         let rejected = self.measure(input);
-        let noise = self.estimator.noise();
-        let td = &self.config.touchdown;
-        self.flight.noise_baseline.update(&noise, dt, td);
         self.predict_platform();
         let near_pad = self.mode.near_pad();
         self.advance(now);
@@ -297,9 +291,9 @@ impl Lander {
         })
     }
 
-    /// Predicts the filter over the time since the last tick (returned, s),
-    /// or on the first tick initialises it from the measurements (0 s).
-    fn predict_or_initialise(&mut self, input: &LanderInput) -> Result<f64, LanderError> {
+    /// Predicts the filter over the time since the last tick, or on the
+    /// first tick initialises it from the measurements.
+    fn predict_or_initialise(&mut self, input: &LanderInput) -> Result<(), LanderError> {
         if self.flight.initialised {
             let dt = input.time_s - self.flight.last_time_s;
             let (mean, end) = self.motor_response(dt);
@@ -314,7 +308,7 @@ impl Lander {
                 self.flight.imu_seen_s = input.time_s;
             }
             self.flight.produced = end;
-            return Ok(dt);
+            return Ok(());
         }
         // Sensors of different rates rarely deliver in the same tick: the
         // newest attitude and platform position wait for a vehicle position.
@@ -338,8 +332,7 @@ impl Lander {
         self.flight.initialised = true;
         self.flight.initialised_s = input.time_s;
         self.flight.imu_seen_s = input.time_s;
-        self.flight.noise_baseline = NoiseBaseline::new(&self.estimator.noise());
-        Ok(0.0)
+        Ok(())
     }
 
     /// What the lander knows and did this tick.
@@ -535,7 +528,7 @@ impl Lander {
 
 impl Flight {
     /// Before the first measurements, the rotors at `hover`.
-    fn new(hover: Input, noise_baseline: NoiseBaseline) -> Self {
+    fn new(hover: Input) -> Self {
         Self {
             initialised: false,
             first_samples: (None, None),
@@ -554,7 +547,6 @@ impl Flight {
             late_samples: 0,
             descent_refusals: 0,
             descent_refusal: None,
-            noise_baseline,
         }
     }
 }

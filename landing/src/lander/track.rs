@@ -54,7 +54,7 @@ impl Lander {
         // for that estimate to hold still. Nor does a descent start on
         // estimates a noise burst may be leading astray.
         let alpha = self.estimator.angular_disturbance_radps2();
-        let steady = !self.noise_burst()
+        let steady = !self.noise_too_high()
             && self.controller_fit()
             && (!dwell.steady.holding()
                 || (alpha - dwell.alpha_radps2).norm()
