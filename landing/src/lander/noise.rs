@@ -4,7 +4,7 @@ use super::Lander;
 
 impl Lander {
     /// Whether a position sensor's adapted noise is above
-    /// [`crate::TouchdownConfig::max_noise_ratio`] times its configured
+    /// [`crate::config::TouchdownConfig::max_noise_ratio`] times its configured
     /// sigma: a noise burst outruns the adaptation, and meanwhile the
     /// filter follows the noise.
     pub(super) fn noise_too_high(&self) -> bool {
