@@ -356,8 +356,9 @@ pub struct DescentConfig {
     /// Default 0.08.
     pub max_endpoint_drift_m: f64,
     /// The touchdown time is chosen among candidates from
-    /// [`Self::duration_s`] to this much later, s, every
-    /// [`Self::touchdown_search_step_s`]: the feasible one where the
+    /// [`Self::duration_s`] on (over a heaving deck lengthened in proportion
+    /// to the extra way down from over its top) to this much later, s,
+    /// every [`Self::touchdown_search_step_s`]: the feasible one where the
     /// platform's predicted vertical motion is quietest (over a heaving
     /// deck, near a crest). Default 0: the paper's fixed duration.
     pub touchdown_search_s: f64,
@@ -528,9 +529,10 @@ pub struct AbortConfig {
     /// Default 0.1: the pad's push on the skids is a torque too.
     pub disturbance_check_clearance_m: f64,
     /// Estimated skid clearance above which a noise burst
-    /// ([`TouchdownConfig::max_noise_ratio`]) sends a descent around, m. Default 0.1: below, the vehicle may be on
-    /// the pad, and the touchdown waits instead (no contact is presumed under
-    /// the noise), bounded by [`Self::touchdown_grace_s`].
+    /// ([`TouchdownConfig::max_noise_ratio`]) sends a descent around, m.
+    /// Default 0.1: below, the vehicle may be on the pad, and the touchdown
+    /// waits instead (no contact is presumed under the noise), bounded by
+    /// [`Self::touchdown_grace_s`].
     pub noise_check_clearance_m: f64,
     /// Estimated skid clearance under which a descending vehicle further
     /// than [`Self::lateral_gate_m`] from the pad's centre goes around, m.
@@ -763,7 +765,7 @@ fn validate_descent(c: &LanderConfig) -> Result<(), LanderError> {
         "",
         c.descent.touchdown_search_s,
         |s| s / step_s <= MAX_TOUCHDOWN_CANDIDATES as f64,
-        "must be at most MAX_TOUCHDOWN_CANDIDATES search steps (the tick must stay short)"
+        "must span at most config::MAX_TOUCHDOWN_CANDIDATES steps of touchdown_search_step_s (the tick must stay short)"
     );
     require!(
         "",
