@@ -31,6 +31,11 @@
 //! outages, none of its outliers or bursts), and tells the lander so
 //! (`EstimatorConfig::platform_velocity_sigma_mps`).
 //!
+//! `--platform-attitude SIGMA` gives it an attitude and angular-velocity
+//! sensor too (a ship's INS: noise SIGMA rad and rad/s, over the same
+//! link), and tells the lander so (`DeckPredictorConfig::attitude_sigma_rad`,
+//! with the deck predictor the ship preset runs).
+//!
 //! A trial succeeds when the vehicle comes down on the pad with a relative
 //! speed under `MAX_SPEED_MPS` and a tilt under `MAX_TILT_DEG`, and the
 //! lander ends landed (go-arounds on the way are counted, not failures).
@@ -92,6 +97,10 @@ struct Args {
     /// Give every platform a velocity sensor of this sigma, m/s.
     #[arg(long = "platform-velocity", value_name = "SIGMA", value_parser = positive_sigma)]
     platform_velocity: Option<f64>,
+    /// Give every platform an attitude and angular-velocity sensor of this
+    /// sigma, rad and rad/s (a ship's INS).
+    #[arg(long = "platform-attitude", value_name = "SIGMA", value_parser = positive_sigma)]
+    platform_attitude: Option<f64>,
     /// Lift the NMPC's wall-clock time limit (outcomes then do not depend
     /// on the machine's load).
     #[arg(long = "no-deadline")]
@@ -142,6 +151,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             deck: a.scenario == Ranges::Deck,
             faults: a.faults,
             platform_velocity_sigma_mps: a.platform_velocity,
+            platform_attitude_sigma_rad: a.platform_attitude,
             no_deadline: a.no_deadline,
             qp_time_limit_s: a.qp_time_limit_ms.map(|ms| ms * 1e-3),
             actuation: a.actuation.map(|d| match d {

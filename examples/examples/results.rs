@@ -71,6 +71,7 @@ const fn campaign(
             deck: false,
             faults,
             platform_velocity_sigma_mps: None,
+            platform_attitude_sigma_rad: None,
             no_deadline: true,
             qp_time_limit_s: None,
             actuation,

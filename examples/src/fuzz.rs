@@ -23,7 +23,9 @@ pub const MAX_TICKS: usize = 400;
 /// the rest plausible), and the times the vehicle's and the platform's
 /// positions were taken (none, up to 0.3 s old, or any f64), and an IMU
 /// sample (none, about 10 ms of hover, or any f64 in places), a camera's
-/// view of the pad and a range (each one tick in four, ranges negative too).
+/// view of the pad and a range (each one tick in four, ranges negative too),
+/// a deck's attitude and rates (each one tick in four, rates up to beyond
+/// any platform's) and the attitude's time.
 pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
     let mut r = Reader { data, pos: 0 };
     let mut time_s = 0.0;
@@ -51,9 +53,15 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
                 .some()
                 .then(|| r.vector(&Vector3::new(0.0, 0.0, 1.5), 0.5)),
             range_m: r.some().then(|| r.value(1.5, 2.0)),
+            platform_attitude: r
+                .some()
+                .then(|| Vector4::new(1.0, 0.0, 0.0, 0.0) + r.vector4(0.2)),
+            // Up to 12 rad/s: some beyond any platform's.
+            platform_rates_radps: r.some().then(|| r.vector(&Vector3::zeros(), 7.0)),
             sample_times: SampleTimes {
                 vehicle_position_s: r.sample_time(time_s),
                 platform_position_s: r.sample_time(time_s),
+                platform_attitude_s: r.sample_time(time_s),
                 ..SampleTimes::default()
             },
             imu: r.imu(),
@@ -71,6 +79,7 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
             Err(
                 LanderError::TimeNotIncreasing { .. }
                 | LanderError::BadMeasurement(_)
+                | LanderError::ImplausibleMeasurement { .. }
                 | LanderError::BadSampleTime { .. }
                 | LanderError::BadImu(_)
                 | LanderError::NotInitialised,
@@ -85,11 +94,13 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
     phases
 }
 
-/// The lander the harness drives: short horizon, real-time QP budget.
+/// The lander the harness drives: short horizon, real-time QP budget, the
+/// deck predictor on (so that the deck's inputs are fused).
 pub fn harness_lander() -> Lander {
     Lander::new({
         let mut c = LanderConfig::default();
         c.horizon = 10;
+        c.estimator.deck = Some(Default::default());
         c
     })
     .expect("the default configuration is valid")

@@ -377,6 +377,12 @@ pub struct DescentConfig {
     /// (in a trough) is about to come up into the skids, one at a crest
     /// falls away under them. Default 0.3.
     pub quiescence_acceleration_weight_s: f64,
+    /// Weight of the deck's predicted tilt at touchdown in that choice, m/s
+    /// per rad, where its attitude is reported
+    /// ([`crate::LanderInput::platform_attitude`]): a tilted deck meets one
+    /// skid first and takes the vehicle's drift into its normal speed.
+    /// Default 2: five degrees weigh as 0.17 m/s of vertical speed.
+    pub quiescence_tilt_weight_mps: f64,
 }
 
 impl DescentConfig {
@@ -410,6 +416,7 @@ impl Default for DescentConfig {
             touchdown_search_step_s: 0.25,
             heave_ride_s: 1.0,
             quiescence_acceleration_weight_s: 0.3,
+            quiescence_tilt_weight_mps: 2.0,
         }
     }
 }
@@ -770,6 +777,12 @@ fn validate_descent(c: &LanderConfig) -> Result<(), LanderError> {
     require!(
         "",
         c.descent.quiescence_acceleration_weight_s,
+        not_negative,
+        NOT_NEGATIVE
+    );
+    require!(
+        "",
+        c.descent.quiescence_tilt_weight_mps,
         not_negative,
         NOT_NEGATIVE
     );

@@ -50,6 +50,17 @@ pub enum LanderError {
     /// A measurement held NaN or infinity (or a quaternion of zero length).
     #[error("the {0} measurement is not finite (or not a rotation)")]
     BadMeasurement(&'static str),
+    /// A measurement was finite but beyond any physical range (a
+    /// platform turning faster than [`crate::MAX_PLATFORM_RATE_RADPS`]).
+    #[error("the {sensor} measurement {value} is beyond any physical range (at most {limit})")]
+    ImplausibleMeasurement {
+        /// Which measurement.
+        sensor: &'static str,
+        /// Its size, in its unit.
+        value: f64,
+        /// The largest it may be.
+        limit: f64,
+    },
     /// The IMU sample ([`crate::LanderInput::imu`]) was not finite, had no
     /// interval, or showed a rate or specific force no IMU measures.
     #[error("the IMU sample is refused: {0}")]

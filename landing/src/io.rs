@@ -26,6 +26,20 @@ pub struct LanderInput {
     /// accelerates at once, where its position shows it only as
     /// `a t^2 / 2` under the position noise.
     pub platform_velocity_mps: Option<Vector3<f64>>,
+    /// The platform's attitude, Hamilton `[w, x, y, z]`, from its frame
+    /// (FLU: x forward, y left, z up along the pad's normal) to ENU, from
+    /// its own navigation system (a ship's INS; need not be normalised).
+    /// Optional: with [`crate::estimator::EstimatorConfig::deck`] the
+    /// deck's tilt is predicted from it and the touchdown time chosen where
+    /// the deck is level as well as still; otherwise it is checked and not
+    /// used.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub platform_attitude: Option<Vector4<f64>>,
+    /// The platform's angular velocity, its frame FLU, rad/s, from the same
+    /// navigation system: the tilt's rate, which its attitude shows late
+    /// (used with an attitude, at most [`MAX_PLATFORM_RATE_RADPS`]).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub platform_rates_radps: Option<Vector3<f64>>,
     /// The pad centre seen by a camera on the vehicle, in the camera's
     /// optical frame (x right, y down, z along the optical axis), m: a
     /// fiducial detector's output
@@ -71,6 +85,10 @@ pub struct SampleTimes {
     pub pad_in_camera_s: Option<f64>,
     /// Of the range, s.
     pub range_s: Option<f64>,
+    /// Of the platform's attitude, s.
+    pub platform_attitude_s: Option<f64>,
+    /// Of the platform's angular velocity, s.
+    pub platform_rates_s: Option<f64>,
 }
 
 impl SampleTimes {
@@ -87,6 +105,11 @@ impl SampleTimes {
         ]
     }
 }
+
+/// Fastest a platform's reported angular velocity may be, rad/s: no deck,
+/// truck or ground robot a vehicle lands on turns faster than about one and
+/// a half turns a second; a larger rate is a broken sensor or a unit error.
+pub const MAX_PLATFORM_RATE_RADPS: f64 = 10.0;
 
 /// Where the landing is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -214,6 +237,9 @@ pub struct Rejected {
     pub platform_position: bool,
     /// The platform velocity.
     pub platform_velocity: bool,
+    /// The platform's attitude or angular velocity (the deck's tilt).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub platform_attitude: bool,
     /// The camera's view of the pad.
     #[cfg_attr(feature = "serde", serde(default))]
     pub pad_in_camera: bool,
@@ -229,6 +255,7 @@ impl Rejected {
             || self.vehicle_attitude
             || self.platform_position
             || self.platform_velocity
+            || self.platform_attitude
             || self.pad_in_camera
             || self.range
     }
@@ -276,6 +303,11 @@ pub struct Telemetry {
     pub platform: PlatformEstimate,
     /// Standard deviations of the platform estimate.
     pub platform_sigma: PlatformSigma,
+    /// The deck's estimated tilt, rad: with
+    /// [`crate::estimator::EstimatorConfig::deck`], once its attitude
+    /// ([`LanderInput::platform_attitude`]) has arrived.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub platform_tilt_rad: Option<f64>,
     /// Standard deviations of the vehicle's position relative to the
     /// platform, ENU, m.
     pub relative_sigma_m: Vector3<f64>,

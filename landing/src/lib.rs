@@ -37,6 +37,8 @@
 //!     platform_velocity_mps: None,
 //!     pad_in_camera_m: None,
 //!     range_m: None,
+//!     platform_attitude: None,
+//!     platform_rates_radps: None,
 //!     sample_times: Default::default(),
 //!     imu: None,
 //! })?; // allocates nothing
@@ -57,8 +59,8 @@ mod thrust;
 pub use config::LanderConfig;
 pub use error::LanderError;
 pub use io::{
-    AbortReason, Command, LanderInput, LanderOutput, Phase, PlatformSigma, Rejected, SampleTimes,
-    SolverReport, Telemetry,
+    AbortReason, Command, LanderInput, LanderOutput, MAX_PLATFORM_RATE_RADPS, Phase, PlatformSigma,
+    Rejected, SampleTimes, SolverReport, Telemetry,
 };
 pub use lander::Lander;
 

@@ -78,6 +78,8 @@ fn each_tick_output_serialises_for_logging() {
             platform_velocity_mps: None,
             pad_in_camera_m: None,
             range_m: None,
+            platform_attitude: None,
+            platform_rates_radps: None,
             sample_times: Default::default(),
             imu: None,
         })

@@ -32,6 +32,8 @@ fn input(t: f64) -> LanderInput {
         platform_velocity_mps: None,
         pad_in_camera_m: None,
         range_m: None,
+        platform_attitude: None,
+        platform_rates_radps: None,
         sample_times: Default::default(),
         imu: None,
     }
@@ -315,6 +317,94 @@ fn bad_ticks_are_errors_that_change_nothing() {
     }
 }
 
+/// A deck's attitude and rates: a quaternion that is not finite or has no
+/// length, rates not finite or faster than any platform turns, and their
+/// times after the tick are errors that change nothing; good ones are
+/// fused into the deck's tilt.
+#[test]
+fn bad_deck_attitudes_are_errors_that_change_nothing() {
+    let config = {
+        let mut c = config();
+        c.estimator.deck = Some(Default::default());
+        c
+    };
+    // A deck pitched 3 degrees, still.
+    let pitched = quat::from_euler(0.0, 3f64.to_radians(), 0.0);
+    let good = |t: f64| LanderInput {
+        platform_attitude: Some(pitched),
+        platform_rates_radps: Some(Vector3::zeros()),
+        ..input(t)
+    };
+    let mut clean = Lander::new(config.clone()).unwrap();
+    let mut probed = Lander::new(config).unwrap();
+    let over = landing::MAX_PLATFORM_RATE_RADPS * 1.01;
+    for k in 0..40 {
+        let t = k as f64 * 0.01;
+        if k > 0 {
+            let attitudes = [
+                Vector4::zeros(),
+                Vector4::new(f64::NAN, 0.0, 0.0, 0.0),
+                Vector4::new(1.0, f64::INFINITY, 0.0, 0.0),
+            ];
+            for q in attitudes {
+                let bad = LanderInput {
+                    platform_attitude: Some(q),
+                    ..good(t)
+                };
+                let e = probed.tick(&bad);
+                assert_eq!(e, Err(LanderError::BadMeasurement("platform attitude")));
+            }
+            let nan = LanderInput {
+                platform_rates_radps: Some(Vector3::new(0.0, f64::NAN, 0.0)),
+                ..good(t)
+            };
+            let e = probed.tick(&nan);
+            assert_eq!(e, Err(LanderError::BadMeasurement("platform rates")));
+            let spinning = LanderInput {
+                platform_rates_radps: Some(Vector3::new(0.0, 0.0, over)),
+                ..good(t)
+            };
+            assert!(matches!(
+                probed.tick(&spinning),
+                Err(LanderError::ImplausibleMeasurement {
+                    sensor: "platform rates",
+                    ..
+                })
+            ));
+            let future = LanderInput {
+                sample_times: SampleTimes {
+                    platform_rates_s: Some(t + 0.01),
+                    ..SampleTimes::default()
+                },
+                ..good(t)
+            };
+            assert!(matches!(
+                probed.tick(&future),
+                Err(LanderError::BadSampleTime {
+                    sensor: "platform rates",
+                    ..
+                })
+            ));
+        }
+        let a = clean.tick(&good(t)).unwrap();
+        let b = probed.tick(&good(t)).unwrap();
+        assert_eq!(a.command, b.command, "tick {k}");
+        assert_eq!(a.telemetry.platform_tilt_rad, b.telemetry.platform_tilt_rad);
+    }
+    let tilt = clean
+        .tick(&good(0.4))
+        .unwrap()
+        .telemetry
+        .platform_tilt_rad
+        .unwrap();
+    // The attitude's noise is 0.3 degrees: 40 samples find 3 degrees within a few tenths.
+    assert!(
+        (tilt.to_degrees() - 3.0).abs() < 0.3,
+        "tilt {} deg",
+        tilt.to_degrees()
+    );
+}
+
 /// Under the IMU's prediction: an IMU sample that is not finite, covers no
 /// time, or shows a rate or specific force no IMU measures is an error that
 /// changes nothing; an IMU that stops delivering is a vehicle lost.
@@ -428,6 +518,8 @@ proptest! {
                 platform_velocity_mps: (mask & 8 != 0).then(|| Vector3::from(pp) * 0.1),
                 pad_in_camera_m: None,
                 range_m: None,
+                platform_attitude: None,
+                platform_rates_radps: None,
                 sample_times: Default::default(),
                 imu: None,
             };

@@ -28,6 +28,8 @@ fn at(t: f64, vehicle_m: Vector3<f64>) -> LanderInput {
         platform_velocity_mps: None,
         pad_in_camera_m: None,
         range_m: None,
+        platform_attitude: None,
+        platform_rates_radps: None,
         sample_times: Default::default(),
         imu: None,
     }

@@ -50,12 +50,15 @@ impl PyLander {
     /// what the IMU integrated since the last tick. `pad_in_camera_m` is the
     /// pad centre in a downward camera's optical frame (x right, y down, z
     /// along the axis), `range_m` a rangefinder's range along the body's
-    /// down axis; `sample_times` takes `pad_in_camera_s` and `range_s` too. Returns the output as a
+    /// down axis; `sample_times` takes `pad_in_camera_s` and `range_s` too.
+    /// `platform_attitude` (w, x, y, z, the platform's FLU frame to ENU) and
+    /// `platform_rates_radps` (its frame) are a ship's INS output, timed by
+    /// `platform_attitude_s` and `platform_rates_s`. Returns the output as a
     /// dict (`command`, `phase`, `telemetry`). On an exception the lander is
     /// as it was before the call.
     #[pyo3(signature = (time_s, vehicle_position_m=None, vehicle_attitude=None,
         platform_position_m=None, platform_velocity_mps=None, pad_in_camera_m=None, range_m=None,
-        sample_times=None, imu=None))]
+        sample_times=None, imu=None, platform_attitude=None, platform_rates_radps=None))]
     fn tick<'py>(
         &mut self,
         py: Python<'py>,
@@ -68,6 +71,8 @@ impl PyLander {
         range_m: Option<f64>,
         sample_times: Option<Bound<'py, PyAny>>,
         imu: Option<Bound<'py, PyAny>>,
+        platform_attitude: Option<[f64; 4]>,
+        platform_rates_radps: Option<[f64; 3]>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let sample_times = match sample_times {
             Some(d) => pythonize::depythonize(&d)
@@ -89,6 +94,8 @@ impl PyLander {
             platform_velocity_mps: platform_velocity_mps.map(Vector3::from),
             pad_in_camera_m: pad_in_camera_m.map(Vector3::from),
             range_m,
+            platform_attitude: platform_attitude.map(Vector4::from),
+            platform_rates_radps: platform_rates_radps.map(Vector3::from),
             sample_times,
             imu,
         };

@@ -11,10 +11,9 @@ use crate::errors::InvalidConfig;
 /// names (a dict of `landing_sim::trial::TrialSpec`'s fields: `paper`,
 /// `deck`, `faults`, `actuation` ("rate-loop" or "rotor-thrusts"),
 /// `nominal_vehicle`, `no_deadline`, `qp_time_limit_s`,
-/// `platform_velocity_sigma_mps`, `sensors` ("mocap", "gnss" or
-/// "vision"); what it
-/// leaves out is the full range
-/// with the deadline on), flown with `config` (default the robust preset)
+/// `platform_velocity_sigma_mps`, `platform_attitude_sigma_rad`,
+/// `sensors` ("mocap", "gnss" or "vision"); what it leaves out is the
+/// full range with the deadline on), flown with `config` (default the robust preset)
 /// and judged as `monte_carlo` judges it. The GIL is released while it
 /// flies. Returns the trial's record as a dict, with `landed`.
 #[pyfunction]

@@ -113,6 +113,12 @@ pub struct Scenario {
     /// draws nothing from the random stream, so that a scenario without
     /// it flies as it always did.
     pub platform_velocity: Option<SensorSpec>,
+    /// Platform attitude sensor (rad), if the platform sends its own
+    /// attitude ([`landing::LanderInput::platform_attitude`]): a ship's
+    /// INS. None, like the velocity, draws nothing.
+    pub platform_attitude: Option<SensorSpec>,
+    /// Platform angular velocity sensor (rad/s, its frame), with the attitude.
+    pub platform_rates: Option<SensorSpec>,
     /// The vehicle's IMU ([`landing::LanderInput::imu`]), if it has one.
     /// Its noise comes from a stream of its own: a scenario flies the same
     /// with it or without.
@@ -157,6 +163,14 @@ impl Scenario {
         }
     }
 
+    /// An attitude and angular-velocity sensor on the platform (noise
+    /// `sigma_rad` and `sigma_rad` per second), over the platform
+    /// velocity's link.
+    pub fn platform_attitude_sensors(&self, sigma_rad: f64) -> (SensorSpec, SensorSpec) {
+        let spec = self.platform_velocity_sensor(sigma_rad);
+        (spec, spec)
+    }
+
     /// The paper's simulation: vehicle from (2, 2, 2), platform from
     /// (4, 6, 0.1) driving the TurtleBot-like motion at 0.26 m/s, N(0, 0.01 m^2)
     /// on both positions, 0.01 rad on attitude, no wind, the paper's vehicle.
@@ -173,6 +187,8 @@ impl Scenario {
             vehicle_attitude: SensorSpec::gaussian(0.01),
             platform_position: SensorSpec::gaussian(0.1),
             platform_velocity: None,
+            platform_attitude: None,
+            platform_rates: None,
             imu: None,
             camera: None,
             rangefinder: None,
@@ -309,6 +325,8 @@ pub struct Simulation {
     vehicle_attitude: Sensor<4>,
     platform_position: Sensor<3>,
     platform_velocity: Option<Sensor<3>>,
+    platform_attitude: Option<Sensor<4>>,
+    platform_rates: Option<Sensor<3>>,
     imu: Option<Imu>,
     camera: Option<(CameraSpec, Sensor<3>)>,
     rangefinder: Option<(RangefinderSpec, Sensor<1>)>,
@@ -360,6 +378,8 @@ impl Simulation {
             vehicle_attitude: Sensor::new(scenario.vehicle_attitude, true),
             platform_position: Sensor::new(scenario.platform_position, false),
             platform_velocity: scenario.platform_velocity.map(|s| Sensor::new(s, false)),
+            platform_attitude: scenario.platform_attitude.map(|s| Sensor::new(s, true)),
+            platform_rates: scenario.platform_rates.map(|s| Sensor::new(s, false)),
             imu: scenario.imu.map(|s| Imu::new(s, scenario.seed)),
             camera: scenario.camera.map(|c| (c, Sensor::new(c.sensor, false))),
             rangefinder: scenario
@@ -504,6 +524,8 @@ impl Simulation {
         );
         let pp = self.platform_position.deliver(t);
         let pv = self.platform_velocity.as_mut().and_then(|s| s.deliver(t));
+        let pq = self.platform_attitude.as_mut().and_then(|s| s.deliver(t));
+        let pw = self.platform_rates.as_mut().and_then(|s| s.deliver(t));
         let cam = self.camera.as_mut().and_then(|(_, s)| s.deliver(t));
         let range = self.rangefinder.as_mut().and_then(|(_, s)| s.deliver(t));
         LanderInput {
@@ -512,6 +534,8 @@ impl Simulation {
             vehicle_attitude: q.map(|(_, z)| z),
             platform_position_m: pp.map(|(_, z)| z),
             platform_velocity_mps: pv.map(|(_, z)| z),
+            platform_attitude: pq.map(|(_, z)| z),
+            platform_rates_radps: pw.map(|(_, z)| z),
             pad_in_camera_m: cam.map(|(_, z)| z),
             // A rangefinder reports no less than its smallest range.
             range_m: range.map(|(_, z)| z[0].max(MIN_RANGE_M)),
@@ -522,6 +546,8 @@ impl Simulation {
                 platform_velocity_s: pv.map(|(t, _)| t),
                 pad_in_camera_s: cam.map(|(t, _)| t),
                 range_s: range.map(|(t, _)| t),
+                platform_attitude_s: pq.map(|(t, _)| t),
+                platform_rates_s: pw.map(|(t, _)| t),
             },
             imu: self.imu.as_mut().and_then(Imu::deliver),
         }
@@ -537,6 +563,15 @@ impl Simulation {
             .sample(t, &pad.position_m, distance, &mut self.rng);
         if let Some(s) = &mut self.platform_velocity {
             s.sample(t, &pad.velocity_mps, distance, &mut self.rng);
+        }
+        if let Some(s) = &mut self.platform_attitude {
+            s.sample(t, &pad.attitude, distance, &mut self.rng);
+        }
+        if let Some(s) = &mut self.platform_rates {
+            // The platform's frame: what its INS reports.
+            let rates =
+                quat::rotation_matrix(&pad.attitude).transpose() * pad.angular_velocity_radps;
+            s.sample(t, &rates, distance, &mut self.rng);
         }
         if let Some((spec, s)) = &mut self.camera {
             let (seen, p) = spec.view(truth, pad);

@@ -59,6 +59,10 @@ pub struct TrialSpec {
     pub faults: bool,
     /// A platform velocity sensor of this sigma, m/s, and the lander told so.
     pub platform_velocity_sigma_mps: Option<f64>,
+    /// A platform attitude and angular-velocity sensor of this sigma, rad
+    /// (and rad/s), and the lander told so (a deck's: with
+    /// [`landing::estimator::EstimatorConfig::deck`]).
+    pub platform_attitude_sigma_rad: Option<f64>,
     /// Lift the NMPC's wall-clock limit (to [`NO_DEADLINE_S`]), so that the
     /// outcome does not depend on the machine's load.
     pub no_deadline: bool,
@@ -149,6 +153,9 @@ impl TrialSpec {
         if let Some(sigma) = self.platform_velocity_sigma_mps {
             f += &format!(" --platform-velocity {sigma}");
         }
+        if let Some(sigma) = self.platform_attitude_sigma_rad {
+            f += &format!(" --platform-attitude {sigma}");
+        }
         if self.no_deadline {
             f += " --no-deadline";
         }
@@ -198,6 +205,11 @@ impl TrialSpec {
         if let Some(sigma) = self.platform_velocity_sigma_mps {
             scenario.platform_velocity = Some(scenario.platform_velocity_sensor(sigma));
         }
+        if let Some(sigma) = self.platform_attitude_sigma_rad {
+            let (attitude, rates) = scenario.platform_attitude_sensors(sigma);
+            scenario.platform_attitude = Some(attitude);
+            scenario.platform_rates = Some(rates);
+        }
         (scenario, faults)
     }
 
@@ -217,6 +229,13 @@ impl TrialSpec {
         }
         if let Some(NoiseSigma::Constant(sigma)) = scenario.platform_velocity.map(|s| s.sigma) {
             config.estimator.platform_velocity_sigma_mps = sigma;
+        }
+        if let (Some(deck), Some(NoiseSigma::Constant(sigma))) = (
+            config.estimator.deck.as_mut(),
+            scenario.platform_attitude.map(|s| s.sigma),
+        ) {
+            deck.attitude_sigma_rad = sigma;
+            deck.angular_rate_sigma_radps = sigma;
         }
         config.estimator.measurement_delay_s = scenario.vehicle_position.latency_s;
         // The filter as far behind as the vehicle's sensors; the platform's

@@ -321,3 +321,81 @@ fn the_ship_preset_meets_a_heaving_deck_softly() {
         );
     }
 }
+
+/// RMS errors of the deck's tilt predicted a second ahead over the second
+/// minute of two, from its attitude alone and with its rates, each sampled
+/// at 50 Hz under 0.005 rad (rad/s) of noise, and the tilt's spread about
+/// its mean.
+fn tilt_errors(deck: &DeckMotion) -> (f64, f64, f64) {
+    use landing::estimator::{DeckPredictorConfig, DeckTilt};
+    let start = Vector3::new(0.0, 0.0, 1.0);
+    let tilt = |t: f64| {
+        let s = deck.state(&start, t);
+        quat::tilt(&s.attitude)
+    };
+    let c = DeckPredictorConfig::default();
+    let (mut alone, mut with_rates) = (DeckTilt::new(&c).unwrap(), DeckTilt::new(&c).unwrap());
+    let mut rng = Rng::new(7);
+    let (mut e, mut er, mut sum, mut sum2, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for k in 0..6000 {
+        let t = k as f64 * 0.02;
+        let s = deck.state(&start, t);
+        let q = quat::boxplus(&s.attitude, &Vector3::from_fn(|_, _| 0.005 * rng.normal()));
+        let w = quat::rotation_matrix(&s.attitude).transpose() * s.angular_velocity_radps
+            + Vector3::from_fn(|_, _| 0.005 * rng.normal());
+        for d in [&mut alone, &mut with_rates] {
+            d.predict(0.02).unwrap();
+            d.update_attitude_at(&q, 0.0).unwrap();
+        }
+        with_rates.update_rates_at(&w, 0.0).unwrap();
+        if t > 60.0 {
+            let real = tilt(t + 1.0);
+            e += (alone.ahead_rad(1.0) - real).powi(2);
+            er += (with_rates.ahead_rad(1.0) - real).powi(2);
+            sum += real;
+            sum2 += real * real;
+            n += 1.0;
+        }
+    }
+    let spread = (sum2 / n - (sum / n).powi(2)).max(0.0).sqrt();
+    ((e / n).sqrt(), (er / n).sqrt(), spread)
+}
+
+#[test]
+fn the_deck_s_tilt_is_predicted_from_its_attitude_and_rates() {
+    // Four seaways from a 5 s chop to an 11 s swell, 2 to 8 degrees of
+    // roll (pitch six tenths of it), the ship heading north-east at 3 m/s.
+    // The rates show the motion's phase: they cut the error a second
+    // ahead on every sea, and on seas of 7 s and more the prediction has
+    // skill over the mean tilt; on a 5 s chop none.
+    for (i, (period, roll_deg)) in [(5.0, 2.0f64), (8.0, 4.0), (11.0, 8.0), (7.0, 6.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let sea = SeaState {
+            significant_heave_m: 0.3,
+            heave_period_s: period,
+            significant_pitch_rad: 0.6 * roll_deg.to_radians(),
+            pitch_period_s: period * 0.9,
+            significant_roll_rad: roll_deg.to_radians(),
+            roll_period_s: period * 1.2,
+        };
+        let deck = DeckMotion::draw(
+            &sea,
+            3.0,
+            0.5,
+            Vector3::new(-3.0, 0.0, 0.0),
+            &mut Rng::new(40 + i as u64),
+        );
+        let (alone, with_rates, spread) = tilt_errors(&deck);
+        let what = format!(
+            "{period} s, {roll_deg} deg: {alone:.4} rad alone, {with_rates:.4} with rates, \
+             spread {spread:.4}"
+        );
+        eprintln!("{what}");
+        assert!(with_rates < 0.8 * alone, "{what}");
+        if period >= 7.0 {
+            assert!(with_rates < 0.6 * spread, "{what}");
+        }
+    }
+}

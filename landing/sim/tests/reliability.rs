@@ -84,12 +84,16 @@ c
     /// nothing; a good one commands finite values.
     #[test]
     fn ticks_never_panic_and_never_output_nan(
-        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u16..512), 1..80),
+        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u16..2048), 1..80),
         imu_prediction in any::<bool>(),
+        deck in any::<bool>(),
     ) {
         let mut config = small();
         if imu_prediction {
             config.estimator.prediction = landing::estimator::Prediction::Imu;
+        }
+        if deck {
+            config.estimator.deck = Some(Default::default());
         }
         let mut lander = Lander::new(config).unwrap();
         let mut t = 0.0;
@@ -116,10 +120,13 @@ c
                 }),
                 pad_in_camera_m: (mask & 128 != 0).then(|| Vector3::new(v[1], v[3], v[5])),
                 range_m: (mask & 256 != 0).then_some(v[4]),
+                platform_attitude: (mask & 512 != 0).then(|| Vector4::new(v[6], v[7], v[8], v[9])),
+                platform_rates_radps: (mask & 1024 != 0).then(|| Vector3::new(v[2], v[3], v[4])),
             };
             match lander.tick(&input) {
                 Ok(out) => prop_assert!(finite_command(&out), "{out:?}"),
                 Err(LanderError::TimeNotIncreasing { .. } | LanderError::BadMeasurement(_)
+                    | LanderError::ImplausibleMeasurement { .. }
                     | LanderError::BadSampleTime { .. } | LanderError::BadImu(_)
                     | LanderError::NotInitialised) => {}
                 Err(e) => prop_assert!(false, "unexpected error {e}"),
@@ -171,6 +178,8 @@ fn seeded_random_sequences_through_a_whole_landing() {
                 platform_velocity_mps: Some(Vector3::new(0.0, pick(&mut rng), 0.0)),
                 pad_in_camera_m: None,
                 range_m: None,
+                platform_attitude: Some(Vector4::new(pick(&mut rng), 0.0, 0.0, 0.0)),
+                platform_rates_radps: Some(Vector3::new(pick(&mut rng), 0.0, 0.0)),
                 sample_times: SampleTimes {
                     platform_position_s: Some(pick(&mut rng)),
                     ..row.input.sample_times

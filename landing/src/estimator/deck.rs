@@ -53,6 +53,19 @@ pub struct DeckPredictorConfig {
     /// Noise of the vertical speed samples ([`DeckPredictor::update_rate_at`]),
     /// m/s. Default 0.1.
     pub rate_sigma_mps: f64,
+    /// Noise of the deck's attitude samples
+    /// ([`crate::LanderInput::platform_attitude`]), rad. Default 0.005
+    /// (0.3 degrees: a small vessel's INS).
+    pub attitude_sigma_rad: f64,
+    /// Noise of its angular velocity samples
+    /// ([`crate::LanderInput::platform_rates_radps`]), rad/s. Default 0.005.
+    pub angular_rate_sigma_radps: f64,
+    /// Initial uncertainty of each tilt oscillator part, rad. Default 0.05
+    /// (on simulated seaways of 2 to 8 degrees, a second ahead, 0.1 and
+    /// 0.02 were worse);
+    /// the tilt's drifts are the heave's scaled by its ratio to
+    /// [`Self::initial_wave_sigma_m`] ([`super::DeckTilt`]).
+    pub initial_tilt_sigma_rad: f64,
     /// Drift of each oscillator's cosine and sine parts, m per sqrt(s).
     /// Default 0.03: a wave group's amplitude changes over tens of seconds.
     pub wave_drift_sigma: f64,
@@ -77,6 +90,9 @@ impl Default for DeckPredictorConfig {
             longest_period_s: 14.0,
             height_sigma_m: 0.1,
             rate_sigma_mps: 0.1,
+            attitude_sigma_rad: 0.005,
+            angular_rate_sigma_radps: 0.005,
+            initial_tilt_sigma_rad: 0.05,
             wave_drift_sigma: 0.03,
             level_drift_sigma: 0.01,
             frequency_drift_sigma: 0.005,
@@ -100,6 +116,19 @@ impl DeckPredictorConfig {
         );
         require!("estimator.deck.", c.height_sigma_m, positive, POSITIVE);
         require!("estimator.deck.", c.rate_sigma_mps, positive, POSITIVE);
+        require!("estimator.deck.", c.attitude_sigma_rad, positive, POSITIVE);
+        require!(
+            "estimator.deck.",
+            c.angular_rate_sigma_radps,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.deck.",
+            c.initial_tilt_sigma_rad,
+            positive,
+            POSITIVE
+        );
         require!("estimator.deck.", c.wave_drift_sigma, positive, POSITIVE);
         require!("estimator.deck.", c.level_drift_sigma, positive, POSITIVE);
         require!(
@@ -116,6 +145,21 @@ impl DeckPredictorConfig {
         );
         require!("estimator.deck.", c.nominal_dt_s, positive, POSITIVE);
         Ok(())
+    }
+
+    /// The settings of a tilt component's predictor ([`super::DeckTilt`]):
+    /// the same periods, the attitude's noises, the heave's drifts scaled
+    /// to the tilt's size.
+    pub(crate) fn tilt_config(&self) -> DeckPredictorConfig {
+        let scale = self.initial_tilt_sigma_rad / self.initial_wave_sigma_m;
+        DeckPredictorConfig {
+            height_sigma_m: self.attitude_sigma_rad,
+            rate_sigma_mps: self.angular_rate_sigma_radps,
+            wave_drift_sigma: self.wave_drift_sigma * scale,
+            level_drift_sigma: self.level_drift_sigma * scale,
+            initial_wave_sigma_m: self.initial_tilt_sigma_rad,
+            ..*self
+        }
     }
 
     /// The oscillators' starting angular frequencies, rad/s, longest period first.
@@ -357,7 +401,8 @@ impl DeckPredictor {
         q[(1, 1)] = config.level_drift_sigma.powi(2) * dt;
         let mut p = SMatrix::<f64, N, N>::zeros();
         p[(0, 0)] = config.height_sigma_m.powi(2);
-        p[(1, 1)] = 0.1f64.powi(2);
+        // The level's rate starts uncertain by ten of its drifts (0.1 m/s).
+        p[(1, 1)] = (10.0 * config.level_drift_sigma).powi(2);
         let mut x0 = DeckState::zeros();
         x0[0] = height_m;
         for (k, w0) in config.frequencies_radps().into_iter().enumerate() {

@@ -5,6 +5,7 @@ mod fault;
 mod imu;
 mod model;
 mod relative;
+mod tilt;
 mod timing;
 
 pub use deck::{
@@ -17,6 +18,7 @@ pub use model::{
     PlatformVelocity, RangeToSurface, VehicleAttitude, VehiclePosition,
 };
 pub use relative::{CameraConfig, MAX_MOUNT_OFFSET_M, RangefinderConfig};
+pub use tilt::DeckTilt;
 pub use timing::{Deferred, Fusion, Measurement, SENSORS};
 
 use aukf::{
@@ -469,6 +471,8 @@ pub struct Estimator {
     angular_faults: u32,
     /// The deck's heave, at the present ([`EstimatorConfig::deck`]).
     deck: Option<DeckPredictor>,
+    /// Its tilt, at the present, with the deck.
+    tilt: Option<DeckTilt>,
 }
 
 impl std::fmt::Debug for Estimator {
@@ -526,6 +530,7 @@ impl Estimator {
             watch_angular_faults: true,
             angular_faults: 0,
             deck: deck_predictor(config, platform_position_m)?,
+            tilt: config.deck.as_ref().map(DeckTilt::new).transpose()?,
         })
     }
 
@@ -544,6 +549,10 @@ impl Estimator {
             .map_err(|_| FilterError::NonFinite("platform position"))?;
         with_joint!(&mut self.inner, j => j.reset(&c, &x0, platform_position_m))?;
         self.deck = deck;
+        if let Some(d) = &c.deck {
+            // Validated at construction, as the heave's predictor was.
+            self.tilt = DeckTilt::new(d).ok();
+        }
         self.history.clear();
         self.held_s = 0.0;
         self.clock_s = 0.0;
@@ -675,10 +684,62 @@ impl Estimator {
     /// The present moves on by `dt_s`, and the deck's heave with it.
     fn advance_clock(&mut self, dt_s: f64) -> Result<(), FilterError> {
         self.clock_s += dt_s;
+        if let Some(tilt) = &mut self.tilt {
+            tilt.step(dt_s)?;
+        }
         match &mut self.deck {
             Some(deck) => deck.step(dt_s),
             None => Ok(()),
         }
+    }
+
+    /// Corrects the deck's tilt ([`EstimatorConfig::deck`]) with its
+    /// attitude (Hamilton `[w, x, y, z]`, deck FLU to ENU) taken `age_s`
+    /// ago: whether the gate took it, or None when older than a platform
+    /// sample may be ([`EstimatorConfig::max_platform_shift_s`] past the
+    /// fusion horizon; refused, as [`Fusion::TooOld`]). Without a deck
+    /// nothing is done.
+    pub fn fuse_platform_attitude(
+        &mut self,
+        attitude: &Vector4<f64>,
+        age_s: f64,
+    ) -> Result<Option<bool>, FilterError> {
+        self.fuse_tilt(age_s, |t| t.correct_attitude_at(attitude, age_s))
+    }
+
+    /// Corrects the deck's tilt with its angular velocity (deck FLU, rad/s)
+    /// taken `age_s` ago, as [`Self::fuse_platform_attitude`].
+    pub fn fuse_platform_rates(
+        &mut self,
+        rates_radps: &Vector3<f64>,
+        age_s: f64,
+    ) -> Result<Option<bool>, FilterError> {
+        self.fuse_tilt(age_s, |t| t.correct_rates_at(rates_radps, age_s))
+    }
+
+    fn fuse_tilt(
+        &mut self,
+        age_s: f64,
+        correct: impl FnOnce(&mut DeckTilt) -> Result<bool, FilterError>,
+    ) -> Result<Option<bool>, FilterError> {
+        if !(age_s.is_finite() && age_s >= 0.0) {
+            return Err(FilterError::NonFinite(
+                "sample age (negative or not finite)",
+            ));
+        }
+        // As old as a platform sample the joint filter still takes (shifted).
+        if age_s > self.config.horizon_s() + self.config.max_platform_shift_s + DELAY_SLACK_S {
+            return Ok(None);
+        }
+        self.tilt
+            .as_mut()
+            .map_or(Ok(Some(true)), |t| correct(t).map(Some))
+    }
+
+    /// The deck's tilt, with [`EstimatorConfig::deck`] once its attitude
+    /// has arrived.
+    pub fn deck_tilt(&self) -> Option<&DeckTilt> {
+        self.tilt.as_ref().filter(|t| t.seen())
     }
 
     /// The IMU's estimated biases: accelerometer (m/s^2) and gyro (rad/s),

@@ -17,7 +17,7 @@ use mode::Mode;
 use mjt::{FixedTimePlanner, PlannerConfig, VehicleLimits};
 use nalgebra::{Vector3, Vector4};
 use nmpc::Nmpc;
-use quad_model::{Input, MotorLag, POS, Quadrotor, State, VEL};
+use quad_model::{Input, MotorLag, POS, Quadrotor, State, VEL, quat};
 
 use crate::estimator::{Fusion, Measurement, Prediction};
 use crate::io::{AbortReason, LanderInput, LanderOutput, Phase, Rejected, SolverReport, Telemetry};
@@ -239,6 +239,8 @@ impl Lander {
     ///     platform_velocity_mps: None,
     ///     pad_in_camera_m: None,
     ///     range_m: None,
+    ///     platform_attitude: None,
+    ///     platform_rates_radps: None,
     ///     sample_times: Default::default(),
     ///     imu: None,
     /// })?;
@@ -343,6 +345,7 @@ impl Lander {
             vehicle: e.vehicle(),
             platform: e.platform(),
             platform_sigma: e.platform_sigma(),
+            platform_tilt_rad: e.deck_tilt().map(|t| t.ahead_rad(0.0)),
             relative_sigma_m: e.relative_position_sigma_m(),
             noise: e.noise(),
             disturbance_mps2: e.disturbance_mps2(),
@@ -418,6 +421,7 @@ impl Lander {
             pad_in_camera,
             range,
         ] = gated;
+        let platform_attitude = self.measure_deck(input);
         // A sample refused as too old is not a sign of the sensor's life.
         if taken[0] {
             self.flight.vehicle_seen_s = now;
@@ -430,15 +434,47 @@ impl Lander {
             vehicle_attitude,
             platform_position,
             platform_velocity,
+            platform_attitude,
             pad_in_camera,
             range,
         }
     }
 
+    /// Fuses the deck's attitude and rates into its tilt; whether the gate
+    /// rejected either.
+    fn measure_deck(&mut self, input: &LanderInput) -> bool {
+        let st = &input.sample_times;
+        let attitude_age = self.age_s(input, st.platform_attitude_s);
+        let rates_age = self.age_s(input, st.platform_rates_s);
+        let fused = [
+            input
+                .platform_attitude
+                .map(|q| self.estimator.fuse_platform_attitude(&q, attitude_age)),
+            input
+                .platform_rates_radps
+                .map(|w| self.estimator.fuse_platform_rates(&w, rates_age)),
+        ];
+        let mut gated = false;
+        for f in fused.into_iter().flatten() {
+            match f {
+                Ok(Some(taken)) => gated |= !taken,
+                Ok(None) => self.flight.late_samples += 1,
+                Err(_) => self.flight.estimator_faults += 1,
+            }
+        }
+        gated
+    }
+
     /// How long before the tick sample `k` (in the estimator's sensor order)
     /// was taken, s: from its time, or the configured delay.
     fn sample_age_s(&self, input: &LanderInput, k: usize) -> f64 {
-        match input.sample_times.as_array()[k] {
+        self.age_s(input, input.sample_times.as_array()[k])
+    }
+
+    /// How long before the tick a sample taken at `time_s` was taken, s;
+    /// the configured delay for one without a time.
+    fn age_s(&self, input: &LanderInput, time_s: Option<f64>) -> f64 {
+        match time_s {
             Some(t) => (input.time_s - t).max(0.0),
             None => self.estimator.config().measurement_delay_s,
         }
@@ -584,40 +620,56 @@ fn descent_planner(config: &LanderConfig) -> Result<FixedTimePlanner, LanderErro
 }
 
 fn check(input: &LanderInput) -> Result<(), LanderError> {
-    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-    if input
-        .vehicle_position_m
-        .is_some_and(|z| !finite(z.as_slice()))
+    let vector = |v: Option<&[f64]>| v.is_some_and(|v| !v.iter().all(|x| x.is_finite()));
+    let rotation = |q: Option<Vector4<f64>>| q.is_some_and(|q| quat::normalized(&q).is_none());
+    let refused = [
+        (
+            "vehicle position",
+            vector(input.vehicle_position_m.as_ref().map(|v| v.as_slice())),
+        ),
+        ("vehicle attitude", rotation(input.vehicle_attitude)),
+        (
+            "platform position",
+            vector(input.platform_position_m.as_ref().map(|v| v.as_slice())),
+        ),
+        (
+            "platform velocity",
+            vector(input.platform_velocity_mps.as_ref().map(|v| v.as_slice())),
+        ),
+        ("platform attitude", rotation(input.platform_attitude)),
+        (
+            "platform rates",
+            vector(input.platform_rates_radps.as_ref().map(|v| v.as_slice())),
+        ),
+        (
+            "pad in camera",
+            vector(input.pad_in_camera_m.as_ref().map(|v| v.as_slice())),
+        ),
+        (
+            "range",
+            input.range_m.is_some_and(|r| !(r.is_finite() && r > 0.0)),
+        ),
+    ];
+    if let Some((sensor, _)) = refused.into_iter().find(|(_, bad)| *bad) {
+        return Err(LanderError::BadMeasurement(sensor));
+    }
+    if let Some(w) = input.platform_rates_radps
+        && w.norm() > crate::MAX_PLATFORM_RATE_RADPS
     {
-        return Err(LanderError::BadMeasurement("vehicle position"));
-    }
-    if input
-        .vehicle_attitude
-        .is_some_and(|q| quad_model::quat::normalized(&q).is_none())
-    {
-        return Err(LanderError::BadMeasurement("vehicle attitude"));
-    }
-    if input
-        .platform_position_m
-        .is_some_and(|z| !finite(z.as_slice()))
-    {
-        return Err(LanderError::BadMeasurement("platform position"));
-    }
-    if input
-        .platform_velocity_mps
-        .is_some_and(|z| !finite(z.as_slice()))
-    {
-        return Err(LanderError::BadMeasurement("platform velocity"));
-    }
-    if input.pad_in_camera_m.is_some_and(|z| !finite(z.as_slice())) {
-        return Err(LanderError::BadMeasurement("pad in camera"));
-    }
-    if input.range_m.is_some_and(|r| !(r.is_finite() && r > 0.0)) {
-        return Err(LanderError::BadMeasurement("range"));
+        return Err(LanderError::ImplausibleMeasurement {
+            sensor: "platform rates",
+            value: w.norm(),
+            limit: crate::MAX_PLATFORM_RATE_RADPS,
+        });
     }
     if let Some(imu) = &input.imu {
         imu.validate().map_err(LanderError::BadImu)?;
     }
+    check_sample_times(input)
+}
+
+/// Every sample's time finite and not after the tick's.
+fn check_sample_times(input: &LanderInput) -> Result<(), LanderError> {
     const SENSORS: [&str; crate::estimator::SENSORS] = [
         "vehicle position",
         "vehicle attitude",
@@ -626,8 +678,13 @@ fn check(input: &LanderInput) -> Result<(), LanderError> {
         "pad in camera",
         "range",
     ];
+    let st = &input.sample_times;
+    let deck = [
+        ("platform attitude", st.platform_attitude_s),
+        ("platform rates", st.platform_rates_s),
+    ];
     let now = input.time_s;
-    for (sensor, time) in SENSORS.into_iter().zip(input.sample_times.as_array()) {
+    for (sensor, time) in SENSORS.into_iter().zip(st.as_array()).chain(deck) {
         if let Some(t) = time
             && !(t.is_finite() && t <= now)
         {

@@ -133,8 +133,13 @@ impl Lander {
                 continue;
             }
             let at = pl.predict(t_c - now);
+            let tilt_rad = self
+                .estimator
+                .deck_tilt()
+                .map_or(0.0, |t| t.ahead_rad(t_c - now));
             let score = (at.velocity_mps[2] - level_mps).abs()
-                + d.quiescence_acceleration_weight_s * at.acceleration_mps2[2].max(0.0);
+                + d.quiescence_acceleration_weight_s * at.acceleration_mps2[2].max(0.0)
+                + d.quiescence_tilt_weight_mps * tilt_rad;
             if best.is_none_or(|(s, _)| score < s) {
                 best = Some((score, t_c));
             }

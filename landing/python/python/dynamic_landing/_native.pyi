@@ -62,6 +62,8 @@ class Lander:
         range_m: float | None = None,
         sample_times: SampleTimes | None = None,
         imu: ImuSample | None = None,
+        platform_attitude: Vector | None = None,
+        platform_rates_radps: Vector | None = None,
     ) -> Output: ...
     @property
     def phase(self) -> Phase: ...

@@ -40,6 +40,8 @@ class SampleTimes(TypedDict, total=False):
     platform_velocity_s: float
     pad_in_camera_s: float
     range_s: float
+    platform_attitude_s: float
+    platform_rates_s: float
 
 
 class ImuSample(TypedDict):
