@@ -360,7 +360,9 @@ pub struct DescentConfig {
     /// to the extra way down from over its top) to this much later, s,
     /// every [`Self::touchdown_search_step_s`]: the feasible one where the
     /// platform's predicted vertical motion is quietest (over a heaving
-    /// deck, near a crest). Default 0: the paper's fixed duration.
+    /// deck, near a crest; given the deck's attitude, where it is also
+    /// near level, [`Self::quiescence_tilt_weight_mps`]). Default 0: the
+    /// paper's fixed duration.
     pub touchdown_search_s: f64,
     /// Spacing of the candidate touchdown times, s. Default 0.25.
     pub touchdown_search_step_s: f64,
@@ -518,8 +520,12 @@ pub struct AbortConfig {
     pub tilt_max_rad: f64,
     /// Time past the prescribed touchdown without touchdown that abandons
     /// the descent, s (a presumed contact adds
-    /// [`TouchdownConfig::confirm_s`]). Default 1.0: a vehicle that trails
-    /// the final sink by a few centimetres is still sinking onto the pad.
+    /// [`TouchdownConfig::confirm_s`], and a vehicle above its flare when
+    /// the flare begins the time the flare's floor takes to bring it down
+    /// from there at [`DescentConfig::sink_rate_mps`] plus
+    /// [`DescentConfig::flare_catch_up_mps`]). Default 1.0: a vehicle that
+    /// trails the final sink by a few centimetres is still sinking onto the
+    /// pad.
     pub touchdown_grace_s: f64,
     /// Change of the estimated unmodelled angular acceleration since the
     /// descent began beyond which it is abandoned, rad/s^2: a rotor losing

@@ -79,6 +79,9 @@ impl Lander {
         x: &State,
     ) -> Result<bool, AbortReason> {
         self.replan_descent(now, d, x)?;
+        if d.flare_delay_s.is_none() && now >= self.flare_start_s(d) {
+            d.flare_delay_s = Some(self.flare_delay_s(now, d, x));
+        }
         if d.pre_contact_disturbances.is_none() && self.within_reach_of_pad() {
             d.pre_contact_disturbances = Some((
                 self.estimator.disturbance_mps2(),
@@ -102,14 +105,19 @@ impl Lander {
         let ab = self.config.abort;
         let gear = Vector3::new(0.0, 0.0, self.config.descent.gear_height_m);
         let t_c = d.touchdown_time_s;
-        let t_f = t_c - self.config.descent.flare_time_s();
+        let t_f = self.flare_start_s(d);
         let mut start = self.carried_start(now, d)?;
         let target = self.touchdown_target(now, Some(t_c));
         // Where the vehicle should be: on the plan, or past the plan's end
         // (in the flare, and pressing on after the prescribed contact) on
-        // the sinking target, which rides on the platform.
+        // the sinking target, which rides on the platform, or over it on
+        // the flare's floor, as its reference is.
         let expected = if now >= t_f {
-            target(now).position_m + gear
+            let mut e = target(now).position_m + gear;
+            if let Some(floor) = self.flare_floor(now, d) {
+                e[2] = e[2].max(floor.height_m(0.0));
+            }
+            e
         } else {
             start.position_m
         };
@@ -190,7 +198,7 @@ impl Lander {
     ) -> Result<(), AbortReason> {
         let gear = Vector3::new(0.0, 0.0, self.config.descent.gear_height_m);
         let t_c = d.touchdown_time_s;
-        let t_f = t_c - self.config.descent.flare_time_s();
+        let t_f = self.flare_start_s(d);
         let new = self.estimator.platform();
         let drift = match self.replan(now, start, target) {
             Ok((plan, fresh)) => {
@@ -248,7 +256,12 @@ impl Lander {
             && rel_speed <= td.relative_speed_tolerance_mps
         {
             Ok(true)
-        } else if now > d.touchdown_time_s + self.config.abort.touchdown_grace_s + confirming_s {
+        } else if now
+            > d.touchdown_time_s
+                + d.flare_delay_s.unwrap_or(0.0)
+                + self.config.abort.touchdown_grace_s
+                + confirming_s
+        {
             Err(AbortReason::MissedTouchdown)
         } else {
             Ok(false)
@@ -331,8 +344,7 @@ impl Lander {
     /// time-anchored target at whatever speed closes the gap, and meet the
     /// pad at that speed instead of the sink rate.
     fn flare_floor(&self, now: f64, d: &Descent) -> Option<FlareFloor> {
-        let flare_from_s = d.touchdown_time_s - self.config.descent.flare_time_s();
-        if now < flare_from_s || d.contact.holding() {
+        if now < self.flare_start_s(d) || d.contact.holding() {
             return None;
         }
         let pl = self.estimator.platform();
@@ -343,6 +355,25 @@ impl Lander {
             sink_rate_mps: self.config.descent.sink_rate_mps
                 + self.config.descent.flare_catch_up_mps,
         })
+    }
+
+    /// When the descent's flare begins, s: where its quintic ends.
+    fn flare_start_s(&self, d: &Descent) -> f64 {
+        d.touchdown_time_s - self.config.descent.flare_time_s()
+    }
+
+    /// How much later than the prescribed time the flare's floor, sinking
+    /// from the vehicle's height now, meets the pad: a vehicle that came
+    /// out of the plan high is not pulled down faster, and the touchdown
+    /// waits for it as long as that takes.
+    fn flare_delay_s(&self, now: f64, d: &Descent, x: &State) -> f64 {
+        let dc = self.config.descent;
+        let floor_rate_mps = dc.sink_rate_mps + dc.flare_catch_up_mps;
+        if floor_rate_mps <= 0.0 {
+            return 0.0;
+        }
+        let remaining_s = d.touchdown_time_s - now;
+        (self.clearance_m(x).max(0.0) / floor_rate_mps - remaining_s).max(0.0)
     }
 
     /// The platform's height as `mjt` checks clearance against exactly: its
@@ -432,10 +463,16 @@ struct FlareFloor {
 }
 
 impl FlareFloor {
+    /// Its height `ahead_s` from now, m.
+    fn height_m(&self, ahead_s: f64) -> f64 {
+        let pl = self.platform.predict(ahead_s);
+        pl.position_m[2] + self.above_m - self.sink_rate_mps * ahead_s
+    }
+
     /// Lifts reference `s`, `ahead_s` from now, onto the floor if it is under it.
     fn raise(&self, s: &mut mjt::Sample, ahead_s: f64) {
         let pl = self.platform.predict(ahead_s);
-        let floor = pl.position_m[2] + self.above_m - self.sink_rate_mps * ahead_s;
+        let floor = self.height_m(ahead_s);
         if s.position_m[2] < floor {
             s.position_m[2] = floor;
             s.velocity_mps[2] = pl.velocity_mps[2] - self.sink_rate_mps;

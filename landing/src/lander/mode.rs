@@ -9,6 +9,10 @@ use crate::io::Phase;
 
 /// The phase and the data that lives only as long as it does.
 #[derive(Debug, Clone, Copy)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "one lives in the lander; boxing the descent would allocate on every descent"
+)]
 pub(super) enum Mode {
     /// Waiting for the filter to converge after the first measurements.
     Settle,
@@ -140,6 +144,9 @@ pub(super) struct Descent {
     /// estimate first put the vehicle within reach of the pad: what leaving
     /// the pad restores (see `Lander::leave_pad`).
     pub(super) pre_contact_disturbances: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// How much later than prescribed the flare's floor brings the vehicle
+    /// down, s, judged once as the flare begins (see `Lander::flare_delay_s`).
+    pub(super) flare_delay_s: Option<f64>,
 }
 
 /// Where a hold holds, and how it gets there.

@@ -97,6 +97,7 @@ impl Lander {
             alpha_radps2: self.estimator.angular_disturbance_radps2(),
             contact: Debounce::default(),
             pre_contact_disturbances: None,
+            flare_delay_s: None,
         });
         true
     }
