@@ -5,7 +5,9 @@
 //! (`EstimatorConfig::measurement_delay_s`).
 //!
 //! Run: `cargo run --release --example monte_carlo -- [--trials 200] [--seed 1]
-//! [--scenario full|paper|deck] [--sensors mocap|gnss|vision] [--faults] [--platform-velocity SIGMA] [--no-deadline | --qp-time-limit-ms MS] [--config PATH] [--json PATH]`
+//! [--scenario full|paper|deck] [--sensors mocap|gnss|vision] [--faults]
+//! [--platform-velocity SIGMA] [--platform-attitude SIGMA]
+//! [--no-deadline | --qp-time-limit-ms MS] [--config PATH] [--json PATH]`
 //!
 //! `--config PATH` flies a JSON object of configuration fields in place of
 //! the preset's own (`examples::campaign::patched`): the same trials under

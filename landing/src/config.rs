@@ -372,7 +372,9 @@ pub struct DescentConfig {
     /// long before, in proportion between, s: high above the deck the
     /// vehicle need not follow the swell's every correction, near it a
     /// late correction replanned in height alone would ask for more thrust
-    /// than there is. Default 1.
+    /// than there is. Default 0.3: carried longer, the vehicle follows the
+    /// estimate's swings, and its lag behind them sets the contact speed
+    /// (on the deck campaign 1 s and 0.15 s were worse).
     pub heave_ride_s: f64,
     /// Weight of the platform's upward acceleration at touchdown against
     /// its vertical speed in that choice, s: a deck decelerating upward
@@ -416,7 +418,7 @@ impl Default for DescentConfig {
             max_endpoint_drift_m: 0.08,
             touchdown_search_s: 0.0,
             touchdown_search_step_s: 0.25,
-            heave_ride_s: 1.0,
+            heave_ride_s: 0.3,
             quiescence_acceleration_weight_s: 0.3,
             quiescence_tilt_weight_mps: 2.0,
         }
