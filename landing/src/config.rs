@@ -374,7 +374,8 @@ pub struct DescentConfig {
     /// late correction replanned in height alone would ask for more thrust
     /// than there is. Default 0.3: carried longer, the vehicle follows the
     /// estimate's swings, and its lag behind them sets the contact speed
-    /// (on the deck campaign 1 s and 0.15 s were worse).
+    /// (on the deck campaign 1 s was worse with and without the ship's
+    /// INS, 0.15 s on positions alone; `CHANGELOG.md`).
     pub heave_ride_s: f64,
     /// Weight of the platform's upward acceleration at touchdown against
     /// its vertical speed in that choice, s: a deck decelerating upward

@@ -110,13 +110,11 @@ impl Lander {
         let target = self.touchdown_target(now, Some(t_c));
         // Where the vehicle should be: on the plan, or past the plan's end
         // (in the flare, and pressing on after the prescribed contact) on
-        // the sinking target, which rides on the platform, or over it on
-        // the flare's floor, as its reference is.
+        // the sinking target, which rides on the platform. Above it is not
+        // off its reference: the flare's floor sinks from its own height.
         let expected = if now >= t_f {
             let mut e = target(now).position_m + gear;
-            if let Some(floor) = self.flare_floor(now, d) {
-                e[2] = e[2].max(floor.height_m(0.0));
-            }
+            e[2] = e[2].max(p[2]);
             e
         } else {
             start.position_m
@@ -463,16 +461,10 @@ struct FlareFloor {
 }
 
 impl FlareFloor {
-    /// Its height `ahead_s` from now, m.
-    fn height_m(&self, ahead_s: f64) -> f64 {
-        let pl = self.platform.predict(ahead_s);
-        pl.position_m[2] + self.above_m - self.sink_rate_mps * ahead_s
-    }
-
     /// Lifts reference `s`, `ahead_s` from now, onto the floor if it is under it.
     fn raise(&self, s: &mut mjt::Sample, ahead_s: f64) {
         let pl = self.platform.predict(ahead_s);
-        let floor = self.height_m(ahead_s);
+        let floor = pl.position_m[2] + self.above_m - self.sink_rate_mps * ahead_s;
         if s.position_m[2] < floor {
             s.position_m[2] = floor;
             s.velocity_mps[2] = pl.velocity_mps[2] - self.sink_rate_mps;

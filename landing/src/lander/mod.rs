@@ -620,31 +620,16 @@ fn descent_planner(config: &LanderConfig) -> Result<FixedTimePlanner, LanderErro
 }
 
 fn check(input: &LanderInput) -> Result<(), LanderError> {
-    let vector = |v: Option<&[f64]>| v.is_some_and(|v| !v.iter().all(|x| x.is_finite()));
+    let vector = |v: Option<Vector3<f64>>| v.is_some_and(|v| !v.iter().all(|x| x.is_finite()));
     let rotation = |q: Option<Vector4<f64>>| q.is_some_and(|q| quat::normalized(&q).is_none());
     let refused = [
-        (
-            "vehicle position",
-            vector(input.vehicle_position_m.as_ref().map(|v| v.as_slice())),
-        ),
+        ("vehicle position", vector(input.vehicle_position_m)),
         ("vehicle attitude", rotation(input.vehicle_attitude)),
-        (
-            "platform position",
-            vector(input.platform_position_m.as_ref().map(|v| v.as_slice())),
-        ),
-        (
-            "platform velocity",
-            vector(input.platform_velocity_mps.as_ref().map(|v| v.as_slice())),
-        ),
+        ("platform position", vector(input.platform_position_m)),
+        ("platform velocity", vector(input.platform_velocity_mps)),
         ("platform attitude", rotation(input.platform_attitude)),
-        (
-            "platform rates",
-            vector(input.platform_rates_radps.as_ref().map(|v| v.as_slice())),
-        ),
-        (
-            "pad in camera",
-            vector(input.pad_in_camera_m.as_ref().map(|v| v.as_slice())),
-        ),
+        ("platform rates", vector(input.platform_rates_radps)),
+        ("pad in camera", vector(input.pad_in_camera_m)),
         (
             "range",
             input.range_m.is_some_and(|r| !(r.is_finite() && r > 0.0)),
