@@ -87,6 +87,39 @@ pub struct LanderConfig {
     /// The autopilot's body-rate loop that the command's rate setpoint
     /// feeds. Default [`RateLoopModel::default`].
     pub rate_loop: RateLoopModel,
+    /// The ground or the sea under the flight, if the user knows its
+    /// height: no reference takes the skids under it (a descent's no deeper
+    /// than it presses into a pad), whatever the platform estimate says.
+    /// Default none.
+    pub floor: Option<FloorConfig>,
+}
+
+/// The surface under the whole flight (the ground beside a rover, the sea
+/// beside a ship), as a hard floor under every reference: a platform
+/// estimate that sinks (coarse fixes, a lost camera) must not lead the
+/// vehicle into it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
+pub struct FloorConfig {
+    /// Its height, ENU z, m. Default 0 (a local frame with its origin on
+    /// the ground).
+    pub height_m: f64,
+    /// The skids' least clearance over it away from the pad (approach,
+    /// tracking, holds), m. A descent, and a climb from low, may press
+    /// under it by [`DescentConfig::max_press_m`], as into a pad on the
+    /// floor. Default 0.5.
+    pub clearance_m: f64,
+}
+
+impl Default for FloorConfig {
+    fn default() -> Self {
+        Self {
+            height_m: 0.0,
+            clearance_m: 0.5,
+        }
+    }
 }
 
 /// How the vehicle's body rates follow the rate setpoint the lander sends
@@ -136,6 +169,7 @@ impl Default for LanderConfig {
             touchdown: TouchdownConfig::default(),
             abort: AbortConfig::default(),
             rate_loop: RateLoopModel::default(),
+            floor: None,
         }
     }
 }
@@ -499,7 +533,10 @@ impl Default for TouchdownConfig {
 #[cfg_attr(feature = "serde", serde(default))]
 #[non_exhaustive]
 pub struct AbortConfig {
-    /// No platform measurement for this long counts as platform lost, s. Default 0.5.
+    /// No platform measurement (its position or velocity, or the camera's
+    /// sighting of the pad) for this long counts as platform lost, s.
+    /// Default 0.5; a slower platform link needs about two of its sample
+    /// intervals.
     pub platform_timeout_s: f64,
     /// No vehicle position for this long counts as vehicle lost, s. Default 0.5.
     pub vehicle_timeout_s: f64,
@@ -719,6 +756,10 @@ fn validate(c: &LanderConfig) -> Result<(), LanderError> {
     require!("", c.settle_s, not_negative, NOT_NEGATIVE);
     require!("", c.settle_attitude_bandwidth_radps, positive, POSITIVE);
     require!("", c.rate_loop.time_constant_s, not_negative, NOT_NEGATIVE);
+    if let Some(floor) = &c.floor {
+        require!("floor.", floor.height_m, f64::is_finite, "must be finite");
+        require!("floor.", floor.clearance_m, not_negative, NOT_NEGATIVE);
+    }
     c.estimator.validate()?;
     validate_approach(c)?;
     validate_descent(c)?;

@@ -71,7 +71,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 17] = [
+    let cases: [(&str, Breaker); 19] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -111,6 +111,16 @@ fn bad_configuration_is_refused_by_name() {
         ("descent.heave_ride_s", |c| c.descent.heave_ride_s = 0.0),
         ("approach.deck_top_sigmas", |c| {
             c.approach.deck_top_sigmas = -1.0
+        }),
+        ("floor.height_m", |c| {
+            let mut floor = landing::config::FloorConfig::default();
+            floor.height_m = f64::NAN;
+            c.floor = Some(floor);
+        }),
+        ("floor.clearance_m", |c| {
+            let mut floor = landing::config::FloorConfig::default();
+            floor.clearance_m = -0.1;
+            c.floor = Some(floor);
         }),
     ];
     for (field, break_it) in cases {
@@ -494,6 +504,74 @@ fn platform_lost_makes_the_lander_hold() {
     // Seen again: back to the approach.
     t += 0.01;
     assert_eq!(lander.tick(&input(t)).unwrap().phase, Phase::Approach);
+}
+
+/// The camera's sighting of the pad is a platform measurement: a slow or
+/// lost platform link does not make the lander hold while the camera sees
+/// the pad.
+#[test]
+fn a_camera_sighting_keeps_the_platform_in_sight() {
+    let mut lander = Lander::new(config()).unwrap();
+    let mut t = 0.0;
+    for _ in 0..50 {
+        lander.tick(&input(t)).unwrap();
+        t += 0.01;
+    }
+    let timeout = lander.config().abort.platform_timeout_s;
+    let end = t + 3.0 * timeout;
+    while t < end {
+        t += 0.01;
+        let out = lander
+            .tick(&LanderInput {
+                platform_position_m: None,
+                pad_in_camera_m: Some(Vector3::new(-4.0, 2.0, 1.9)),
+                ..input(t)
+            })
+            .unwrap();
+        assert_finite(&out);
+        assert_ne!(
+            out.phase,
+            Phase::Hold,
+            "at {t} s: {:?}",
+            out.telemetry.last_abort
+        );
+    }
+}
+
+/// Over a platform estimate far under the floor (a sinking fix, the vehicle
+/// at its tracking point over it), no reference of the approach, the
+/// tracking or the hold takes the skids within the floor's clearance.
+#[test]
+fn no_reference_goes_under_the_floor() {
+    let mut c = config();
+    let floor = landing::config::FloorConfig::default();
+    c.floor = Some(floor);
+    let lowest_m = floor.height_m + floor.clearance_m + c.descent.gear_height_m;
+    let mut lander = Lander::new(c).unwrap();
+    let mut phases = Vec::new();
+    for k in 0..600 {
+        let t = k as f64 * 0.01;
+        let out = lander
+            .tick(&LanderInput {
+                vehicle_position_m: Some(Vector3::new(4.0, 6.0, -1.9)),
+                platform_position_m: Some(Vector3::new(4.0, 6.0, -3.0)),
+                ..input(t)
+            })
+            .unwrap();
+        assert_finite(&out);
+        phases.push(out.phase);
+        if matches!(out.phase, Phase::Approach | Phase::Track | Phase::Hold) {
+            for r in lander.reference_states() {
+                assert!(
+                    r[2] >= lowest_m - 1e-12,
+                    "{:?} at {t} s: {}",
+                    out.phase,
+                    r[2]
+                );
+            }
+        }
+    }
+    assert!(phases.contains(&Phase::Track), "{phases:?}");
 }
 
 proptest! {

@@ -216,8 +216,8 @@ impl TrialSpec {
     /// `base` as this trial flies it over `scenario`: the deadline, and
     /// what the lander is told of the sensors (their latency, as PX4's
     /// `EKF2_EV_DELAY`, the vehicle's largest as the fusion horizon, the
-    /// platform's beyond it as the shift, and the platform velocity
-    /// sensor's noise).
+    /// platform's beyond it as the shift, the platform velocity sensor's
+    /// noise, and the ground's height as the floor).
     pub fn config(&self, base: LanderConfig, scenario: &Scenario) -> LanderConfig {
         let mut config = base;
         if self.no_deadline {
@@ -237,6 +237,15 @@ impl TrialSpec {
             deck.attitude_sigma_rad = sigma;
             deck.angular_rate_sigma_radps = sigma;
         }
+        // A slow platform link is lost only after about two of its intervals
+        // without a sample.
+        let link = scenario.platform_position;
+        config.abort.platform_timeout_s = config
+            .abort
+            .platform_timeout_s
+            .max(2.0 / link.rate_hz + link.latency_jitter_s);
+        // The simulator's ground and sea lie at zero height.
+        config.floor = Some(landing::config::FloorConfig::default());
         config.estimator.measurement_delay_s = scenario.vehicle_position.latency_s;
         // The filter as far behind as the vehicle's sensors; the platform's
         // later samples shifted to it, however late they come.

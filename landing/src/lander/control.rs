@@ -186,13 +186,42 @@ impl Lander {
         acceleration: &Vector3<f64>,
         trim: &Trim,
     ) {
-        let (attitude, input) = self.feedforward(acceleration, trim);
-        let mut r = reference_state(position, velocity);
+        let (position, velocity, acceleration) = self.above_floor(position, velocity, acceleration);
+        let (attitude, input) = self.feedforward(&acceleration, trim);
+        let mut r = reference_state(&position, &velocity);
         r.fixed_rows_mut::<4>(QUAT).copy_from(&attitude);
         self.ref_states[k] = r;
         if k < self.ref_inputs.len() {
             self.ref_inputs[k] = input;
         }
+    }
+
+    /// A stage's position, velocity and acceleration references, held on
+    /// the floor ([`crate::config::LanderConfig::floor`]) where they
+    /// would take the skids under it: with its clearance while the vehicle
+    /// closes in, tracks and holds; on the way down to the pad and the
+    /// climbs up from it, which start under the clearance, less the
+    /// descent's press depth, as deep as the descent presses into a pad on
+    /// the floor (a pad estimate that sinks far under it is still not
+    /// followed, and one above it is flown as it is).
+    fn above_floor(
+        &self,
+        position: &Vector3<f64>,
+        velocity: &Vector3<f64>,
+        acceleration: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let (mut p, mut v, mut a) = (*position, *velocity, *acceleration);
+        if let Some(floor) = &self.config.floor {
+            let clearance_m = match self.mode {
+                Mode::Approach { .. } | Mode::Track(_) | Mode::Hold(_) => floor.clearance_m,
+                _ => -self.config.descent.max_press_m,
+            };
+            let lowest_m = floor.height_m + self.config.descent.gear_height_m + clearance_m;
+            if p[2] < lowest_m {
+                (p[2], v[2], a[2]) = (lowest_m, 0.0, 0.0);
+            }
+        }
+        (p, v, a)
     }
 
     /// The command for input `u` at estimated state `x`.

@@ -184,9 +184,13 @@ impl Lander {
 
     /// A replan that fails the check is not taken: the last feasible plan
     /// is held, and the descent is abandoned only once that plan no longer
-    /// ends where the platform is predicted to be (not in the flare, where
-    /// the reference is the sinking target itself, not the plan; past the
-    /// prescribed time, horizontally only).
+    /// ends where the platform is predicted to be. Judged only while the
+    /// planner replans: inside its freeze time and past the plan's end
+    /// nothing was refused, the flare's reference is the sinking target
+    /// over the newest estimate, and the held plan's end, fixed in the
+    /// world, moves with every correction the estimate takes in common
+    /// with the vehicle's (absolute fixes metres coarse beside a camera's
+    /// centimetres); there the lateral gate judges the pad.
     fn take_replan(
         &mut self,
         now: f64,
@@ -195,7 +199,6 @@ impl Lander {
         target: &impl Fn(f64) -> BoundaryState,
     ) -> Result<(), AbortReason> {
         let gear = Vector3::new(0.0, 0.0, self.config.descent.gear_height_m);
-        let t_c = d.touchdown_time_s;
         let t_f = self.flare_start_s(d);
         let new = self.estimator.platform();
         let drift = match self.replan(now, start, target) {
@@ -207,18 +210,12 @@ impl Lander {
                 if fresh {
                     d.platform = (new, now);
                 }
-                let mut off = end - (target(t_f).position_m + gear);
-                if now >= t_c {
-                    // Past the prescribed time the height is the sinking
-                    // target's, and the plan's end lies in the past, where
-                    // a heave's height estimate keeps changing.
-                    off[2] = 0.0;
-                }
-                off.norm()
+                (end - (target(t_f).position_m + gear)).norm()
             }
             Err(_) => f64::INFINITY,
         };
-        if !(t_f..t_c).contains(&now) && drift > self.config.descent.max_endpoint_drift_m {
+        let replanning = t_f - now > self.config.descent.freeze_time_s;
+        if replanning && drift > self.config.descent.max_endpoint_drift_m {
             return Err(AbortReason::InfeasibleDescent);
         }
         Ok(())

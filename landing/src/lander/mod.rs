@@ -426,7 +426,8 @@ impl Lander {
         if taken[0] {
             self.flight.vehicle_seen_s = now;
         }
-        if taken[2] {
+        // The camera's sighting of the pad is the platform's too.
+        if taken[2] || taken[3] || taken[4] {
             self.flight.platform_seen_s = now;
         }
         Rejected {
