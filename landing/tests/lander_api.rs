@@ -476,14 +476,21 @@ fn bad_imu_samples_are_errors_that_change_nothing() {
     );
 }
 
-#[test]
-fn platform_lost_makes_the_lander_hold() {
+/// A lander that has flown half a second on every measurement, and the
+/// time of its next tick.
+fn flown_half_a_second() -> (Lander, f64) {
     let mut lander = Lander::new(config()).unwrap();
     let mut t = 0.0;
     for _ in 0..50 {
         lander.tick(&input(t)).unwrap();
         t += 0.01;
     }
+    (lander, t)
+}
+
+#[test]
+fn platform_lost_makes_the_lander_hold() {
+    let (mut lander, mut t) = flown_half_a_second();
     let timeout = lander.config().abort.platform_timeout_s;
     let blind = |t| LanderInput {
         platform_position_m: None,
@@ -511,12 +518,7 @@ fn platform_lost_makes_the_lander_hold() {
 /// the pad.
 #[test]
 fn a_camera_sighting_keeps_the_platform_in_sight() {
-    let mut lander = Lander::new(config()).unwrap();
-    let mut t = 0.0;
-    for _ in 0..50 {
-        lander.tick(&input(t)).unwrap();
-        t += 0.01;
-    }
+    let (mut lander, mut t) = flown_half_a_second();
     let timeout = lander.config().abort.platform_timeout_s;
     let end = t + 3.0 * timeout;
     while t < end {
