@@ -184,13 +184,14 @@ impl Lander {
 
     /// A replan that fails the check is not taken: the last feasible plan
     /// is held, and the descent is abandoned only once that plan no longer
-    /// ends where the platform is predicted to be. Judged only while the
-    /// planner replans: inside its freeze time and past the plan's end
-    /// nothing was refused, the flare's reference is the sinking target
-    /// over the newest estimate, and the held plan's end, fixed in the
-    /// world, moves with every correction the estimate takes in common
-    /// with the vehicle's (absolute fixes metres coarse beside a camera's
-    /// centimetres); there the lateral gate judges the pad.
+    /// ends where the platform is predicted to be. Not judged inside the
+    /// planner's freeze time, where nothing was refused and the held
+    /// plan's end, fixed in the world, moves with every correction the
+    /// estimate takes in common with the vehicle's (absolute fixes metres
+    /// coarse beside a camera's centimetres), nor in the flare, whose
+    /// reference is the sinking target itself. Past the prescribed time it
+    /// is judged horizontally: an estimate that has moved that far since
+    /// the plan (a noise burst) goes around rather than presses on.
     fn take_replan(
         &mut self,
         now: f64,
@@ -199,6 +200,7 @@ impl Lander {
         target: &impl Fn(f64) -> BoundaryState,
     ) -> Result<(), AbortReason> {
         let gear = Vector3::new(0.0, 0.0, self.config.descent.gear_height_m);
+        let t_c = d.touchdown_time_s;
         let t_f = self.flare_start_s(d);
         let new = self.estimator.platform();
         let drift = match self.replan(now, start, target) {
@@ -210,12 +212,19 @@ impl Lander {
                 if fresh {
                     d.platform = (new, now);
                 }
-                (end - (target(t_f).position_m + gear)).norm()
+                let mut off = end - (target(t_f).position_m + gear);
+                if now >= t_c {
+                    // Past the prescribed time the height is the sinking
+                    // target's, and the plan's end lies in the past, where
+                    // a heave's height estimate keeps changing.
+                    off[2] = 0.0;
+                }
+                off.norm()
             }
             Err(_) => f64::INFINITY,
         };
         let replanning = t_f - now > self.config.descent.freeze_time_s;
-        if replanning && drift > self.config.descent.max_endpoint_drift_m {
+        if (replanning || now >= t_c) && drift > self.config.descent.max_endpoint_drift_m {
             return Err(AbortReason::InfeasibleDescent);
         }
         Ok(())
