@@ -426,7 +426,8 @@ impl Lander {
         if taken[0] {
             self.flight.vehicle_seen_s = now;
         }
-        // The camera's sighting of the pad is the platform's too.
+        // Its velocity, and the camera's sighting of the pad, show the
+        // platform too.
         if taken[2] || taken[3] || taken[4] {
             self.flight.platform_seen_s = now;
         }
