@@ -1,11 +1,11 @@
 //! Sensor suites: what the GNSS suite draws, a radio link that delivers
-//! each sample with its time, and landings on RTK GNSS, with the IMU's
-//! prediction and without.
+//! each sample with its time, landings on RTK GNSS, with the IMU's
+//! prediction and without, and on a camera over coarse fixes.
 
 use landing::estimator::Prediction;
 use landing::{LanderConfig, Phase};
 use landing_sim::trial::TrialSpec;
-use landing_sim::{ScenarioRanges, SensorSuite, Simulation};
+use landing_sim::{PlatformMotion, ScenarioRanges, SensorSuite, Simulation};
 
 fn gnss() -> TrialSpec {
     TrialSpec {
@@ -102,4 +102,27 @@ fn lands_on_rtk_gnss_and_an_imu() {
         .sum::<f64>()
         / trials.len() as f64;
     assert!(mean < 0.08, "mean touchdown error {mean} m");
+}
+
+/// On the vision suite's coarse fixes (0.3-1 m, the platform's at 1-5 Hz
+/// over a radio link) the camera gives the pad to centimetres while it sees
+/// it: every stationary pad among its first 20 trials lands. The vehicle
+/// must not follow the fixes' wandering pad into the ground, hold between
+/// a slow link's samples while the camera sees the pad, nor go around when
+/// the estimate shifts as a whole in the descent's last instants.
+#[test]
+fn lands_on_a_camera_over_coarse_fixes() {
+    let spec = TrialSpec {
+        sensors: SensorSuite::Vision,
+        no_deadline: true,
+        ..TrialSpec::default()
+    };
+    let seeds: Vec<u64> = (1..=20)
+        .filter(|&seed| spec.scenario(seed).0.platform == PlatformMotion::Stationary)
+        .collect();
+    assert!(seeds.len() >= 4, "{seeds:?}");
+    for seed in seeds {
+        let t = spec.fly(seed);
+        assert!(t.landed(), "{t:?}");
+    }
 }

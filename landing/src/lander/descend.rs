@@ -143,6 +143,9 @@ impl Lander {
             start.position_m[2] = p[2];
             start.velocity_mps[2] = v[2];
         }
+        let pl = self.estimator.platform();
+        d.relative_shift
+            .update(now, pl.position_m - p, pl.velocity_mps - v);
         self.take_replan(now, d, &start, &target)
     }
 
@@ -190,8 +193,10 @@ impl Lander {
     /// estimate takes in common with the vehicle's (absolute fixes metres
     /// coarse beside a camera's centimetres), nor in the flare, whose
     /// reference is the sinking target itself. Past the prescribed time it
-    /// is judged horizontally: an estimate that has moved that far since
-    /// the plan (a noise burst) goes around rather than presses on.
+    /// is judged horizontally, on the smaller of the plan end's drift and
+    /// the pad's estimated shift relative to the vehicle since the plan
+    /// ([`super::mode::RelativeShift`]): a pad estimate that has moved that
+    /// far on its own (a noise burst) goes around rather than presses on.
     fn take_replan(
         &mut self,
         now: f64,
@@ -205,21 +210,23 @@ impl Lander {
         let new = self.estimator.platform();
         let drift = match self.replan(now, start, target) {
             Ok((plan, fresh)) => {
-                let end = plan
-                    .trajectory
-                    .sample(plan.trajectory.duration_s())
-                    .position_m;
+                let end = plan.trajectory.sample(plan.trajectory.duration_s());
                 if fresh {
                     d.platform = (new, now);
+                    d.relative_shift.restart();
                 }
-                let mut off = end - (target(t_f).position_m + gear);
+                let mut off = end.position_m - (target(t_f).position_m + gear);
                 if now >= t_c {
                     // Past the prescribed time the height is the sinking
-                    // target's, and the plan's end lies in the past, where
-                    // a heave's height estimate keeps changing.
+                    // target's, and the plan's end lies in the past. A
+                    // shift the vehicle's estimate shares is a correction of
+                    // the frame both are fixed in, and one of the vehicle's
+                    // alone the vehicle's to follow: neither moved the pad.
                     off[2] = 0.0;
+                    off.norm().min(d.relative_shift.horizontal_m())
+                } else {
+                    off.norm()
                 }
-                off.norm()
             }
             Err(_) => f64::INFINITY,
         };

@@ -147,6 +147,50 @@ pub(super) struct Descent {
     /// How much later than prescribed the flare's floor brings the vehicle
     /// down, s, judged once as the flare begins (see `Lander::flare_delay_s`).
     pub(super) flare_delay_s: Option<f64>,
+    /// The platform's estimated shift relative to the vehicle since the
+    /// current plan was made.
+    pub(super) relative_shift: RelativeShift,
+}
+
+/// How far corrections of the estimate moved the platform relative to the
+/// vehicle: each tick's change of the estimated relative position beyond
+/// what the relative velocity carried it (trapezoidal), summed since the
+/// last [`Self::restart`]. Coarse fixes that correct the vehicle's and the
+/// platform's world positions together leave it unchanged; a jump of the
+/// pad's estimate under the vehicle does not.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct RelativeShift {
+    /// The last relative position, m, and velocity, m/s, and when, s.
+    last: Option<(Vector3<f64>, Vector3<f64>, f64)>,
+    /// The shift summed since the last restart, m.
+    sum_m: Vector3<f64>,
+}
+
+impl RelativeShift {
+    /// Takes this tick's relative position (platform minus vehicle), m,
+    /// and velocity, m/s.
+    pub(super) fn update(
+        &mut self,
+        now_s: f64,
+        position_m: Vector3<f64>,
+        velocity_mps: Vector3<f64>,
+    ) {
+        if let Some((p, v, t)) = self.last {
+            let carried = p + (v + velocity_mps) * (0.5 * (now_s - t));
+            self.sum_m += position_m - carried;
+        }
+        self.last = Some((position_m, velocity_mps, now_s));
+    }
+
+    /// Counts from zero again (a plan made with the estimate as it is).
+    pub(super) fn restart(&mut self) {
+        self.sum_m = Vector3::zeros();
+    }
+
+    /// The horizontal shift since the last restart, m.
+    pub(super) fn horizontal_m(&self) -> f64 {
+        self.sum_m.xy().norm()
+    }
 }
 
 /// Where a hold holds, and how it gets there.
@@ -183,5 +227,31 @@ mod tests {
         assert_eq!(d.update(true, 2.25), Some(0.25));
         d.reset();
         assert_eq!(d.update(true, 3.0), Some(0.0));
+    }
+
+    /// Relative motion at the estimated relative velocity is no shift, even
+    /// accelerating (the trapezoid is exact for constant acceleration); a
+    /// jump of the estimate is, and a restart forgets it.
+    #[test]
+    fn a_relative_shift_counts_the_estimates_jumps_not_the_motion() {
+        let mut s = RelativeShift::default();
+        let a = Vector3::new(0.4, -0.3, 0.2);
+        let (p0, v0) = (Vector3::new(1.0, 2.0, -3.0), Vector3::new(0.5, 0.0, -1.0));
+        let at = |t: f64| (p0 + v0 * t + a * (0.5 * t * t), v0 + a * t);
+        for i in 0..=100 {
+            let t = 0.01 * f64::from(i);
+            let (p, v) = at(t);
+            s.update(t, p, v);
+        }
+        assert!(s.horizontal_m() < 1e-12, "{}", s.horizontal_m());
+        let (p, v) = at(1.01);
+        s.update(1.01, p + Vector3::new(0.03, 0.04, 1.0), v);
+        approx::assert_relative_eq!(s.horizontal_m(), 0.05, epsilon = 1e-12);
+        // The jump stays counted: the estimate goes on from where it jumped.
+        let (p, v) = at(1.02);
+        s.update(1.02, p + Vector3::new(0.03, 0.04, 1.0), v);
+        approx::assert_relative_eq!(s.horizontal_m(), 0.05, epsilon = 1e-12);
+        s.restart();
+        assert_eq!(s.horizontal_m(), 0.0);
     }
 }

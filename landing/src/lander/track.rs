@@ -5,7 +5,7 @@ use mjt::BoundaryState;
 use quad_model::{POS, State, VEL};
 
 use super::control::Trim;
-use super::mode::{Debounce, Descent, Dwell};
+use super::mode::{Debounce, Descent, Dwell, RelativeShift};
 use super::{Lander, Mode};
 use crate::io::AbortReason;
 
@@ -98,6 +98,7 @@ impl Lander {
             contact: Debounce::default(),
             pre_contact_disturbances: None,
             flare_delay_s: None,
+            relative_shift: RelativeShift::default(),
         });
         true
     }
