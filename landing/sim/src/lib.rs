@@ -650,12 +650,17 @@ impl Simulation {
             if let Some(c) = self.touch(t, &pad, thrusts.iter().all(|x| *x == 0.0)) {
                 *contact = Some(c);
                 self.contacts.push(c);
-                if c.on_pad {
-                    self.riding = Some(c.offset_on_pad_m);
-                    self.ride(&pad);
+                if !c.on_pad {
+                    // Down beside the pad: the flight ends with this tick.
+                    self.sense_imu(&before, h);
+                    return;
                 }
+                // On the pad the tick goes on, the vehicle riding on it, so
+                // that the plant and its IMU stay on the lander's clock.
+                self.riding = Some(c.offset_on_pad_m);
+                self.ride(&pad);
                 self.sense_imu(&before, h);
-                return;
+                continue;
             }
             self.sense_imu(&before, h);
         }
