@@ -128,7 +128,8 @@ impl Lander {
         // is not (the platform braked, a gust) goes around before it meets
         // the pad's edge.
         let clearance = self.clearance_m(x);
-        let off_centre = (p - self.estimator.platform().position_m).xy().norm();
+        let pl = self.estimator.platform();
+        let off_centre = (p - pl.position_m).xy().norm();
         if clearance < ab.lateral_gate_clearance_m && off_centre > ab.lateral_gate_m {
             return Err(AbortReason::NotOverPad);
         }
@@ -143,7 +144,6 @@ impl Lander {
             start.position_m[2] = p[2];
             start.velocity_mps[2] = v[2];
         }
-        let pl = self.estimator.platform();
         d.relative_shift
             .update(now, pl.position_m - p, pl.velocity_mps - v);
         self.take_replan(now, d, &start, &target)
