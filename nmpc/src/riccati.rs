@@ -27,22 +27,6 @@ const UNBOUNDED: f64 = 1e15;
 /// iterations a tick, at 0.9999 2 (as acados does); the corrector keeps the
 /// iterates centred.
 const STEP_FRACTION: f64 = 0.9999;
-/// Fraction to the boundary of a step blocked short of [`FULL_STEP`]: the
-/// row that blocks it is changing from inactive to active (or back), and
-/// taken to within `1 - STEP_FRACTION` of its bound it is left far off
-/// centre, with a multiplier not yet settled; the next direction swings it
-/// back. Seen as a cycle of two rotor-thrust rows, taking turns to block,
-/// that held a QP at the iteration limit with its residuals converged.
-const SHORT_STEP_FRACTION: f64 = 0.99;
-/// A warm start is judged after this many iterations: one whose merit has
-/// not fallen to [`WARM_PROGRESS`] of its start is dropped for a cold start,
-/// within the same iteration cap. Multipliers shifted from a plan that the
-/// new QP has moved far from (an SQP iteration's large step) sit on rows
-/// whose slacks are floored at [`WARM_FLOOR`], and every step is blocked at
-/// a few percent; the cold start's centred point does not crawl.
-const WARM_TRIAL: u32 = 5;
-/// See [`WARM_TRIAL`].
-const WARM_PROGRESS: f64 = 0.5;
 /// Floor on warm-started slacks and multipliers: an iterate on the
 /// boundary cannot move, one this far inside can.
 const WARM_FLOOR: f64 = 1e-4;
@@ -574,7 +558,6 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         let mut it = 0;
         let mut last_step: f64 = 0.0;
         self.merit_best = f64::INFINITY;
-        let mut merit_warm = self.warm.then_some(f64::INFINITY);
         while it < self.max_iterations {
             let (primal, dual, mu) = self.residuals(ocp);
             if !(primal.is_finite() && dual.is_finite() && mu.is_finite()) {
@@ -588,10 +571,6 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             if merit <= 1.0 {
                 status = RiccatiStatus::Solved;
                 break;
-            }
-            if self.restart_if_crawling(ocp, it, merit, &mut merit_warm) {
-                last_step = 0.0;
-                continue;
             }
             if merit < self.merit_best {
                 self.merit_best = merit;
@@ -621,28 +600,6 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             iterations: it,
             solve_time_s: started.elapsed().as_secs_f64(),
         }
-    }
-
-    /// Drops a warm start that crawls ([`WARM_TRIAL`]) for a cold one;
-    /// whether it did. `merit_warm` holds the warm start's first merit.
-    fn restart_if_crawling(
-        &mut self,
-        ocp: &OcpQp<NE, NU, NC, NS>,
-        it: u32,
-        merit: f64,
-        merit_warm: &mut Option<f64>,
-    ) -> bool {
-        match *merit_warm {
-            Some(_) if it == 0 => *merit_warm = Some(merit),
-            Some(m) if it == WARM_TRIAL && merit > WARM_PROGRESS * m => {
-                self.warm = false;
-                *merit_warm = None;
-                self.start(ocp);
-                return true;
-            }
-            _ => {}
-        }
-        false
     }
 
     /// The starting point: bounds and transposes of this QP, a primal
@@ -779,15 +736,8 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         };
         // Fraction to the boundary, 1 - (the centring target) once that is
         // closer to one: near the solution the step keeps only that much of
-        // the residual. A step blocked well short of full is cut at the
-        // textbook fraction ([`SHORT_STEP_FRACTION`]).
-        let to_boundary = self.max_step();
-        let fraction = if to_boundary < FULL_STEP {
-            SHORT_STEP_FRACTION
-        } else {
-            STEP_FRACTION.max(1.0 - target.row(0.0))
-        };
-        (fraction * to_boundary).min(1.0)
+        // the residual.
+        (STEP_FRACTION.max(1.0 - target.row(0.0)) * self.max_step()).min(1.0)
     }
 
     /// Largest single row's complementarity, `lam_i t_i / max(1, lam_i)`:
