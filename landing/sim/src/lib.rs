@@ -51,7 +51,7 @@ pub use sensors::{NoiseSigma, SensorSpec};
 pub use suites::SensorSuite;
 
 use nalgebra::{Vector2, Vector3, Vector4};
-use quad_model::autopilot::{Autopilot, RateSetpoint};
+use quad_model::autopilot::{Autopilot, RateSetpoint, thrust_curve, thrust_curve_inverse};
 use quad_model::{
     Disturbance, POS, Plant, PlantConfig, QUAT, QuadParams, Quadrotor, RATE, State, VEL, quat,
 };
@@ -474,15 +474,25 @@ impl Simulation {
         })
     }
 
-    /// Hover, level: before the lander's first command.
+    /// Hover, level: before the lander's first command. Through a rate
+    /// loop, at the autopilot's own hover throttle (what PX4's hover-thrust
+    /// estimator has learned): the throttle that its thrust model and the
+    /// motors' curve turn into the vehicle's weight. A throttle linear in
+    /// thrust would sink a vehicle whose curve differs from it by metres
+    /// per second while the first measurements arrive.
     fn hover_drive(&self) -> Drive {
         let q = self.plant.model();
-        match self.autopilot {
+        match &self.autopilot {
             None => Drive::Thrusts(q.allocation().thrusts(&q.hover_input())),
-            Some(_) => Drive::Rates(RateSetpoint {
-                body_rate_flu_radps: Vector3::zeros(),
-                thrust: q.hover_thrust_n() / (4.0 * q.params().rotor_thrust_max_n),
-            }),
+            Some(autopilot) => {
+                let p = q.params();
+                let fraction = q.hover_thrust_n() / (4.0 * p.rotor_thrust_max_n);
+                let command = thrust_curve_inverse(fraction, p.thrust_model_factor);
+                Drive::Rates(RateSetpoint {
+                    body_rate_flu_radps: Vector3::zeros(),
+                    thrust: thrust_curve(command, autopilot.config().thrust_model_factor),
+                })
+            }
         }
     }
 

@@ -219,6 +219,31 @@ fn lands_vehicles_of_any_thrust_to_weight() {
     }
 }
 
+/// Until the lander's first command (here the platform's first fix, 0.8 s
+/// late) the autopilot hovers on its own: at the throttle its thrust
+/// model and the motors' curve turn into the vehicle's weight, whatever
+/// the two curves are. A throttle linear in thrust sinks this vehicle
+/// (motors' factor 0.6 under the autopilot's 0.3) at 1.5 m/s^2.
+#[test]
+fn the_autopilot_hovers_until_the_first_command() {
+    let mut s = Scenario::paper_like(5);
+    s.vehicle.thrust_model_factor = 0.6;
+    s.actuation = Actuation::RateLoop(RateLoopConfig::default());
+    s.platform_position.latency_s = 0.8;
+    s.max_time_s = 1.0;
+    let r = fly_with(robust(), s.clone());
+    let first = r.log.first().expect("the lander commanded");
+    assert!(first.time_s > 0.75, "first command at {} s", first.time_s);
+    let climb_mps = first.vehicle[quad_model::VEL + 2];
+    assert!(
+        climb_mps.abs() < 0.05,
+        "{climb_mps} m/s at {} s",
+        first.time_s
+    );
+    let height_m = first.vehicle[2] - s.vehicle_start_m[2];
+    assert!(height_m.abs() < 0.02, "{height_m} m");
+}
+
 /// A descent the vehicle may not fly (here: a tilt limit no turning
 /// platform can be followed under) is never started, and the telemetry
 /// says which limit refused it.
