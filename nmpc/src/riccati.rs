@@ -27,6 +27,16 @@ const UNBOUNDED: f64 = 1e15;
 /// iterations a tick, at 0.9999 2 (as acados does); the corrector keeps the
 /// iterates centred.
 const STEP_FRACTION: f64 = 0.9999;
+/// Fraction to the boundary of a step blocked short of [`FULL_STEP`] once
+/// the iteration has stalled ([`STALL_ITERATIONS`]): rows that take turns
+/// to block, each left within `1 - STEP_FRACTION` of its bound with a
+/// multiplier not yet settled, swing back on the next direction and can
+/// cycle with the residuals converged. The textbook 0.99 leaves them
+/// centred enough to settle. A solve that makes progress never uses it.
+const SHORT_STEP_FRACTION: f64 = 0.99;
+/// Iterations without a new best merit after which the iteration counts
+/// as stalled (see [`SHORT_STEP_FRACTION`]).
+const STALL_ITERATIONS: u32 = 3;
 /// Floor on warm-started slacks and multipliers: an iterate on the
 /// boundary cannot move, one this far inside can.
 const WARM_FLOOR: f64 = 1e-4;
@@ -38,6 +48,16 @@ const FULL_STEP: f64 = 0.99;
 /// solution the barrier weights grow as 1/mu, and the Newton steps lose the
 /// accuracy the last digits need.
 const INACCURATE_FACTOR: f64 = 1e3;
+/// Bound on a barrier weight `lam / t` in the Newton matrix: each row's
+/// equation `G dz + dt = -r` gains `-dlam / MAX_BARRIER_WEIGHT` (the static
+/// regularisation of Clarabel's KKT system, here in the Riccati's condensed
+/// form), so its weight enters as `sigma / (1 + sigma / MAX_BARRIER_WEIGHT)`.
+/// A row that ends a full step almost on its bound reaches 1e21; added to a
+/// stage's input Hessian (1e2..1e5) that loses every digit of the other
+/// directions, and the cost-to-go turns indefinite. The residuals stay
+/// exact, so the solution does not move; rows this stiff converge as an
+/// inexact Newton method.
+const MAX_BARRIER_WEIGHT: f64 = 1e14;
 /// Regularisation ladder for a Riccati factor that is not positive definite.
 const REGULARISATION: [f64; 4] = [0.0, 1e-10, 1e-8, 1e-6];
 
@@ -121,9 +141,17 @@ impl<const M: usize> Rows<M> {
         self.rp = (gz + self.t - self.h).component_mul(&self.on);
     }
 
-    /// Barrier weights `lam / t` (0 on absent rows).
+    /// Barrier weights `lam / t` (0 on absent rows), regularised
+    /// ([`MAX_BARRIER_WEIGHT`]).
     fn sigma(&self) -> SVector<f64, M> {
-        self.lam.component_div(&self.t).component_mul(&self.on)
+        SVector::from_fn(|i, _| self.regularised(i) * self.lam[i] / self.t[i] * self.on[i])
+    }
+
+    /// `t / (t + lam / MAX_BARRIER_WEIGHT)`: the factor by which row `i`'s
+    /// barrier weight and linear term are regularised; one but for rows
+    /// pressed onto their bounds.
+    fn regularised(&self, i: usize) -> f64 {
+        self.t[i] / (self.t[i] + self.lam[i] / MAX_BARRIER_WEIGHT)
     }
 
     /// `(lam rp - rc) / t` with `rc = lam t + corr - target`.
@@ -134,11 +162,13 @@ impl<const M: usize> Rows<M> {
             }
             let rc = self.lam[i] * self.t[i] + if corr { self.aff[i] } else { 0.0 }
                 - target.row(self.lam[i]);
-            (self.lam[i] * self.rp[i] - rc) / self.t[i]
+            self.regularised(i) * (self.lam[i] * self.rp[i] - rc) / self.t[i]
         })
     }
 
-    /// Recovers `dt = -rp - G dz` and `dlam` from `G dz`.
+    /// Recovers `dt` and `dlam` from `G dz`: the linearised
+    /// complementarity exactly, and `dt = -rp - G dz` up to the
+    /// regularisation's `dlam / MAX_BARRIER_WEIGHT`.
     fn recover(&mut self, gdz: &SVector<f64, M>, corr: bool, target: Centring) {
         for i in 0..M {
             if self.on[i] == 0.0 {
@@ -146,10 +176,11 @@ impl<const M: usize> Rows<M> {
                 self.dlam[i] = 0.0;
                 continue;
             }
-            self.dt[i] = -self.rp[i] - gdz[i];
+            let dt = -self.rp[i] - gdz[i];
             let rc = self.lam[i] * self.t[i] + if corr { self.aff[i] } else { 0.0 }
                 - target.row(self.lam[i]);
-            self.dlam[i] = (-rc - self.lam[i] * self.dt[i]) / self.t[i];
+            self.dlam[i] = self.regularised(i) * (-rc - self.lam[i] * dt) / self.t[i];
+            self.dt[i] = dt + self.dlam[i] / MAX_BARRIER_WEIGHT;
         }
     }
 
@@ -557,6 +588,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         let mut status = RiccatiStatus::MaxIterations;
         let mut it = 0;
         let mut last_step: f64 = 0.0;
+        let mut since_best = 0;
         self.merit_best = f64::INFINITY;
         while it < self.max_iterations {
             let (primal, dual, mu) = self.residuals(ocp);
@@ -575,6 +607,9 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
             if merit < self.merit_best {
                 self.merit_best = merit;
                 self.u_best.copy_from_slice(&self.u);
+                since_best = 0;
+            } else {
+                since_best += 1;
             }
             if started.elapsed().as_secs_f64() > time_limit_s {
                 status = RiccatiStatus::Deadline;
@@ -584,7 +619,7 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
                 status = RiccatiStatus::Failed;
                 break;
             }
-            let a = self.newton_step(ocp, mu, last_step);
+            let a = self.newton_step(ocp, mu, last_step, since_best >= STALL_ITERATIONS);
             self.take(a);
             last_step = a;
             it += 1;
@@ -701,8 +736,15 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
     }
 
     /// One predictor-corrector step on the current factorisation; returns
-    /// the step length taken. `last_step` is the previous one's.
-    fn newton_step(&mut self, ocp: &OcpQp<NE, NU, NC, NS>, mu: f64, last_step: f64) -> f64 {
+    /// the step length taken. `last_step` is the previous one's; `stalled`,
+    /// whether the merit has stopped improving.
+    fn newton_step(
+        &mut self,
+        ocp: &OcpQp<NE, NU, NC, NS>,
+        mu: f64,
+        last_step: f64,
+        stalled: bool,
+    ) -> f64 {
         let floor = 0.1 * self.complementarity_tolerance;
         let target = if last_step >= FULL_STEP {
             // After a nearly full step the affine step is full too and its
@@ -736,8 +778,15 @@ impl<const NE: usize, const NU: usize, const NC: usize, const NS: usize> Riccati
         };
         // Fraction to the boundary, 1 - (the centring target) once that is
         // closer to one: near the solution the step keeps only that much of
-        // the residual.
-        (STEP_FRACTION.max(1.0 - target.row(0.0)) * self.max_step()).min(1.0)
+        // the residual. A stalled iteration's short steps are cut at the
+        // textbook fraction ([`SHORT_STEP_FRACTION`]).
+        let to_boundary = self.max_step();
+        let fraction = if stalled && to_boundary < FULL_STEP {
+            SHORT_STEP_FRACTION
+        } else {
+            STEP_FRACTION.max(1.0 - target.row(0.0))
+        };
+        (fraction * to_boundary).min(1.0)
     }
 
     /// Largest single row's complementarity, `lam_i t_i / max(1, lam_i)`:
