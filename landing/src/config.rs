@@ -288,6 +288,14 @@ pub struct ApproachConfig {
     /// Acceleration with which the approach reference speeds up and brakes
     /// onto the tracking point, m/s^2. Default 0.5.
     pub approach_acceleration_mps2: f64,
+    /// Largest change of the approach reference's velocity relative to the
+    /// platform, m/s^2, beyond the platform's own acceleration. Default 3
+    /// (about 17 degrees of tilt). The reference starts from the vehicle's
+    /// own velocity relative to the platform and turns towards its closing
+    /// velocity no faster: a platform estimate whose velocity jumps (a
+    /// camera's first sighting after coarse fixes) or a vehicle that meets
+    /// a moving platform from rest is not handed to the NMPC as a step.
+    pub max_relative_acceleration_mps2: f64,
     /// Distance to the tracking point below which approach becomes track, m. Default 0.2.
     pub capture_radius_m: f64,
     /// Position error to the tracking point under which the dwell clock
@@ -325,6 +333,7 @@ impl Default for ApproachConfig {
             tracking_height_m: 1.0,
             approach_speed_mps: 1.0,
             approach_acceleration_mps2: 0.5,
+            max_relative_acceleration_mps2: 3.0,
             capture_radius_m: 0.2,
             dwell_position_tolerance_m: 0.15,
             dwell_velocity_tolerance_mps: 0.2,
@@ -772,6 +781,12 @@ fn validate_approach(c: &LanderConfig) -> Result<(), LanderError> {
     require!(
         "",
         c.approach.approach_acceleration_mps2,
+        positive,
+        POSITIVE
+    );
+    require!(
+        "",
+        c.approach.max_relative_acceleration_mps2,
         positive,
         POSITIVE
     );

@@ -71,7 +71,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 19] = [
+    let cases: [(&str, Breaker); 20] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -111,6 +111,9 @@ fn bad_configuration_is_refused_by_name() {
         ("descent.heave_ride_s", |c| c.descent.heave_ride_s = 0.0),
         ("approach.deck_top_sigmas", |c| {
             c.approach.deck_top_sigmas = -1.0
+        }),
+        ("approach.max_relative_acceleration_mps2", |c| {
+            c.approach.max_relative_acceleration_mps2 = 0.0
         }),
         ("floor.height_m", |c| {
             let mut floor = landing::config::FloorConfig::default();
@@ -574,6 +577,38 @@ fn no_reference_goes_under_the_floor() {
         }
     }
     assert!(phases.contains(&Phase::Track), "{phases:?}");
+}
+
+/// The approach's reference turns at a bounded acceleration whatever the
+/// platform's estimate does: a platform velocity that jumps by 3 m/s moves
+/// the first stage's reference velocity, tick to tick, by no more than the
+/// approach's relative acceleration allows in one control period.
+#[test]
+fn a_jump_of_the_platforms_velocity_is_not_a_step_of_the_approach_reference() {
+    let (mut lander, mut t) = flown_half_a_second();
+    let c = lander.config();
+    let allowed_mps = c.approach.max_relative_acceleration_mps2 * c.control_period_s;
+    let first_velocity = |l: &Lander| {
+        l.reference_states()[0]
+            .fixed_rows::<3>(quad_model::VEL)
+            .into_owned()
+    };
+    assert_eq!(lander.phase(), Phase::Approach);
+    let mut last = first_velocity(&lander);
+    for _ in 0..30 {
+        let out = lander
+            .tick(&LanderInput {
+                platform_velocity_mps: Some(Vector3::new(3.0, -1.0, 0.0)),
+                ..input(t)
+            })
+            .unwrap();
+        t += 0.01;
+        assert_eq!(out.phase, Phase::Approach);
+        let first = first_velocity(&lander);
+        let step_mps = (first - last).xy().norm();
+        assert!(step_mps <= allowed_mps + 1e-9, "{step_mps} m/s at {t} s");
+        last = first;
+    }
 }
 
 proptest! {

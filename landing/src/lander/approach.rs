@@ -24,7 +24,10 @@ impl Lander {
 
     pub(super) fn switch_to_approach(&mut self) {
         let profile = self.approach_profile();
-        self.mode = Mode::Approach { profile };
+        self.mode = Mode::Approach {
+            profile,
+            carrot_mps: None,
+        };
     }
 
     /// The approach's vertical profile, the floor under its carrot: from
@@ -46,43 +49,67 @@ impl Lander {
         self.climb_from([from_m, rising_mps], duration_s)
     }
 
-    /// A carrot that leaves the vehicle's position towards the tracking
-    /// point, riding on the platform's motion: it speeds up from the
-    /// vehicle's own closing speed and brakes onto the point, both at the
-    /// approach acceleration, never faster than the approach speed.
-    /// Vertically a go-around flies its own climb, and an approach is not
-    /// let below its profile.
-    pub(super) fn closing_in_references(&mut self, climb: Climb, go_around: bool, trim: &Trim) {
+    /// A carrot that leaves the vehicle towards the tracking point, riding
+    /// on the platform's motion: its closing speed speeds up from the
+    /// vehicle's own and brakes onto the point, both at the approach
+    /// acceleration, never faster than the approach speed. Its velocity
+    /// turns towards that, from the vehicle's at first and from its own
+    /// last tick's after, at no more than
+    /// [`crate::config::ApproachConfig::max_relative_acceleration_mps2`]
+    /// beyond the platform's predicted acceleration, and its positions
+    /// follow it from the vehicle's: a jump of the platform's estimate is
+    /// not a step of the reference, and the vehicle's velocity estimate's
+    /// noise is not in it. Vertically a go-around flies its own climb, and
+    /// an approach is not let below its profile.
+    pub(super) fn closing_in_references(
+        &mut self,
+        climb: Climb,
+        carrot_mps: Option<Vector3<f64>>,
+        go_around: bool,
+        trim: &Trim,
+    ) {
         let a = self.config.approach;
         let dt = self.config.control_period_s;
         let now = self.flight.last_time_s;
         let x = self.estimator.vehicle();
         let p = x.fixed_rows::<3>(POS).into_owned();
-        let (target0, target_v0) = self.tracking_point(0);
-        let d = target0 - p;
-        let mut remaining = d.norm();
-        let dir = if remaining > 1e-9 {
-            d / remaining
-        } else {
-            Vector3::zeros()
-        };
         let v = x.fixed_rows::<3>(VEL).into_owned();
-        let closing_now = (v - target_v0).dot(&dir).max(0.0);
+        let (target0, target_v0) = self.tracking_point(0);
+        let closing_now = (v - target_v0).dot(&unit_or_zero(&(target0 - p))).max(0.0);
+        let max_change = a.max_relative_acceleration_mps2 * dt;
+        let (mut position, mut velocity) = (p, carrot_mps.unwrap_or(v));
+        let mut platform_v = target_v0;
         for k in 0..self.ref_states.len() {
             let (target, target_v) = self.tracking_point(k);
+            let to_target = target - position;
             let speed = a
                 .approach_speed_mps
-                .min((2.0 * a.approach_acceleration_mps2 * remaining).sqrt())
+                .min((2.0 * a.approach_acceleration_mps2 * to_target.norm()).sqrt())
                 .min(closing_now + a.approach_acceleration_mps2 * k as f64 * dt);
-            let mut accel = self.prediction[k].acceleration_mps2;
-            let mut position = target - dir * remaining;
-            let mut velocity = target_v + dir * speed;
-            let vertical = self.climb_reference(&climb, k, now);
-            if go_around || vertical.0 > position[2] {
-                (position[2], velocity[2], accel[2]) = vertical;
+            velocity += target_v - platform_v;
+            platform_v = target_v;
+            let change = target_v + unit_or_zero(&to_target) * speed - velocity;
+            velocity += change * (max_change / change.norm().max(max_change));
+            if k == 0 {
+                self.set_carrot(velocity);
             }
-            self.set_stage(k, &position, &velocity, &accel, trim);
-            remaining = (remaining - speed * dt).max(0.0);
+            let mut accel = self.prediction[k].acceleration_mps2;
+            let (mut stage_p, mut stage_v) = (position, velocity);
+            let vertical = self.climb_reference(&climb, k, now);
+            if go_around || vertical.0 > stage_p[2] {
+                (stage_p[2], stage_v[2], accel[2]) = vertical;
+            }
+            self.set_stage(k, &stage_p, &stage_v, &accel, trim);
+            position += velocity * dt;
+        }
+    }
+
+    /// Keeps the closing-in carrot's velocity for the next tick.
+    fn set_carrot(&mut self, velocity_mps: Vector3<f64>) {
+        if let Mode::Approach { carrot_mps, .. } | Mode::GoAround { carrot_mps, .. } =
+            &mut self.mode
+        {
+            *carrot_mps = Some(velocity_mps);
         }
     }
 
@@ -128,4 +155,10 @@ impl Lander {
             None => (target[2], target_v[2], accel),
         }
     }
+}
+
+/// `v` scaled to unit length; zero for a vector too short to have a direction.
+fn unit_or_zero(v: &Vector3<f64>) -> Vector3<f64> {
+    let n = v.norm();
+    if n > 1e-9 { v / n } else { Vector3::zeros() }
 }

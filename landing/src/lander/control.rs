@@ -108,8 +108,13 @@ impl Lander {
     fn fill_references(&mut self) -> Trim {
         let trim = self.trim();
         match self.mode {
-            Mode::Approach { profile } => self.closing_in_references(profile, false, &trim),
-            Mode::GoAround { climb } => self.closing_in_references(climb, true, &trim),
+            Mode::Approach {
+                profile,
+                carrot_mps,
+            } => self.closing_in_references(profile, carrot_mps, false, &trim),
+            Mode::GoAround { climb, carrot_mps } => {
+                self.closing_in_references(climb, carrot_mps, true, &trim)
+            }
             Mode::TakeOff { climb } => self.take_off_references(climb, &trim),
             Mode::Track(_) => self.track_references(&trim),
             Mode::Descend(d) => self.descend_references(&d, &trim),

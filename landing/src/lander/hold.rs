@@ -56,7 +56,10 @@ impl Lander {
         // a sink (a weak rotor, a noise burst) would take the reference
         // down with it, into the ground.
         let climb = self.climb_from_height(at[2], self.estimator.vehicle()[VEL + 2]);
-        self.mode = Mode::GoAround { climb };
+        self.mode = Mode::GoAround {
+            climb,
+            carrot_mps: None,
+        };
     }
 
     /// Puts back the disturbances estimated before this descent's contact,

@@ -17,8 +17,12 @@ pub(super) enum Mode {
     /// Waiting for the filter to converge after the first measurements.
     Settle,
     /// Closing in on the tracking point; the profile is a floor under the
-    /// approach's carrot.
-    Approach { profile: Climb },
+    /// approach's carrot, whose velocity on the last tick, ENU m/s, the
+    /// next one turns from (none before the first).
+    Approach {
+        profile: Climb,
+        carrot_mps: Option<Vector3<f64>>,
+    },
     /// Holding the tracking point; the dwell runs.
     Track(Dwell),
     /// Flying the fixed-time descent.
@@ -27,8 +31,12 @@ pub(super) enum Mode {
     Touchdown { since_s: f64, touchdown_time_s: f64 },
     /// Down.
     Landed { touchdown_time_s: f64 },
-    /// Climbing back to the tracking height after an abandoned descent.
-    GoAround { climb: Climb },
+    /// Climbing back to the tracking height after an abandoned descent,
+    /// on a carrot as the approach's.
+    GoAround {
+        climb: Climb,
+        carrot_mps: Option<Vector3<f64>>,
+    },
     /// Holding a point.
     Hold(HoldPoint),
     /// Climbing off the pad to the tracking point.
