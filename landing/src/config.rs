@@ -288,13 +288,15 @@ pub struct ApproachConfig {
     /// Acceleration with which the approach reference speeds up and brakes
     /// onto the tracking point, m/s^2. Default 0.5.
     pub approach_acceleration_mps2: f64,
-    /// Largest change of the approach reference's velocity relative to the
-    /// platform, m/s^2, beyond the platform's own acceleration. Default 3
-    /// (about 17 degrees of tilt). The reference starts from the vehicle's
-    /// own velocity relative to the platform and turns towards its closing
-    /// velocity no faster: a platform estimate whose velocity jumps (a
-    /// camera's first sighting after coarse fixes) or a vehicle that meets
-    /// a moving platform from rest is not handed to the NMPC as a step.
+    /// Largest rate of change of the approach reference's velocity, m/s^2.
+    /// Default 3 (about 17 degrees of tilt). The reference starts from the
+    /// vehicle's own velocity and turns towards its closing velocity no
+    /// faster from one tick to the next; along the horizon it carries the
+    /// platform's predicted change of velocity besides. A platform estimate
+    /// whose velocity jumps (a camera's first sighting after coarse fixes)
+    /// or a vehicle that meets a moving platform from rest is not handed to
+    /// the NMPC as a step; a platform that accelerates spends part of this
+    /// on being followed.
     pub max_relative_acceleration_mps2: f64,
     /// Distance to the tracking point below which approach becomes track, m. Default 0.2.
     pub capture_radius_m: f64,

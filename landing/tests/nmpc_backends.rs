@@ -89,12 +89,12 @@ fn distance(
 /// At its default settings the Riccati backend matches the reference: inputs
 /// to 1e-7 of their range, costs to 1e-9 relative, active rotor rows on
 /// their bounds to 1e-8 N (the solver's criterion holds a row with a
-/// multiplier of at least one within 1e-10 N, a weakly binding one to
-/// `lam t <= 1e-10`: drawn cases had rows 2e-9 and 3e-9 N off, inputs
-/// 1e-10 of their range from the reference's). Where the cost is flat in some direction of the
-/// inputs the plan is fixed only as far as the cost is: inputs to 1e-6
-/// when the costs agree to 1e-12 (a drawn case had them 2e-7 apart at a
-/// cost difference of 1.5e-13).
+/// multiplier of at least one within 1e-10 N, a weakly binding one only to
+/// `lam t <= 1e-10`: a drawn case had a row 3e-9 N off, its inputs 1e-10
+/// of their range from the reference's). Where the cost is flat in some
+/// direction of the inputs the plan is fixed only as far as the cost is:
+/// inputs to 1e-6 when the costs agree to 1e-12 (a drawn case had them
+/// 2e-7 apart at a cost difference of 1.5e-13).
 fn agree(
     a: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,
     b: &Nmpc<QuadNmpcModel, 13, 12, 4, 4, 0>,

@@ -56,8 +56,8 @@ impl Lander {
     /// turns towards that, from the vehicle's at first and from its own
     /// last tick's after, at no more than
     /// [`crate::config::ApproachConfig::max_relative_acceleration_mps2`]
-    /// beyond the platform's predicted acceleration, and its positions
-    /// follow it from the vehicle's: a jump of the platform's estimate is
+    /// (along the horizon, beyond the platform's predicted acceleration),
+    /// and its positions follow it from the vehicle's: a jump of the platform's estimate is
     /// not a step of the reference, and the vehicle's velocity estimate's
     /// noise is not in it. Vertically a go-around flies its own climb, and
     /// an approach is not let below its profile.
