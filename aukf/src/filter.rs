@@ -124,6 +124,16 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         &self.q
     }
 
+    /// Replaces the process-noise covariance (D x D, symmetric positive
+    /// semi-definite; an adapted estimate starts again from it): for a
+    /// model whose noise changes with a judged regime. On error the filter
+    /// is unchanged.
+    pub fn set_process_noise(&mut self, q: SMatrix<f64, D, D>) -> Result<(), FilterError> {
+        check_psd(&q, "process noise")?;
+        self.q = q;
+        Ok(())
+    }
+
     /// The paper's MAP estimate of the process-noise mean `q`, if any.
     pub fn process_noise_mean(&self) -> Option<SVector<f64, D>> {
         (self.map_count > 0).then(|| self.map_sum / self.map_count as f64)
@@ -137,6 +147,11 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
     /// The process model.
     pub fn model(&self) -> &P {
         &self.model
+    }
+
+    /// The process model, to change its parameters between steps.
+    pub fn model_mut(&mut self) -> &mut P {
+        &mut self.model
     }
 
     /// Accepted measurement updates so far.

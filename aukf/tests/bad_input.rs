@@ -204,3 +204,27 @@ fn a_projection_moves_the_mean_only_and_refuses_nan() {
     assert!(f.project(|x| x[0] = f64::NAN).is_err());
     assert_eq!(*f.state(), V2::new(0.0, 2.0));
 }
+
+/// A new process noise is taken where it is a covariance, and refused
+/// (non-finite, asymmetric, indefinite) with the filter unchanged.
+#[test]
+fn a_new_process_noise_must_be_a_covariance() {
+    let mut f = filter(Method::Unscented(SigmaParams::default()), Adaptation::None);
+    let q = SMatrix::<f64, 2, 2>::new(2e-4, 1e-5, 1e-5, 3e-4);
+    f.set_process_noise(q).unwrap();
+    assert_eq!(*f.process_noise(), q);
+    for bad in [
+        SMatrix::<f64, 2, 2>::new(f64::NAN, 0.0, 0.0, 1e-4),
+        SMatrix::<f64, 2, 2>::new(1e-4, 1e-5, 0.0, 1e-4),
+        SMatrix::<f64, 2, 2>::new(1e-4, 0.0, 0.0, -1e-4),
+    ] {
+        assert!(f.set_process_noise(bad).is_err(), "{bad}");
+        assert_eq!(*f.process_noise(), q);
+    }
+    // The next prediction runs on the noise taken.
+    let p = *f.covariance();
+    f.predict(&SVector::from([0.0]), 0.01).unwrap();
+    let moved = SMatrix::<f64, 2, 2>::new(1.0, 0.01, 0.0, 1.0);
+    let expected = moved * p * moved.transpose() + q;
+    assert!((*f.covariance() - expected).abs().max() < 1e-12);
+}

@@ -3,12 +3,13 @@
 //! measurements of the paper's simulated landing in order from the first
 //! tick (a fresh lander each pass); and the joint estimator's share of a
 //! tick on its own (predict, then updates with vehicle position, vehicle
-//! attitude and platform position).
+//! attitude and platform position): the paper's, `robust()`'s, and
+//! `robust()`'s with the platform judged steady or manoeuvring.
 
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use landing::estimator::Estimator;
+use landing::estimator::{Estimator, PlatformModel};
 use landing::{Lander, LanderConfig};
 use landing_sim::tracking::record_landing_inputs;
 use quad_model::Quadrotor;
@@ -37,8 +38,19 @@ fn lander_tick(c: &mut Criterion) {
 }
 
 fn estimator_tick(c: &mut Criterion) {
+    estimator_tick_with(c, "landing/estimator_tick", LanderConfig::default());
+    // The constant-acceleration platform and the disturbances; then the
+    // platform judged steady or manoeuvring.
+    let robust = LanderConfig::robust();
+    estimator_tick_with(c, "landing/estimator_tick_robust", robust.clone());
+    let mut judged = robust;
+    judged.estimator.platform_model = PlatformModel::SteadyOrManoeuvring;
+    judged.estimator.platform_manoeuvre_sigma = 4.0;
+    estimator_tick_with(c, "landing/estimator_tick_steady_or_manoeuvring", judged);
+}
+
+fn estimator_tick_with(c: &mut Criterion, name: &str, config: LanderConfig) {
     let inputs = record_landing_inputs(1).expect("the paper's landing flies");
-    let config = LanderConfig::default();
     let quad = Quadrotor::new(config.vehicle.clone()).expect("valid");
     let first = &inputs[0];
     let new = || {
@@ -54,7 +66,7 @@ fn estimator_tick(c: &mut Criterion) {
     let mut estimator = new();
     let hover = quad.hover_input();
     let mut k = 1;
-    c.bench_function("landing/estimator_tick", |b| {
+    c.bench_function(name, |b| {
         b.iter_custom(|iters| {
             let mut total = Duration::ZERO;
             for _ in 0..iters {

@@ -71,7 +71,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 20] = [
+    let cases: [(&str, Breaker); 22] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -98,6 +98,14 @@ fn bad_configuration_is_refused_by_name() {
         }),
         ("estimator.platform_vertical_manoeuvre_sigma", |c| {
             c.estimator.platform_vertical_manoeuvre_sigma = f64::NAN
+        }),
+        ("estimator.platform_regime_switch_rate_hz", |c| {
+            c.estimator.platform_regime_switch_rate_hz = 0.0
+        }),
+        ("estimator.platform_manoeuvre_sigma", |c| {
+            // A manoeuvring model quieter than the steady one.
+            c.estimator.platform_model = landing::estimator::PlatformModel::SteadyOrManoeuvring;
+            c.estimator.platform_manoeuvre_sigma = 1.0;
         }),
         ("estimator.deck.longest_period_s", |c| {
             let mut deck = landing::estimator::DeckPredictorConfig::default();

@@ -21,7 +21,7 @@ fn check_jacobian<const X: usize, const D: usize>(layout: JointLayout)
 where
     JointModel: ProcessModel<X, D, 10>,
 {
-    check_jacobian_with::<X, D>(layout, |_| {});
+    check_jacobian_with::<X, D>(layout, 0.0, |_| {});
 }
 
 /// The coordinated turn's Jacobian with the platform driving a curve at
@@ -32,16 +32,34 @@ fn check_turn_jacobian_at_speed() {
         turn: true,
         imu: false,
     };
-    check_jacobian_with::<28, 27>(layout, |x| {
+    check_jacobian_with::<28, 27>(layout, 0.0, |x| {
         let o = 13 + 6;
         x.fixed_rows_mut::<6>(o + 3)
             .copy_from_slice(&[1.2, -0.7, 0.1, 0.4, 0.3, 0.05]);
     });
 }
 
+/// The constant-acceleration layout with a platform partly holding its
+/// course ([`PlatformModel::SteadyOrManoeuvring`]), below and above the
+/// speed at which its implied turn stops fading.
+fn check_steered_jacobians() {
+    let layout = JointLayout {
+        disturbance: true,
+        turn: false,
+        imu: false,
+    };
+    check_jacobian_with::<28, 27>(layout, 0.6, |_| {});
+    check_jacobian_with::<28, 27>(layout, 0.6, |x| {
+        let o = 13 + 6;
+        x.fixed_rows_mut::<6>(o + 3)
+            .copy_from_slice(&[1.2, -0.7, 0.1, 0.4, 0.6, 0.05]);
+    });
+}
+
 /// [`check_jacobian`] at the state `set` makes of the default one.
 fn check_jacobian_with<const X: usize, const D: usize>(
     layout: JointLayout,
+    steady_probability: f64,
     set: impl Fn(&mut SVector<f64, X>),
 ) where
     JointModel: ProcessModel<X, D, 10>,
@@ -53,6 +71,7 @@ fn check_jacobian_with<const X: usize, const D: usize>(
         quad: q.clone(),
         layout,
         rotor_loss: layout.disturbance,
+        steady_probability,
     };
     let mut x = SVector::<f64, X>::from_fn(|i, _| 0.1 * ((i * 7 % 5) as f64 - 2.0));
     x.fixed_rows_mut::<4>(3)
@@ -100,6 +119,7 @@ fn jacobians_match_finite_differences_in_every_layout() {
     check_jacobian::<22, 21>(layout(false, true));
     check_jacobian::<28, 27>(layout(true, true));
     check_turn_jacobian_at_speed();
+    check_steered_jacobians();
 }
 
 /// A vehicle at hover thrust pushed by a constant, unmodelled 0.22 m/s^2,
@@ -454,6 +474,82 @@ fn a_platform_velocity_measurement_shows_a_manoeuvre_at_once() {
     let told = velocity_error_after_a_step(Some(0.05));
     assert!(blind > 0.3, "position only: {blind} m/s behind");
     assert!(told < 0.15, "with velocity: {told} m/s behind");
+}
+
+/// The platform velocity error (RMS, m/s) of `config` over 20 s to 60 s
+/// on the horizontal path `truth` (position and velocity at a time),
+/// positions under 0.072 m of noise at 100 Hz.
+fn velocity_error_on(
+    config: &EstimatorConfig,
+    truth: impl Fn(f64) -> (Vector3<f64>, Vector3<f64>),
+) -> f64 {
+    let q = quad();
+    let mut rng = Rng::new(23);
+    let hover = Vector3::new(0.0, 0.0, 2.0);
+    let mut e = Estimator::new(&q, config, &hover, &quat::identity(), &truth(0.0).0).unwrap();
+    let (mut sum, mut n) = (0.0, 0);
+    for k in 1..=6000 {
+        let t = k as f64 * 0.01;
+        let (p, v) = truth(t);
+        hover_step(&mut e, &mut rng, &hover, &p, 0.072, 0.01);
+        if t > 20.0 {
+            sum += (e.platform().velocity_mps - v).norm_squared();
+            n += 1;
+        }
+    }
+    (sum / n as f64).sqrt()
+}
+
+#[test]
+fn a_platform_judged_steady_or_manoeuvring_follows_circles_and_figure_eights() {
+    // A 1.4 m/s circle of radius 2.1 m, and a 4.2 m figure-eight lapped in
+    // 12.6 s (up to 1.5 m/s and 1.4 m/s^2, its turn reversing twice a lap).
+    let circle = |t: f64| {
+        let (s, c) = (t / 1.5).sin_cos();
+        (
+            Vector3::new(2.1 * s, 2.1 * (1.0 - c), 0.1),
+            Vector3::new(c, s, 0.0) * 1.4,
+        )
+    };
+    let eight = |t: f64| {
+        let (a, w) = (2.1, std::f64::consts::TAU / 12.6);
+        let (s, c) = (w * t).sin_cos();
+        let (s2, c2) = (2.0 * w * t).sin_cos();
+        (
+            Vector3::new(a * s, 0.5 * a * s2, 0.1),
+            Vector3::new(a * c, a * c2, 0.0) * w,
+        )
+    };
+    let with = |model, manoeuvre_sigma| {
+        let mut c = EstimatorConfig::default();
+        c.platform_model = model;
+        c.platform_manoeuvre_sigma = manoeuvre_sigma;
+        c.platform_position_sigma_m = 0.072;
+        c
+    };
+    // Constant acceleration at robust's former jerk of 2 m/s^3, and both
+    // regimes: holding course at that jerk, manoeuvring at 4.
+    let plain = with(PlatformModel::ConstantAcceleration, 2.0);
+    let judged = with(PlatformModel::SteadyOrManoeuvring, 4.0);
+    let (plain_circle, judged_circle) = (
+        velocity_error_on(&plain, circle),
+        velocity_error_on(&judged, circle),
+    );
+    let (plain_eight, judged_eight) = (
+        velocity_error_on(&plain, eight),
+        velocity_error_on(&judged, eight),
+    );
+    // A model of the circle is left with the noise alone (about 0.07 m/s
+    // on a straight line); the constant acceleration trails it by twice that.
+    assert!(
+        judged_circle < 0.6 * plain_circle,
+        "circle: judged {judged_circle}, constant acceleration {plain_circle} m/s"
+    );
+    // On the eight the manoeuvring model carries it: no worse.
+    assert!(
+        judged_eight < plain_eight,
+        "eight: judged {judged_eight}, constant acceleration {plain_eight} m/s"
+    );
 }
 
 /// The mean platform acceleration error over the last 5 s of 15 s on a

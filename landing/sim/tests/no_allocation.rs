@@ -61,8 +61,8 @@ fn lander_ticks_over_a_heaving_deck_allocate_nothing() {
 
 /// Flies a landing, a take-off and a second landing once to record the
 /// measurement stream (every sensor, the platform's velocity too, and with
-/// `imu` the IMU's samples driving the prediction, a camera on the pad and a
-/// rangefinder), then replays it into a
+/// `imu` the IMU's samples driving the prediction, a camera on the pad, a
+/// rangefinder and the platform judged steady or manoeuvring), then replays it into a
 /// fresh lander under the counter (the simulator itself may allocate),
 /// taking off where the flight did. With `deck`, from a heaving deck with
 /// `LanderConfig::ship()` (the deck predicted, the touchdown time searched).
@@ -83,6 +83,12 @@ fn replay_without_allocating(imu: bool, deck: bool) {
         c
     };
     config.estimator.platform_velocity_sigma_mps = 0.05;
+    if imu {
+        // The platform judged steady or manoeuvring, its two models' noises
+        // blended each sample.
+        config.estimator.platform_model = landing::estimator::PlatformModel::SteadyOrManoeuvring;
+        config.estimator.platform_manoeuvre_sigma = 4.0;
+    }
     // The platform's samples 30 ms late, the vehicle's on time: the filter
     // runs 50 ms behind, and samples wait in its queue.
     config.estimator.fusion_horizon_s = 0.05;

@@ -4,6 +4,7 @@ mod deck;
 mod fault;
 mod imu;
 mod model;
+mod regime;
 mod relative;
 mod tilt;
 mod timing;
@@ -35,8 +36,10 @@ use crate::LanderError;
 use fault::NisMonitor;
 use imu::ImuReading;
 use model::{
-    angular_disturbance, disturbance, imu_biases, joint_input, platform, platform_step, vehicle,
+    angular_disturbance, disturbance, implied_turn_rate, imu_biases, joint_input, platform,
+    platform_step, vehicle,
 };
+use regime::{RegimeDetector, RegimeSettings};
 use timing::Pending;
 
 /// How the platform is assumed to move between measurements.
@@ -62,6 +65,19 @@ pub enum PlatformModel {
     /// slowly; its acceleration vector turns with it, which the
     /// constant-acceleration model sees only late, through noisy positions.
     CoordinatedTurn,
+    /// Steady or manoeuvring (21-dim joint covariance, the
+    /// constant-acceleration state): a platform that holds its course (a
+    /// straight line or a steady turn, its acceleration turning with its
+    /// velocity, under [`EstimatorConfig::platform_steady_jerk_sigma_mps3`])
+    /// or one that manoeuvres (constant acceleration under
+    /// [`EstimatorConfig::platform_manoeuvre_sigma`]). The probability of
+    /// each comes from a two-model interacting multiple model on the
+    /// platform's position samples, and the joint filter blends the two
+    /// steps and noises by it. Either model alone trails the other's
+    /// motions: a constant-acceleration filter quiet enough for a straight
+    /// line trails a 1.4 m/s circle by 0.1 m/s; a turning one overshoots
+    /// the reversals of a figure-eight.
+    SteadyOrManoeuvring,
 }
 
 /// The estimator's settings. Noise figures are standard deviations; the
@@ -165,8 +181,9 @@ pub struct EstimatorConfig {
     pub vehicle_angular_acceleration_sigma_radps2: f64,
     /// Platform manoeuvre noise, horizontal: white acceleration (m/s^2)
     /// for the constant-velocity model, white jerk (m/s^3) for constant
-    /// acceleration and for the coordinated turn's tangential
-    /// acceleration. Default 0.5.
+    /// acceleration, for the coordinated turn's tangential acceleration
+    /// and for [`PlatformModel::SteadyOrManoeuvring`]'s manoeuvring model
+    /// (at least its steady one's). Default 0.5.
     pub platform_manoeuvre_sigma: f64,
     /// Platform manoeuvre noise, vertical, same units (white jerk for the
     /// coordinated turn). Default 0.05: a
@@ -182,6 +199,13 @@ pub struct EstimatorConfig {
     /// rad/s^2. Default 0.3: a figure-eight's turn rate swings by about a
     /// radian per second within a few seconds; a circle's holds still.
     pub platform_turn_rate_sigma_radps2: f64,
+    /// [`PlatformModel::SteadyOrManoeuvring`]: the steady model's white
+    /// jerk, horizontal, m/s^3. Default 2.
+    pub platform_steady_jerk_sigma_mps3: f64,
+    /// [`PlatformModel::SteadyOrManoeuvring`]: how often the platform
+    /// changes between holding its course and manoeuvring, 1/s. Default
+    /// 0.1 (a regime lasts ten seconds on average).
+    pub platform_regime_switch_rate_hz: f64,
     /// Coordinated-turn model: initial uncertainty of the turn rate, rad/s. Default 0.5.
     pub initial_turn_rate_sigma_radps: f64,
     /// Coordinated-turn model: white acceleration on the platform's velocity
@@ -270,6 +294,8 @@ impl Default for EstimatorConfig {
             initial_velocity_sigma_mps: 1.0,
             initial_acceleration_sigma_mps2: 1.0,
             platform_turn_rate_sigma_radps2: 0.3,
+            platform_steady_jerk_sigma_mps3: 2.0,
+            platform_regime_switch_rate_hz: 0.1,
             initial_turn_rate_sigma_radps: 0.5,
             platform_residual_acceleration_sigma_mps2: 0.2,
             gate_probability: Some(0.9999),
@@ -313,7 +339,9 @@ pub struct PlatformEstimate {
     pub acceleration_mps2: Vector3<f64>,
     /// Rate at which the velocity turns about the vertical, rad/s
     /// (counter-clockwise seen from above; zero but for the
-    /// coordinated-turn model).
+    /// coordinated-turn model and [`PlatformModel::SteadyOrManoeuvring`],
+    /// whose turn is the one its acceleration implies, weighted by the
+    /// probability that the platform holds its course).
     #[cfg_attr(feature = "serde", serde(default))]
     pub turn_rate_radps: f64,
     /// The deck's heave, with [`EstimatorConfig::deck`]: the height,
@@ -399,6 +427,24 @@ struct Joint<const X: usize, const D: usize> {
     camera: Sensor<PadInCamera, 3, 3>,
     range_to_deck: Sensor<RangeToSurface, 1, 1>,
     range_to_ground: Sensor<RangeToSurface, 1, 1>,
+    /// With [`PlatformModel::SteadyOrManoeuvring`]: which regime the
+    /// platform is in, and each regime's process noise.
+    regime: Option<Regime<D>>,
+}
+
+struct Regime<const D: usize> {
+    detector: RegimeDetector,
+    /// The joint process noise with the manoeuvring and with the steady
+    /// platform.
+    noise: [SMatrix<f64, D, D>; 2],
+}
+
+impl<const D: usize> Regime<D> {
+    /// The two noises blended by the steady model's probability.
+    fn blended_noise(&self) -> SMatrix<f64, D, D> {
+        let steady = self.detector.steady_probability();
+        self.noise[0] * (1.0 - steady) + self.noise[1] * steady
+    }
 }
 
 /// The four layouts: constant velocity or acceleration, with or without
@@ -506,12 +552,8 @@ impl Estimator {
             (PlatformModel::ConstantVelocity, true) => {
                 Inner::CvDisturbance(Box::new(Joint::new(quad, config, &x0, p)?))
             }
-            (PlatformModel::ConstantAcceleration | PlatformModel::CoordinatedTurn, false) => {
-                Inner::Ca(Box::new(Joint::new(quad, config, &x0, p)?))
-            }
-            (PlatformModel::ConstantAcceleration | PlatformModel::CoordinatedTurn, true) => {
-                Inner::CaDisturbance(Box::new(Joint::new(quad, config, &x0, p)?))
-            }
+            (_, false) => Inner::Ca(Box::new(Joint::new(quad, config, &x0, p)?)),
+            (_, true) => Inner::CaDisturbance(Box::new(Joint::new(quad, config, &x0, p)?)),
         };
         // Room for the horizon at a quarter of the nominal step; a faster
         // caller gets the oldest inputs applied early, never an allocation.
@@ -1022,9 +1064,14 @@ impl Estimator {
         &mut self,
         z: &Vector3<f64>,
     ) -> Result<UpdateReport<3>, FilterError> {
+        let time_s = self.clock_s - self.held_s;
         with_joint!(&mut self.inner, j => {
             j.now.set(None);
-            j.filter.update(&mut j.platform_position, z)
+            let report = j.filter.update(&mut j.platform_position, z)?;
+            if !report.rejected {
+                j.observe_regime(time_s, z)?;
+            }
+            Ok(report)
         })
     }
 
@@ -1063,7 +1110,13 @@ impl Estimator {
     /// The platform's estimated state now (predicted through the
     /// measurement delay).
     pub fn platform(&self) -> PlatformEstimate {
-        let mut e = with_joint!(&self.inner, j => platform(&j.present(&self.history), &j.layout));
+        let (mut e, steady) = with_joint!(&self.inner, j => (
+            platform(&j.present(&self.history), &j.layout),
+            j.filter.model().steady_probability,
+        ));
+        if steady > 0.0 {
+            e.turn_rate_radps = steady * implied_turn_rate(&e.velocity_mps, &e.acceleration_mps2);
+        }
         if let Some(deck) = &self.deck {
             let heave = deck.heave();
             e.set_vertical(heave.ahead(0.0));
@@ -1219,12 +1272,32 @@ where
             imu,
         };
         let (x0, p0) = Self::initial(c, &layout, vehicle0, platform_position_m);
-        let q = Self::process_noise(c, &layout);
+        let regime = (c.platform_model == PlatformModel::SteadyOrManoeuvring).then(|| {
+            let steady = EstimatorConfig {
+                platform_manoeuvre_sigma: c.platform_steady_jerk_sigma_mps3,
+                ..*c
+            };
+            Regime {
+                detector: RegimeDetector::new(c.regime_settings()),
+                noise: [
+                    Self::process_noise(c, &layout),
+                    Self::process_noise(&steady, &layout),
+                ],
+            }
+        });
+        let steady_probability = regime
+            .as_ref()
+            .map_or(0.0, |r| r.detector.steady_probability());
+        let q = match &regime {
+            Some(r) => r.blended_noise(),
+            None => Self::process_noise(c, &layout),
+        };
         let filter = Filter::new(
             JointModel {
                 quad: quad.clone(),
                 layout,
                 rotor_loss: c.rotor_loss_thrust,
+                steady_probability,
             },
             FilterConfig {
                 method: c.method,
@@ -1280,6 +1353,7 @@ where
             .with_gate_reopening(c.gate_reopen_after),
             range_to_deck: Self::rangefinder(c, layout, true, gate)?,
             range_to_ground: Self::rangefinder(c, layout, false, gate)?,
+            regime,
         })
     }
 
@@ -1302,6 +1376,22 @@ where
         )?
         .with_noise_ceiling(c.max_position_noise_inflation)?
         .with_gate_reopening(c.gate_reopen_after))
+    }
+
+    /// Takes a platform position fused at `time_s` into the regime's
+    /// judgement, and steps and noises the platform by its new verdict.
+    fn observe_regime(&mut self, time_s: f64, z: &Vector3<f64>) -> Result<(), FilterError> {
+        let Some(regime) = &mut self.regime else {
+            return Ok(());
+        };
+        let r = self
+            .platform_position
+            .noise()
+            .fixed_view::<2, 2>(0, 0)
+            .into_owned();
+        regime.detector.observe(time_s, &z.xy(), &r);
+        self.filter.model_mut().steady_probability = regime.detector.steady_probability();
+        self.filter.set_process_noise(regime.blended_noise())
     }
 
     /// The process noise for the nominal step: piecewise-constant white
@@ -1448,6 +1538,13 @@ where
     ) -> Result<(), FilterError> {
         let (x0, p0) = Self::initial(c, &self.layout, vehicle0, platform_position_m);
         self.filter.reset(x0, p0)?;
+        if let Some(regime) = &mut self.regime {
+            // A fresh judgement; a blend of the two noises checked at
+            // construction is one, so this cannot fail.
+            regime.detector = RegimeDetector::new(c.regime_settings());
+            self.filter.set_process_noise(regime.blended_noise())?;
+            self.filter.model_mut().steady_probability = regime.detector.steady_probability();
+        }
         self.now.set(None);
         self.vehicle_position.reset_noise();
         self.attitude.reset_noise();
@@ -1610,6 +1707,17 @@ impl EstimatorConfig {
         c.validate_process()
     }
 
+    /// The regime detector's settings, from the platform's noise figures.
+    fn regime_settings(&self) -> RegimeSettings {
+        RegimeSettings {
+            steady_jerk_sigma_mps3: self.platform_steady_jerk_sigma_mps3,
+            manoeuvre_jerk_sigma_mps3: self.platform_manoeuvre_sigma,
+            switch_rate_hz: self.platform_regime_switch_rate_hz,
+            initial_velocity_sigma_mps: self.initial_velocity_sigma_mps,
+            initial_acceleration_sigma_mps2: self.initial_acceleration_sigma_mps2,
+        }
+    }
+
     /// The process-noise figures and what follows them.
     fn validate_process(&self) -> Result<(), LanderError> {
         use crate::config::{NOT_NEGATIVE, not_negative, require};
@@ -1656,6 +1764,27 @@ impl EstimatorConfig {
             not_negative,
             NOT_NEGATIVE
         );
+        require!(
+            "estimator.",
+            c.platform_steady_jerk_sigma_mps3,
+            not_negative,
+            NOT_NEGATIVE
+        );
+        require!(
+            "estimator.",
+            c.platform_regime_switch_rate_hz,
+            crate::config::positive,
+            crate::config::POSITIVE
+        );
+        if c.platform_model == PlatformModel::SteadyOrManoeuvring
+            && c.platform_manoeuvre_sigma < c.platform_steady_jerk_sigma_mps3
+        {
+            return Err(LanderError::InvalidConfig {
+                name: "estimator.platform_manoeuvre_sigma",
+                reason: "the manoeuvring model must be at least as loose as the steady one \
+                         (platform_steady_jerk_sigma_mps3)",
+            });
+        }
         require!(
             "estimator.",
             c.initial_turn_rate_sigma_radps,

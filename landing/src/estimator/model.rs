@@ -92,6 +92,11 @@ pub struct JointModel {
     /// that thrust off the collective
     /// ([`crate::estimator::EstimatorConfig::rotor_loss_thrust`]).
     pub rotor_loss: bool,
+    /// With the constant-acceleration layout, the probability that the
+    /// platform holds its course ([`super::PlatformModel::SteadyOrManoeuvring`]):
+    /// the step is this share of the steady turn's ([`steered_step`]) and
+    /// the rest the constant acceleration's. Zero: constant acceleration.
+    pub steady_probability: f64,
 }
 
 /// The pad as a surface that stops the vehicle: a predicted estimate whose
@@ -157,6 +162,7 @@ impl JointModel {
                 imu: false,
             },
             rotor_loss: false,
+            steady_probability: 0.0,
         }
     }
 }
@@ -248,6 +254,39 @@ pub(crate) fn turn_acceleration(v: &Vector3<f64>, c: &Vector3<f64>) -> Vector3<f
     Vector3::new(-omega * v[1], omega * v[0], 0.0) + along * tangential + Vector3::z() * vertical
 }
 
+/// The rate, rad/s, at which a platform moving at `v` with acceleration `a`
+/// turns if it holds its course: the horizontal normal part of `a` over the
+/// speed, fading with the square of the speed below [`TURN_MIN_SPEED_MPS`],
+/// where the heading is not defined.
+pub(crate) fn implied_turn_rate(v: &Vector3<f64>, a: &Vector3<f64>) -> f64 {
+    let floor = TURN_MIN_SPEED_MPS * TURN_MIN_SPEED_MPS;
+    (v[0] * a[1] - v[1] * a[0]) / v.xy().norm_squared().max(floor)
+}
+
+/// The platform's step over `dt_s` as a blend: the share `steady` of a
+/// platform that holds its course (its velocity and acceleration turning at
+/// [`implied_turn_rate`], the tangential acceleration held), the rest at
+/// constant acceleration. A steady turn's acceleration turns with it, which
+/// the constant-acceleration model sees only late, through noisy positions.
+pub(crate) fn steered_step(e: &PlatformEstimate, dt_s: f64, steady: f64) -> PlatformEstimate {
+    let constant = platform_step(e, dt_s);
+    if steady == 0.0 {
+        return constant;
+    }
+    let turning = PlatformEstimate {
+        turn_rate_radps: implied_turn_rate(&e.velocity_mps, &e.acceleration_mps2),
+        ..*e
+    };
+    let held = platform_step(&turning, dt_s);
+    let blend = |a: Vector3<f64>, b: Vector3<f64>| a + (b - a) * steady;
+    PlatformEstimate {
+        position_m: blend(constant.position_m, held.position_m),
+        velocity_mps: blend(constant.velocity_mps, held.velocity_mps),
+        acceleration_mps2: blend(constant.acceleration_mps2, held.acceleration_mps2),
+        ..*e
+    }
+}
+
 /// The platform's kinematics over `dt_s`: its velocity turning at the turn
 /// rate, the rest of its acceleration turning with it (constant velocity,
 /// constant acceleration and the coordinated turn in one step; with no turn
@@ -288,11 +327,16 @@ fn propagate<const X: usize>(
         rotor_model(m, x, &u.fixed_rows::<4>(0).into_owned(), dt)
     };
     y.fixed_rows_mut::<13>(0).copy_from(&v);
-    // The third block (acceleration, or turn rate and accelerations) is constant.
+    // The coordinated turn's third block (turn rate and accelerations) is
+    // constant; an acceleration turns with a platform that holds its course.
     let o = m.layout.platform();
-    let next = platform_step(&platform(x, &m.layout), dt);
+    let next = steered_step(&platform(x, &m.layout), dt, m.steady_probability);
     y.fixed_rows_mut::<3>(o).copy_from(&next.position_m);
     y.fixed_rows_mut::<3>(o + 3).copy_from(&next.velocity_mps);
+    if X >= o + 9 && !m.layout.turn {
+        y.fixed_rows_mut::<3>(o + 6)
+            .copy_from(&next.acceleration_mps2);
+    }
     y
 }
 
@@ -418,8 +462,13 @@ fn jacobian<const X: usize, const D: usize>(
         );
         return Some(f);
     }
-    // Kinematic chain p <- v <- a.
     let blocks = (D - o) / 3;
+    if blocks >= 3 && m.steady_probability > 0.0 {
+        steered_jacobian(&mut f, o, &platform(x, &m.layout), dt, m.steady_probability);
+        return Some(f);
+    }
+    // Kinematic chain p <- v <- a.
+
     for i in 0..3 {
         let r = o + i;
         f[(r, r + 3)] = dt;
@@ -460,6 +509,40 @@ fn central_differences<const X: usize, const D: usize, const R: usize>(
         j.set_column(i, &(difference(&plus, &minus) / (2.0 * STEP)));
     }
     j
+}
+
+/// The platform block of [`steered_step`]'s Jacobian by central
+/// differences (its turn is a ratio of the state's entries): rows and
+/// columns `o..o + 9`, position, velocity and acceleration.
+fn steered_jacobian<const D: usize>(
+    f: &mut SMatrix<f64, D, D>,
+    o: usize,
+    e: &PlatformEstimate,
+    dt: f64,
+    steady: f64,
+) {
+    const STEP: f64 = 1e-6;
+    let flat = |e: &PlatformEstimate| {
+        let mut v = SVector::<f64, 9>::zeros();
+        v.fixed_rows_mut::<3>(0).copy_from(&e.position_m);
+        v.fixed_rows_mut::<3>(3).copy_from(&e.velocity_mps);
+        v.fixed_rows_mut::<3>(6).copy_from(&e.acceleration_mps2);
+        v
+    };
+    let nudged = |i: usize, h: f64| {
+        let mut n = *e;
+        let block = match i / 3 {
+            0 => &mut n.position_m,
+            1 => &mut n.velocity_mps,
+            _ => &mut n.acceleration_mps2,
+        };
+        block[i % 3] += h;
+        flat(&steered_step(&n, dt, steady))
+    };
+    for i in 0..9 {
+        let column = (nudged(i, STEP) - nudged(i, -STEP)) / (2.0 * STEP);
+        f.fixed_view_mut::<9, 1>(o, o + i).copy_from(&column);
+    }
 }
 
 /// The coordinated turn's platform block of the step Jacobian, exact for
