@@ -468,7 +468,6 @@ fn jacobian<const X: usize, const D: usize>(
         return Some(f);
     }
     // Kinematic chain p <- v <- a.
-
     for i in 0..3 {
         let r = o + i;
         f[(r, r + 3)] = dt;
