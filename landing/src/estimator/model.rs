@@ -94,8 +94,9 @@ pub struct JointModel {
     pub rotor_loss: bool,
     /// With the constant-acceleration layout, the probability that the
     /// platform holds its course ([`super::PlatformModel::SteadyOrManoeuvring`]):
-    /// the step is this share of the steady turn's ([`steered_step`]) and
-    /// the rest the constant acceleration's. Zero: constant acceleration.
+    /// the platform's step is this share of one whose acceleration turns
+    /// with its velocity, the rest constant acceleration's. Zero: constant
+    /// acceleration.
     pub steady_probability: f64,
 }
 
