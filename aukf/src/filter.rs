@@ -396,6 +396,9 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
                 if self.updates >= fm.warmup_updates {
                     let d = fm.weight(self.updates - fm.warmup_updates);
                     if fm.adapt_r && sensor.adapts() {
+                        // Each sensor in its own samples, after its
+                        // configured noise's.
+                        let d = fm.weight(sensor.adapted.saturating_add(fm.prior_samples));
                         // H P+ H' ~ C - C S^-1 C with C the state's share of S.
                         let c = lin.pzz;
                         let hph = c - c * s_inv * c;
@@ -429,6 +432,7 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         }
         if let Some(r) = new_r {
             sensor.set_noise(r);
+            sensor.adapted += 1;
         }
         if let Some((count, sum, sum_outer)) = sensor_sums {
             (sensor.count, sensor.sum, sensor.sum_outer) = (count, sum, sum_outer);

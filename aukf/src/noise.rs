@@ -30,7 +30,11 @@ impl Default for Adaptation {
     }
 }
 
-/// Fading-memory noise estimation with weight `d_k = (1 - b) / (1 - b^(k+1))`.
+/// Fading-memory noise estimation with weight `d_k = (1 - b) / (1 - b^(k+1))`:
+/// for a sensor's R, k counts that sensor's own adapting updates after
+/// [`FadingMemory::prior_samples`] (its configured noise weighs as that many
+/// samples), so that a sensor at 5 Hz learns its noise in as few of its
+/// samples as one at 100 Hz; for Q, the filter's updates after the warm-up.
 ///
 /// Positive-semidefinite-by-construction forms (Akhlaghi, Zhou and Huang,
 /// 2017): `R <- (1 - d) R + d (e e' + H P+ H')` with `e` the post-fit
@@ -41,11 +45,17 @@ impl Default for Adaptation {
 /// scales an estimate back if it runs away.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct FadingMemory {
     /// Forgetting factor b in [0.9, 1). Default 0.98 (a memory of ~50 updates).
     pub forgetting: f64,
     /// Updates before adapting, while P converges. Default 200 (2 s at 100 Hz).
     pub warmup_updates: u64,
+    /// How many of a sensor's own samples its configured noise weighs as
+    /// when its estimate starts. Default 10: a noise configured wrong is
+    /// left within about five times that many samples, one configured right
+    /// is not swung by the first few residuals of a manoeuvre.
+    pub prior_samples: u64,
     /// Adapt the process noise Q. Default false: Q and R from the same
     /// innovation are not jointly identifiable without a guard, and the
     /// measurement noise is the one that changes in practice.
@@ -63,6 +73,7 @@ impl Default for FadingMemory {
         Self {
             forgetting: 0.98,
             warmup_updates: 200,
+            prior_samples: 10,
             adapt_q: false,
             adapt_r: true,
             floor: 1e-9,

@@ -26,6 +26,10 @@ pub struct Sensor<M, const Z: usize, const R: usize> {
     /// Rejections (or updates the open gate forced) since the last
     /// measurement the gate passed.
     pub(crate) rejection_streak: u32,
+    /// Fading memory: the updates that adapted this sensor's noise, its
+    /// own weight's index (a sensor at 5 Hz beside one at 100 Hz starts its
+    /// estimate as fast, in its own samples, as the other).
+    pub(crate) adapted: u64,
     // The paper's MAP estimator: running sums of innovations.
     pub(crate) count: u64,
     pub(crate) sum: SVector<f64, R>,
@@ -70,6 +74,7 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
             max_inflation: f64::INFINITY,
             reopen_after: 0,
             rejection_streak: 0,
+            adapted: 0,
             count: 0,
             sum: SVector::zeros(),
             sum_outer: SMatrix::zeros(),
@@ -155,6 +160,7 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
     pub fn reset_noise(&mut self) {
         self.noise = self.noise0;
         self.rejection_streak = 0;
+        self.adapted = 0;
         self.count = 0;
         self.sum = SVector::zeros();
         self.sum_outer = SMatrix::zeros();

@@ -283,3 +283,41 @@ fn reopened_gate_follows_a_jump() {
         }
     }
 }
+
+/// A sensor at 5 Hz beside one at 100 Hz, both configured at four times
+/// their sigma (0.08 m against 0.02 m): after 60 of its own samples the
+/// slow one has come as far as the quick one after 60 of its own (to 5 %),
+/// both within 50 % of the truth. A memory counted in the filter's updates
+/// of every sensor would leave the slow one, after its 12 s, still at more
+/// than twice its sigma.
+#[test]
+fn a_slow_sensor_adapts_in_its_own_samples() {
+    let configured = SMatrix::<f64, 3, 3>::identity() * 0.08f64.powi(2);
+    let fm = Adaptation::FadingMemory(FadingMemory {
+        warmup_updates: 0,
+        ..FadingMemory::default()
+    });
+    let mut filter = at_rest(fm);
+    let mut quick = Sensor::new(Position, configured, Gate::Off).unwrap();
+    let mut slow = Sensor::new(Position, configured, Gate::Off).unwrap();
+    let mut rng = Normal(11);
+    let mut z = || Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.02;
+    let sigma = |s: &Sensor<Position, 3, 3>| (s.noise().trace() / 3.0).sqrt();
+    let mut quick_at_60 = 0.0;
+    for k in 1..=1200 {
+        filter.predict(&SVector::zeros(), DT).unwrap();
+        filter.update(&mut quick, &z()).unwrap();
+        if k % 20 == 0 {
+            filter.update(&mut slow, &z()).unwrap();
+        }
+        if k == 60 {
+            quick_at_60 = sigma(&quick);
+        }
+    }
+    let slow_at_60 = sigma(&slow);
+    assert!(
+        (slow_at_60 / quick_at_60 - 1.0).abs() < 0.05,
+        "{slow_at_60} {quick_at_60}"
+    );
+    assert!(slow_at_60 < 0.03, "{slow_at_60}");
+}
