@@ -244,7 +244,10 @@ pub struct EstimatorConfig {
     /// own sensors, without holding the whole filter that far back (the
     /// vehicle's estimate would be predicted from inputs alone over it).
     /// Approximate: the shift's own error (the estimated velocity's over
-    /// that time) is not added to the sample's noise. Default 0.3; 0
+    /// that time) is not added to the sample's noise, and it feeds back: a
+    /// platform position configured at millimetres, shifted by a quarter of
+    /// a second, can make the estimate swing or diverge. For such a link
+    /// set [`Self::fusion_horizon_s`] to its latency. Default 0.3; 0
     /// refuses such samples. At most [`MAX_MEASUREMENT_DELAY_S`].
     pub max_platform_shift_s: f64,
     /// Within this horizontal distance of the platform's centre the pad
