@@ -394,7 +394,6 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
             }
             Adaptation::FadingMemory(fm) => {
                 if self.updates >= fm.warmup_updates {
-                    let d = fm.weight(self.updates - fm.warmup_updates);
                     if fm.adapt_r && sensor.adapts() {
                         // Each sensor in its own samples, after its
                         // configured noise's.
@@ -409,6 +408,8 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
                         new_r = Some(r);
                     }
                     if fm.adapt_q {
+                        // Q is the filter's: in its updates of every sensor.
+                        let d = fm.weight(self.updates - fm.warmup_updates);
                         let mut q = self.q * (1.0 - d) + correction * correction.transpose() * d;
                         guard(&mut q, fm.floor * d, fm.ceiling);
                         new_q = Some(q);
