@@ -377,6 +377,14 @@ pub struct DescentConfig {
     /// sink rate rather than the quintic's braking. At most half the
     /// descent's duration. Default 0.05 (the paper's descent has none: 0).
     pub flare_height_m: f64,
+    /// The flare is at least this many standard deviations of the
+    /// estimated relative height deep (chosen as the descent starts, at
+    /// most half the descent's duration long): a vehicle whose height over
+    /// the pad is known to 3 cm, from position fixes alone, then meets the
+    /// pad in the flare's constant sink, not in the quintic's braking a
+    /// few centimetres above it, at twice or three times the sink rate.
+    /// Default 3; 0 keeps the flare at [`Self::flare_height_m`].
+    pub flare_sigmas: f64,
     /// How much faster than [`Self::sink_rate_mps`] the flare may sink to
     /// make up a lag, m/s: a vehicle that comes out of the quintic above it
     /// (a braking overshoot, a gust) sinks from its own height at most this
@@ -440,11 +448,30 @@ impl DescentConfig {
     /// without a flare; infinite with a flare but no sink, which validation
     /// refuses).
     pub fn flare_time_s(&self) -> f64 {
-        if self.flare_height_m == 0.0 {
+        self.flare_time_for_s(self.flare_height_m)
+    }
+
+    /// How long a flare of `height_m` takes, s (as [`Self::flare_time_s`]).
+    pub fn flare_time_for_s(&self, height_m: f64) -> f64 {
+        if height_m == 0.0 {
             0.0
         } else {
-            self.flare_height_m / self.sink_rate_mps
+            height_m / self.sink_rate_mps
         }
+    }
+
+    /// The flare's height for a relative height known to `sigma_m`:
+    /// [`Self::flare_height_m`], deepened to [`Self::flare_sigmas`] times
+    /// the sigma, but no longer than half the descent's duration, m.
+    pub fn flare_height_for_m(&self, sigma_m: f64) -> f64 {
+        let wanted = self.flare_sigmas * sigma_m;
+        // A sigma that is not a number keeps the configured flare.
+        if wanted.is_nan() || wanted <= self.flare_height_m || self.sink_rate_mps <= 0.0 {
+            return self.flare_height_m;
+        }
+        wanted
+            .min(0.5 * self.duration_s * self.sink_rate_mps)
+            .max(self.flare_height_m)
     }
 }
 
@@ -456,6 +483,7 @@ impl Default for DescentConfig {
             sink_rate_mps: 0.2,
             max_press_m: 0.15,
             flare_height_m: 0.05,
+            flare_sigmas: 3.0,
             flare_catch_up_mps: 0.0,
             tilt_max_rad: 30f64.to_radians(),
             body_rate_max_radps: 3.0,
@@ -829,6 +857,7 @@ fn validate_descent(c: &LanderConfig) -> Result<(), LanderError> {
     require!("", c.descent.sink_rate_mps, not_negative, NOT_NEGATIVE);
     require!("", c.descent.max_press_m, not_negative, NOT_NEGATIVE);
     require!("", c.descent.flare_height_m, not_negative, NOT_NEGATIVE);
+    require!("", c.descent.flare_sigmas, not_negative, NOT_NEGATIVE);
     require!("", c.descent.flare_catch_up_mps, not_negative, NOT_NEGATIVE);
     require!("", c.descent.freeze_time_s, not_negative, NOT_NEGATIVE);
     require!("", c.descent.touchdown_search_s, not_negative, NOT_NEGATIVE);

@@ -343,6 +343,11 @@ pub struct Telemetry {
     /// Sudden torques (a rotor losing thrust) the estimator has declared
     /// so far ([`crate::estimator::EstimatorConfig::angular_fault_detection`]).
     pub angular_faults: u32,
+    /// Platform manoeuvres (braking, accelerating, swerving beyond its
+    /// model's noise) the estimator has declared so far
+    /// ([`crate::estimator::EstimatorConfig::platform_manoeuvre_detection`]).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub platform_manoeuvres: u32,
     /// Descent plans the feasibility check refused in a row (a descent
     /// that would start, or a replan during one): a lander that tracks and
     /// never descends shows here why.

@@ -71,7 +71,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 22] = [
+    let cases: [(&str, Breaker); 24] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -117,6 +117,12 @@ fn bad_configuration_is_refused_by_name() {
             c.descent.touchdown_search_s = 100.0;
         }),
         ("descent.heave_ride_s", |c| c.descent.heave_ride_s = 0.0),
+        ("descent.flare_sigmas", |c| c.descent.flare_sigmas = -1.0),
+        ("estimator.platform_manoeuvre_detection", |c| {
+            let mut d = landing::estimator::ManoeuvreDetection::default();
+            d.memory_s = 0.0;
+            c.estimator.platform_manoeuvre_detection = Some(d);
+        }),
         ("approach.deck_top_sigmas", |c| {
             c.approach.deck_top_sigmas = -1.0
         }),
@@ -153,6 +159,22 @@ fn bad_configuration_is_refused_by_name() {
     let mut c = config();
     c.vehicle.mass_kg = -1.0;
     assert!(matches!(Lander::new(c), Err(LanderError::Vehicle(_))));
+}
+
+/// The flare deepens with the relative height's uncertainty: the
+/// configured height for a well-known height (and a sigma that is not a
+/// number), three sigmas beyond it, never longer than half the descent.
+#[test]
+fn the_flare_is_as_deep_as_the_height_is_uncertain() {
+    let d = LanderConfig::default().descent;
+    assert_eq!(d.flare_height_for_m(0.01), d.flare_height_m);
+    assert_eq!(d.flare_height_for_m(f64::NAN), d.flare_height_m);
+    assert_relative_eq!(d.flare_height_for_m(0.03), 0.09, epsilon = 1e-12);
+    let longest_m = 0.5 * d.duration_s * d.sink_rate_mps;
+    assert_relative_eq!(d.flare_height_for_m(1.0), longest_m, epsilon = 1e-12);
+    let mut off = d;
+    off.flare_sigmas = 0.0;
+    assert_eq!(off.flare_height_for_m(0.03), d.flare_height_m);
 }
 
 /// A vehicle and configuration that cannot land together are refused with

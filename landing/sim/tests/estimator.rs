@@ -6,7 +6,8 @@
 use approx::assert_relative_eq;
 use aukf::{Adaptation, Method, ProcessModel};
 use landing::estimator::{
-    AngularFaultDetection, Estimator, EstimatorConfig, JointLayout, JointModel, PlatformModel,
+    AngularFaultDetection, Estimator, EstimatorConfig, JointLayout, JointModel, ManoeuvreDetection,
+    PlatformModel,
 };
 use landing_sim::Rng;
 use nalgebra::{SMatrix, SVector, Vector3};
@@ -435,6 +436,9 @@ fn velocity_error_after_a_step(velocity_sigma: Option<f64>) -> f64 {
         c.platform_manoeuvre_sigma = 2.0;
         c.platform_position_sigma_m = 0.086;
         c.platform_velocity_sigma_mps = velocity_sigma.unwrap_or(0.1);
+        // What the platform's own velocity shows, without the detection of
+        // a manoeuvre in its positions.
+        c.platform_manoeuvre_detection = None;
         c
     };
     let hover = Vector3::new(0.0, 0.0, 2.0);
@@ -474,6 +478,93 @@ fn a_platform_velocity_measurement_shows_a_manoeuvre_at_once() {
     let told = velocity_error_after_a_step(Some(0.05));
     assert!(blind > 0.3, "position only: {blind} m/s behind");
     assert!(told < 0.15, "with velocity: {told} m/s behind");
+}
+
+/// A platform on a 1 m/s line that brakes to a stop or accelerates to
+/// 2 m/s at `accel_mps2` from 20 s on (0: it holds its speed), its position
+/// sampled at 10 Hz under 0.03 m of noise (RTK over a radio link), followed
+/// with `LanderConfig::robust`'s platform model and `detection`: over the
+/// 1.5 s from the change, the largest position error (m) and the RMS
+/// velocity error (m/s); the manoeuvres declared.
+fn after_a_platform_manoeuvre(
+    detection: Option<ManoeuvreDetection>,
+    accel_mps2: f64,
+) -> (f64, f64, u32) {
+    let q = quad();
+    let mut rng = Rng::new(17);
+    let sigma = 0.03;
+    let mut c = EstimatorConfig::default();
+    c.platform_model = PlatformModel::ConstantAcceleration;
+    c.platform_manoeuvre_sigma = 2.0;
+    c.platform_position_sigma_m = sigma;
+    c.platform_manoeuvre_detection = detection;
+    let hover = Vector3::new(0.0, 0.0, 2.0);
+    let pad0 = Vector3::new(0.0, 0.0, 0.1);
+    let mut e = Estimator::new(&q, &c, &hover, &quat::identity(), &pad0).unwrap();
+    let (change_s, window_s, dt) = (20.0, 1.5, 0.01);
+    let truth = |t: f64| {
+        let late = (t - change_s).max(0.0);
+        let changing = late.min(if accel_mps2 == 0.0 {
+            0.0
+        } else {
+            1.0 / accel_mps2.abs()
+        });
+        let v = 1.0 + accel_mps2 * changing;
+        let x =
+            t - late + changing + 0.5 * accel_mps2 * changing * changing + v * (late - changing);
+        (pad0 + Vector3::x() * x, Vector3::x() * v)
+    };
+    let (mut worst_m, mut sum, mut n) = (0.0_f64, 0.0, 0);
+    for k in 1..=((change_s + window_s) / dt).round() as usize {
+        let t = k as f64 * dt;
+        let (p, v) = truth(t);
+        let mut noisy = |s: f64| Vector3::from_fn(|_, _| s * rng.normal());
+        e.predict(&q.hover_input(), dt).unwrap();
+        e.update_vehicle_position(&(hover + noisy(0.1))).unwrap();
+        e.update_vehicle_attitude(&quat::identity()).unwrap();
+        if k % 10 == 0 {
+            e.update_platform_position(&(p + noisy(sigma))).unwrap();
+        }
+        if t > change_s {
+            worst_m = worst_m.max((e.platform().position_m - p).norm());
+            sum += (e.platform().velocity_mps - v).norm_squared();
+            n += 1;
+        }
+    }
+    (worst_m, (sum / n as f64).sqrt(), e.platform_manoeuvres())
+}
+
+#[test]
+fn a_manoeuvre_in_the_platform_positions_reopens_its_motion() {
+    let seen = |accel| after_a_platform_manoeuvre(Some(ManoeuvreDetection::default()), accel);
+    // Braking to a stop at 2 m/s^2: the quiet model alone trails it, its
+    // gate refusing the samples that show it until its reopening forces
+    // one in, the pad's estimate half a metre off; re-opened, less than
+    // half that, and its velocity a quarter nearer.
+    let (blind_m, blind_mps, _) = after_a_platform_manoeuvre(None, -2.0);
+    let (seen_m, seen_mps, declared) = seen(-2.0);
+    assert!(blind_m > 0.4, "braking unseen: {blind_m} m off");
+    assert!(seen_m < 0.55 * blind_m, "braking seen: {seen_m} m off");
+    assert!(
+        seen_mps < 0.8 * blind_mps,
+        "braking: {seen_mps} against {blind_mps} m/s"
+    );
+    assert!(declared >= 1);
+    // Accelerating to twice its speed: the quiet model keeps its samples
+    // and trails by 8 cm; re-opened, no worse.
+    let (blind_m, _, _) = after_a_platform_manoeuvre(None, 2.0);
+    let (seen_m, _, declared) = seen(2.0);
+    assert!(
+        seen_m <= blind_m + 0.01,
+        "accelerating: {seen_m} against {blind_m} m"
+    );
+    assert!(declared >= 1);
+    // A platform that holds its line for 21.5 s: nothing declared.
+    let (_, steady_mps, declared) = seen(0.0);
+    assert_eq!(
+        declared, 0,
+        "false alarms on a straight line ({steady_mps} m/s RMS)"
+    );
 }
 
 /// The platform velocity error (RMS, m/s) of `config` over 20 s to 60 s

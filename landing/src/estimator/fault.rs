@@ -1,7 +1,8 @@
-//! Detection of a sudden torque (a rotor losing thrust) from the attitude
-//! sensor's innovations, which re-opens the angular disturbance's
-//! uncertainty so that the filter takes the new torque up in a few samples
-//! instead of at the random walk's pace.
+//! Detection of sudden changes the filter's random walks follow too slowly,
+//! from runs of large innovations: a torque (a rotor losing thrust) in the
+//! attitude's, a manoeuvre (the platform braking, accelerating, swerving)
+//! in the platform position's. Each re-opens the uncertainty of what
+//! changed, so that the filter takes the change up in a few samples.
 
 /// When an angular fault is declared and what it does.
 ///
@@ -48,42 +49,117 @@ impl AngularFaultDetection {
     /// Whether the figures make sense: a threshold over the mean, a weight
     /// in (0, 1], a positive sigma, all finite.
     pub(crate) fn is_valid(&self) -> bool {
-        self.nis_threshold.is_finite()
-            && self.nis_threshold > NIS_MEAN
-            && self.nis_weight.is_finite()
-            && self.nis_weight > 0.0
-            && self.nis_weight <= 1.0
-            && self.reopen_sigma_radps2.is_finite()
-            && self.reopen_sigma_radps2 > 0.0
+        trigger_is_valid(self.nis_threshold, self.nis_weight, ATTITUDE_NIS_MEAN)
+            && positive(self.reopen_sigma_radps2)
     }
 }
 
-/// The mean of a chi-square variable with 3 degrees of freedom.
-const NIS_MEAN: f64 = 3.0;
+/// When a platform manoeuvre is declared and what it does.
+///
+/// Each platform position sample's horizontal NIS (chi-square with 2
+/// degrees of freedom for a consistent filter, mean 2) goes through the same
+/// clipped low-pass as [`AngularFaultDetection`]'s, its memory set in time
+/// (a sample's weight `1 - exp(-dt / memory)` after `dt` without one), so
+/// that a link at 100 Hz is not declared manoeuvring ten times as often as
+/// one at 10 Hz, and shows a manoeuvre as soon; once over
+/// [`Self::nis_threshold`], the platform's horizontal velocity and
+/// acceleration (a coordinated turn's tangential acceleration) standard
+/// deviations are raised to at least the `reopen` figures, its position's
+/// to the size of the innovation that declared it. A platform's
+/// quiet kinematic model (tuned to hold a straight line or a steady turn)
+/// takes an acceleration step of 2 m/s^2 up over a second, trailing it by
+/// 0.7 m/s; re-opened, it has the new motion within a few samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+// Fields a file leaves out take their defaults.
+#[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
+pub struct ManoeuvreDetection {
+    /// Smoothed horizontal NIS over which a manoeuvre is declared, over 2
+    /// (its mean). Default 8: about once in a thousand samples of a
+    /// consistent filter; crossed two samples after a 2 m/s^2 step shows.
+    pub nis_threshold: f64,
+    /// Time constant of the low-pass, s. Default 0.15: a platform's
+    /// position comes at 5-10 Hz over a radio link, where that is a
+    /// sample's weight of a half to three quarters (two samples in a row
+    /// of a manoeuvre's size declare it); a longer memory would declare
+    /// the manoeuvre after it has moved the pad off the vehicle.
+    pub memory_s: f64,
+    /// Standard deviation the horizontal velocity is re-opened to, m/s.
+    /// Default 0.5: what 2 m/s^2 builds over the quarter of a second the
+    /// detection takes.
+    pub reopen_velocity_sigma_mps: f64,
+    /// Standard deviation the horizontal acceleration is re-opened to,
+    /// m/s^2. Default 2: a road vehicle braking firmly, a ground robot's
+    /// hardest start.
+    pub reopen_acceleration_sigma_mps2: f64,
+}
 
-/// The low-passed attitude NIS.
+impl Default for ManoeuvreDetection {
+    fn default() -> Self {
+        Self {
+            nis_threshold: 8.0,
+            memory_s: 0.15,
+            reopen_velocity_sigma_mps: 0.5,
+            reopen_acceleration_sigma_mps2: 2.0,
+        }
+    }
+}
+
+impl ManoeuvreDetection {
+    /// Whether the figures make sense: a threshold over the mean, a
+    /// positive memory and sigmas, all finite.
+    pub(crate) fn is_valid(&self) -> bool {
+        trigger_is_valid(self.nis_threshold, 1.0, PLATFORM_NIS_MEAN)
+            && positive(self.memory_s)
+            && positive(self.reopen_velocity_sigma_mps)
+            && positive(self.reopen_acceleration_sigma_mps2)
+    }
+}
+
+fn trigger_is_valid(threshold: f64, weight: f64, mean: f64) -> bool {
+    threshold.is_finite() && threshold > mean && weight.is_finite() && weight > 0.0 && weight <= 1.0
+}
+
+fn positive(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}
+
+/// The mean of the attitude's NIS (chi-square, 3 degrees of freedom).
+pub(crate) const ATTITUDE_NIS_MEAN: f64 = 3.0;
+
+/// The mean of the platform's horizontal NIS (chi-square, 2 degrees of freedom).
+pub(crate) const PLATFORM_NIS_MEAN: f64 = 2.0;
+
+/// A low-passed NIS.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct NisMonitor {
+    mean: f64,
     smoothed: f64,
 }
 
 impl NisMonitor {
-    pub(crate) fn new() -> Self {
-        Self { smoothed: NIS_MEAN }
+    /// A monitor of a NIS whose mean, for a consistent filter, is `mean`
+    /// (the residual's dimension).
+    pub(crate) fn new(mean: f64) -> Self {
+        Self {
+            mean,
+            smoothed: mean,
+        }
     }
 
-    /// Takes one sample's NIS; true when a fault is declared (the monitor
-    /// then starts again). A non-finite NIS is ignored.
-    pub(crate) fn observe(&mut self, nis: f64, d: &AngularFaultDetection) -> bool {
+    /// Takes one sample's NIS; true when it declares a change (and starts
+    /// again from the mean). One sample is clipped where it would just take
+    /// the mean to `threshold`, so that it takes a run of large innovations,
+    /// which an outlier is not. A non-finite NIS is ignored.
+    pub(crate) fn observe(&mut self, nis: f64, threshold: f64, weight: f64) -> bool {
         if !nis.is_finite() {
             return false;
         }
-        let w = d.nis_weight;
-        // The sample that alone takes the mean exactly to the threshold.
-        let clip = NIS_MEAN + (d.nis_threshold - NIS_MEAN) / w;
-        self.smoothed += w * (nis.clamp(0.0, clip) - self.smoothed);
-        if self.smoothed > d.nis_threshold {
-            self.smoothed = NIS_MEAN;
+        let clip = self.mean + (threshold - self.mean) / weight;
+        self.smoothed += weight * (nis.clamp(0.0, clip) - self.smoothed);
+        if self.smoothed > threshold {
+            self.smoothed = self.mean;
             true
         } else {
             false
@@ -95,38 +171,59 @@ impl NisMonitor {
 mod tests {
     use super::*;
 
+    fn attitude() -> (NisMonitor, impl FnMut(&mut NisMonitor, f64) -> bool) {
+        let d = AngularFaultDetection::default();
+        (
+            NisMonitor::new(ATTITUDE_NIS_MEAN),
+            move |m: &mut NisMonitor, nis| m.observe(nis, d.nis_threshold, d.nis_weight),
+        )
+    }
+
     #[test]
     fn an_outlier_alone_is_no_fault() {
-        let d = AngularFaultDetection::default();
-        let mut m = NisMonitor::new();
-        assert!(!m.observe(1e9, &d));
+        let (mut m, mut observe) = attitude();
+        assert!(!observe(&mut m, 1e9));
         // Back to consistent samples: it decays without triggering.
         for _ in 0..50 {
-            assert!(!m.observe(NIS_MEAN, &d));
+            assert!(!observe(&mut m, ATTITUDE_NIS_MEAN));
         }
     }
 
     #[test]
     fn a_run_of_large_innovations_is_a_fault_once() {
-        let d = AngularFaultDetection::default();
-        let mut m = NisMonitor::new();
+        let (mut m, mut observe) = attitude();
         // Twice the threshold each sample: the low-pass passes 8 on the
         // third (3 -> 5.6 -> 7.7 -> 9.4).
-        let fired: Vec<bool> = (0..3).map(|_| m.observe(16.0, &d)).collect();
+        let fired: Vec<bool> = (0..3).map(|_| observe(&mut m, 16.0)).collect();
         assert_eq!(fired, [false, false, true]);
         // Restarted from the mean.
-        assert!(!m.observe(16.0, &d));
+        assert!(!observe(&mut m, 16.0));
     }
 
     #[test]
     fn consistent_noise_does_not_trigger() {
-        let d = AngularFaultDetection::default();
-        let mut m = NisMonitor::new();
+        let (mut m, mut observe) = attitude();
         // Samples of a chi-square(3) variable's typical range.
         for k in 0..10_000 {
             let nis = [0.6, 2.4, 4.1, 1.2, 7.8, 3.0, 0.2, 5.5][k % 8];
-            assert!(!m.observe(nis, &d), "sample {k}");
+            assert!(!observe(&mut m, nis), "sample {k}");
         }
+    }
+
+    /// The platform's monitor: an outlier alone, however large, declares
+    /// nothing; two samples in a row of a manoeuvre's size do.
+    #[test]
+    fn a_manoeuvre_takes_two_large_samples() {
+        let d = ManoeuvreDetection::default();
+        let mut m = NisMonitor::new(PLATFORM_NIS_MEAN);
+        let mut observe = |nis| m.observe(nis, d.nis_threshold, 0.5);
+        assert!(!observe(1e6));
+        for _ in 0..20 {
+            assert!(!observe(PLATFORM_NIS_MEAN));
+        }
+        // 13 each: 2 -> 7.5 -> 10.25.
+        assert!(!observe(13.0));
+        assert!(observe(13.0));
     }
 
     #[test]
@@ -148,6 +245,28 @@ mod tests {
             },
             AngularFaultDetection {
                 reopen_sigma_radps2: f64::NAN,
+                ..ok
+            },
+        ] {
+            assert!(!bad.is_valid(), "{bad:?}");
+        }
+        let ok = ManoeuvreDetection::default();
+        assert!(ok.is_valid());
+        for bad in [
+            ManoeuvreDetection {
+                nis_threshold: 2.0,
+                ..ok
+            },
+            ManoeuvreDetection {
+                memory_s: f64::INFINITY,
+                ..ok
+            },
+            ManoeuvreDetection {
+                reopen_velocity_sigma_mps: 0.0,
+                ..ok
+            },
+            ManoeuvreDetection {
+                reopen_acceleration_sigma_mps2: -1.0,
                 ..ok
             },
         ] {

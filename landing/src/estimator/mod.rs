@@ -12,7 +12,7 @@ mod timing;
 pub use deck::{
     DECK_OSCILLATORS, DeckPrediction, DeckPredictor, DeckPredictorConfig, HEAVE_PEAK_FACTOR, Heave,
 };
-pub use fault::AngularFaultDetection;
+pub use fault::{AngularFaultDetection, ManoeuvreDetection};
 pub use imu::{ImuConfig, Prediction};
 pub use model::{
     JointInput, JointLayout, JointModel, PadInCamera, PadSupport, PlatformPosition,
@@ -29,11 +29,11 @@ use aukf::{
 use std::cell::Cell;
 use std::collections::VecDeque;
 
-use nalgebra::{SMatrix, SVector, Vector3, Vector4};
+use nalgebra::{Matrix2, SMatrix, SVector, Vector3, Vector4};
 use quad_model::{ImuSample, Input, Quadrotor, State};
 
 use crate::LanderError;
-use fault::NisMonitor;
+use fault::{ATTITUDE_NIS_MEAN, NisMonitor, PLATFORM_NIS_MEAN};
 use imu::ImuReading;
 use model::{
     angular_disturbance, disturbance, implied_turn_rate, imu_biases, joint_input, platform,
@@ -212,6 +212,12 @@ pub struct EstimatorConfig {
     /// beside the turn, m/s^2 (what neither the turn nor the speed change
     /// explains: a platform starting from rest, a swerve). Default 0.2.
     pub platform_residual_acceleration_sigma_mps2: f64,
+    /// Re-open the platform's horizontal velocity and acceleration
+    /// uncertainty when a run of platform position innovations says it
+    /// manoeuvred (braked, accelerated, swerved) beyond what its model's
+    /// noise follows. Default on ([`ManoeuvreDetection::default`]); `None`
+    /// leaves the take-up of a manoeuvre to the model's noise.
+    pub platform_manoeuvre_detection: Option<ManoeuvreDetection>,
     /// Innovation gate: reject a measurement whose NIS exceeds this
     /// chi-square probability. Default 0.9999 (about 1 in 10^4 good
     /// samples lost; outliers of several sigma rejected).
@@ -301,6 +307,7 @@ impl Default for EstimatorConfig {
             platform_regime_switch_rate_hz: 0.1,
             initial_turn_rate_sigma_radps: 0.5,
             platform_residual_acceleration_sigma_mps2: 0.2,
+            platform_manoeuvre_detection: Some(ManoeuvreDetection::default()),
             gate_probability: Some(0.9999),
             gate_reopen_after: 5,
             measurement_delay_s: 0.0,
@@ -518,6 +525,12 @@ pub struct Estimator {
     watch_angular_faults: bool,
     /// Angular faults declared since the first measurements.
     angular_faults: u32,
+    /// The platform position's horizontal innovations, watched for a manoeuvre.
+    manoeuvre_monitor: NisMonitor,
+    /// Platform manoeuvres declared since the first measurements.
+    platform_manoeuvres: u32,
+    /// The filter's time at the last platform position sample, s.
+    last_platform_sample_s: Option<f64>,
     /// The deck's heave, at the present ([`EstimatorConfig::deck`]).
     deck: Option<DeckPredictor>,
     /// Its tilt, at the present, with the deck.
@@ -571,9 +584,12 @@ impl Estimator {
             pending: Pending::with_capacity(SENSORS * capacity),
             imu: ImuReading::default(),
             deferred: Deferred::default(),
-            nis_monitor: NisMonitor::new(),
+            nis_monitor: NisMonitor::new(ATTITUDE_NIS_MEAN),
             watch_angular_faults: true,
             angular_faults: 0,
+            manoeuvre_monitor: NisMonitor::new(PLATFORM_NIS_MEAN),
+            platform_manoeuvres: 0,
+            last_platform_sample_s: None,
             deck: deck_predictor(config, platform_position_m)?,
             tilt: config.deck.as_ref().map(DeckTilt::new).transpose()?,
         })
@@ -604,8 +620,11 @@ impl Estimator {
         self.pending.clear();
         self.imu.reset();
         self.deferred = Deferred::default();
-        self.nis_monitor = NisMonitor::new();
+        self.nis_monitor = NisMonitor::new(ATTITUDE_NIS_MEAN);
         self.angular_faults = 0;
+        self.manoeuvre_monitor = NisMonitor::new(PLATFORM_NIS_MEAN);
+        self.platform_manoeuvres = 0;
+        self.last_platform_sample_s = None;
         Ok(())
     }
 
@@ -1024,7 +1043,9 @@ impl Estimator {
         if let Some(d) = self.config.angular_fault_detection
             && self.config.estimate_disturbance
             && self.config.prediction == Prediction::RotorModel
-            && self.nis_monitor.observe(report.nis, &d)
+            && self
+                .nis_monitor
+                .observe(report.nis, d.nis_threshold, d.nis_weight)
             && self.watch_angular_faults
         {
             let alpha = JointLayout::DISTURBANCE_TANGENT + 3;
@@ -1062,20 +1083,45 @@ impl Estimator {
         self.correct_platform_position(z)
     }
 
-    /// [`Self::update_platform_position`] in the joint filter.
+    /// [`Self::update_platform_position`] in the joint filter, watched for
+    /// a manoeuvre ([`EstimatorConfig::platform_manoeuvre_detection`]).
     fn correct_platform_position(
         &mut self,
         z: &Vector3<f64>,
     ) -> Result<UpdateReport<3>, FilterError> {
         let time_s = self.clock_s - self.held_s;
-        with_joint!(&mut self.inner, j => {
+        let (report, horizontal_nis) = with_joint!(&mut self.inner, j => {
             j.now.set(None);
+            let s = j.horizontal_platform_innovation_covariance();
             let report = j.filter.update(&mut j.platform_position, z)?;
             if !report.rejected {
                 j.observe_regime(time_s, z)?;
             }
-            Ok(report)
-        })
+            let v = report.innovation.xy();
+            let nis = s.try_inverse().map_or(f64::NAN, |s_inv| v.dot(&(s_inv * v)));
+            Ok::<_, FilterError>((report, nis))
+        })?;
+        let since_s = self.last_platform_sample_s.map(|t| time_s - t);
+        self.last_platform_sample_s = Some(time_s);
+        if let (Some(d), Some(dt)) = (self.config.platform_manoeuvre_detection, since_s)
+            && self.manoeuvre_monitor.observe(
+                horizontal_nis,
+                d.nis_threshold,
+                -(-dt.max(0.0) / d.memory_s).exp_m1(),
+            )
+        {
+            let offset_m = report.innovation.xy().norm();
+            with_joint!(&mut self.inner, j => j.reopen_platform_motion(&d, offset_m))?;
+            self.platform_manoeuvres += 1;
+        }
+        Ok(report)
+    }
+
+    /// How many times a platform manoeuvre re-opened the platform motion's
+    /// uncertainty since the first measurements
+    /// ([`EstimatorConfig::platform_manoeuvre_detection`]).
+    pub fn platform_manoeuvres(&self) -> u32 {
+        self.platform_manoeuvres
     }
 
     /// Corrects with the platform's own velocity (ENU, m/s), for a platform
@@ -1581,6 +1627,40 @@ where
     /// Raises the standard deviation of the tangent coordinates `axes` to
     /// at least `sigma`, keeping the rest (a PSD diagonal added: the
     /// covariance stays positive definite).
+    /// The horizontal block of the platform position's innovation
+    /// covariance `P + R` (the measurement is the state's position).
+    fn horizontal_platform_innovation_covariance(&self) -> Matrix2<f64> {
+        let o = self.layout.platform_tangent();
+        self.filter.covariance().fixed_view::<2, 2>(o, o)
+            + self.platform_position.noise().fixed_view::<2, 2>(0, 0)
+    }
+
+    /// Raises the platform's horizontal uncertainty after a manoeuvre: its
+    /// position's to the last innovation's size `offset_m` (how far off the
+    /// estimate was found), its velocity's and acceleration's (for a
+    /// coordinated turn, the tangential acceleration; a constant-velocity
+    /// model has none) to the configured figures.
+    fn reopen_platform_motion(
+        &mut self,
+        d: &ManoeuvreDetection,
+        offset_m: f64,
+    ) -> Result<(), FilterError> {
+        let o = self.layout.platform_tangent();
+        if offset_m.is_finite() && offset_m > 0.0 {
+            self.reopen(o..o + 2, offset_m)?;
+        }
+        self.reopen(o + 3..o + 5, d.reopen_velocity_sigma_mps)?;
+        if (D - o) / 3 > 2 {
+            let acceleration = if self.layout.turn {
+                o + 7..o + 8
+            } else {
+                o + 6..o + 8
+            };
+            self.reopen(acceleration, d.reopen_acceleration_sigma_mps2)?;
+        }
+        Ok(())
+    }
+
     fn reopen(&mut self, axes: std::ops::Range<usize>, sigma: f64) -> Result<(), FilterError> {
         let x = *self.filter.state();
         let mut p = *self.filter.covariance();
@@ -1829,6 +1909,12 @@ impl EstimatorConfig {
             c.angular_fault_detection,
             |d: Option<AngularFaultDetection>| d.is_none_or(|d| d.is_valid()),
             "needs a NIS threshold over 3, a weight in (0, 1] and a positive sigma"
+        );
+        require!(
+            "estimator.",
+            c.platform_manoeuvre_detection,
+            |d: Option<ManoeuvreDetection>| d.is_none_or(|d| d.is_valid()),
+            "needs a NIS threshold over 2, a weight in (0, 1] and positive sigmas"
         );
         Ok(())
     }

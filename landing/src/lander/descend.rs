@@ -107,7 +107,7 @@ impl Lander {
         let t_c = d.touchdown_time_s;
         let t_f = self.flare_start_s(d);
         let mut start = self.carried_start(now, d)?;
-        let target = self.touchdown_target(now, Some(t_c));
+        let target = self.touchdown_target(now, Some(t_c), d.flare_height_m);
         // Where the vehicle should be: on the plan, or past the plan's end
         // (in the flare, and pressing on after the prescribed contact) on
         // the sinking target, which rides on the platform. Above it is not
@@ -317,17 +317,18 @@ impl Lander {
         result
     }
 
-    /// Where the descent must end: the platform at `t_s`, sinking; past
-    /// the prescribed touchdown time `t_c` the reference keeps sinking
-    /// into the pad until contact is detected.
+    /// Where the descent must end: the platform at `t_s`, sinking from a
+    /// flare `flare` m high; past the prescribed touchdown time `t_c` the
+    /// reference keeps sinking into the pad until contact is detected.
     pub(super) fn touchdown_target(
         &self,
         now: f64,
         t_c: Option<f64>,
+        flare: f64,
     ) -> impl Fn(f64) -> BoundaryState + use<> {
         let pl = self.estimator.platform();
         let d = self.config.descent;
-        let (sink, press, flare) = (d.sink_rate_mps, d.max_press_m, d.flare_height_m);
+        let (sink, press) = (d.sink_rate_mps, d.max_press_m);
         move |t_s: f64| {
             let s = pl.predict(t_s - now);
             // Height above the touchdown point: the flare's until it
@@ -370,7 +371,7 @@ impl Lander {
 
     /// When the descent's flare begins, s: where its quintic ends.
     fn flare_start_s(&self, d: &Descent) -> f64 {
-        d.touchdown_time_s - self.config.descent.flare_time_s()
+        d.touchdown_time_s - self.config.descent.flare_time_for_s(d.flare_height_m)
     }
 
     /// How much later than the prescribed time the flare's floor, sinking
@@ -407,7 +408,7 @@ impl Lander {
     pub(super) fn descend_references(&mut self, d: &Descent, trim: &Trim) {
         let dt = self.config.control_period_s;
         let now = self.flight.last_time_s;
-        let target = self.touchdown_target(now, Some(d.touchdown_time_s));
+        let target = self.touchdown_target(now, Some(d.touchdown_time_s), d.flare_height_m);
         let floor = self.flare_floor(now, d);
         for k in 0..self.ref_states.len() {
             let t = now + k as f64 * dt;

@@ -360,6 +360,7 @@ impl Lander {
             estimator_faults: f.estimator_faults,
             late_samples: f.late_samples,
             angular_faults: e.angular_faults(),
+            platform_manoeuvres: e.platform_manoeuvres(),
             descent_refusals: f.descent_refusals,
             descent_refusal: (f.descent_refusals > 0)
                 .then_some(f.descent_refusal)

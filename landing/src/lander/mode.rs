@@ -142,6 +142,9 @@ pub(super) struct Dwell {
 pub(super) struct Descent {
     /// The prescribed contact, s.
     pub(super) touchdown_time_s: f64,
+    /// The flare's height, m, chosen as the descent starts
+    /// ([`crate::config::DescentConfig::flare_height_for_m`]).
+    pub(super) flare_height_m: f64,
     /// The platform estimate the current plan was made with, and when, s.
     pub(super) platform: (PlatformEstimate, f64),
     /// The estimated angular disturbance when the descent began, rad/s^2.

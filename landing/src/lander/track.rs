@@ -87,12 +87,22 @@ impl Lander {
             x.fixed_rows::<3>(POS).into_owned(),
             x.fixed_rows::<3>(VEL).into_owned(),
         );
-        let Some(t_c) = self.touchdown_time(now, &start) else {
+        // The deeper flare shortens the quintic; where that is more than
+        // the vehicle can fly, the configured one.
+        let d = self.config.descent;
+        let deep_m = d.flare_height_for_m(self.estimator.relative_position_sigma_m()[2]);
+        let flares = if deep_m > d.flare_height_m { 2 } else { 1 };
+        let Some((t_c, flare_height_m)) = [deep_m, d.flare_height_m]
+            .into_iter()
+            .take(flares)
+            .find_map(|f| self.touchdown_time(now, &start, f).map(|t| (t, f)))
+        else {
             return false;
         };
         self.flight.nmpc_failures = 0;
         self.mode = Mode::Descend(Descent {
             touchdown_time_s: t_c,
+            flare_height_m,
             platform: (self.estimator.platform(), now),
             alpha_radps2: self.estimator.angular_disturbance_radps2(),
             contact: Debounce::default(),
@@ -110,7 +120,7 @@ impl Lander {
     /// level's), plus its upward acceleration weighed in seconds. The
     /// earliest of equals; none if no candidate is feasible. The planner
     /// holds the chosen one's plan.
-    fn touchdown_time(&mut self, now: f64, start: &BoundaryState) -> Option<f64> {
+    fn touchdown_time(&mut self, now: f64, start: &BoundaryState, flare_m: f64) -> Option<f64> {
         let d = self.config.descent;
         let candidates = (d.touchdown_search_s / d.touchdown_search_step_s + 1e-9).floor() as usize;
         let pl = self.estimator.platform();
@@ -130,7 +140,7 @@ impl Lander {
         for i in 0..=candidates {
             let t_c = now + shortest_s + i as f64 * d.touchdown_search_step_s;
             // A refused candidate leaves the planner without a plan.
-            held = self.plan_descent(now, t_c, start).then_some(t_c);
+            held = self.plan_descent(now, t_c, start, flare_m).then_some(t_c);
             if held.is_none() {
                 continue;
             }
@@ -147,18 +157,18 @@ impl Lander {
             }
         }
         let (_, t_c) = best?;
-        (held == Some(t_c) || self.plan_descent(now, t_c, start)).then_some(t_c)
+        (held == Some(t_c) || self.plan_descent(now, t_c, start, flare_m)).then_some(t_c)
     }
 
     /// Whether a descent from `start` now to touchdown at `t_c` passes the
     /// feasibility check; the planner holds it if it does. The
-    /// minimum-jerk part ends the flare's time before contact.
-    fn plan_descent(&mut self, now: f64, t_c: f64, start: &BoundaryState) -> bool {
-        let t_f = t_c - self.config.descent.flare_time_s();
+    /// minimum-jerk part ends the time of a flare `flare_m` high before contact.
+    fn plan_descent(&mut self, now: f64, t_c: f64, start: &BoundaryState, flare_m: f64) -> bool {
+        let t_f = t_c - self.config.descent.flare_time_for_s(flare_m);
         if self.planner.reset(t_f).is_err() {
             return false;
         }
-        let target = self.touchdown_target(now, None);
+        let target = self.touchdown_target(now, None, flare_m);
         self.replan(now, start, &target)
             .is_ok_and(|(_, fresh)| fresh)
     }
