@@ -64,8 +64,7 @@ impl AngularFaultDetection {
 /// one at 10 Hz, and shows a manoeuvre as soon; once over
 /// [`Self::nis_threshold`], the platform's horizontal velocity and
 /// acceleration (a coordinated turn's tangential acceleration) standard
-/// deviations are raised to at least the `reopen` figures, its position's
-/// to the size of the innovation that declared it. A platform's
+/// deviations are raised to at least the `reopen` figures. A platform's
 /// quiet kinematic model (tuned to hold a straight line or a steady turn)
 /// takes an acceleration step of 2 m/s^2 up over a second, trailing it by
 /// 0.7 m/s; re-opened, it has the new motion within a few samples.
@@ -93,6 +92,11 @@ pub struct ManoeuvreDetection {
     /// m/s^2. Default 2: a road vehicle braking firmly, a ground robot's
     /// hardest start.
     pub reopen_acceleration_sigma_mps2: f64,
+    /// After a declaration, how long no other is, s. Default 1: a platform
+    /// whose motion its model cannot follow (a fast turn, which a
+    /// constant-acceleration model trails) would otherwise be re-opened
+    /// every other sample, its estimate jumping to each late, noisy fix.
+    pub hold_off_s: f64,
 }
 
 impl Default for ManoeuvreDetection {
@@ -102,16 +106,19 @@ impl Default for ManoeuvreDetection {
             memory_s: 0.15,
             reopen_velocity_sigma_mps: 0.5,
             reopen_acceleration_sigma_mps2: 2.0,
+            hold_off_s: 1.0,
         }
     }
 }
 
 impl ManoeuvreDetection {
     /// Whether the figures make sense: a threshold over the mean, a
-    /// positive memory and sigmas, all finite.
+    /// positive memory and sigmas, a hold-off not negative, all finite.
     pub(crate) fn is_valid(&self) -> bool {
         trigger_is_valid(self.nis_threshold, 1.0, PLATFORM_NIS_MEAN)
             && positive(self.memory_s)
+            && self.hold_off_s.is_finite()
+            && self.hold_off_s >= 0.0
             && positive(self.reopen_velocity_sigma_mps)
             && positive(self.reopen_acceleration_sigma_mps2)
     }
@@ -267,6 +274,10 @@ mod tests {
             },
             ManoeuvreDetection {
                 reopen_acceleration_sigma_mps2: -1.0,
+                ..ok
+            },
+            ManoeuvreDetection {
+                hold_off_s: -1.0,
                 ..ok
             },
         ] {

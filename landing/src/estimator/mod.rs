@@ -531,6 +531,8 @@ pub struct Estimator {
     platform_manoeuvres: u32,
     /// The filter's time at the last platform position sample, s.
     last_platform_sample_s: Option<f64>,
+    /// The filter's time at the last declared manoeuvre, s.
+    last_manoeuvre_s: Option<f64>,
     /// The deck's heave, at the present ([`EstimatorConfig::deck`]).
     deck: Option<DeckPredictor>,
     /// Its tilt, at the present, with the deck.
@@ -590,6 +592,7 @@ impl Estimator {
             manoeuvre_monitor: NisMonitor::new(PLATFORM_NIS_MEAN),
             platform_manoeuvres: 0,
             last_platform_sample_s: None,
+            last_manoeuvre_s: None,
             deck: deck_predictor(config, platform_position_m)?,
             tilt: config.deck.as_ref().map(DeckTilt::new).transpose()?,
         })
@@ -625,6 +628,7 @@ impl Estimator {
         self.manoeuvre_monitor = NisMonitor::new(PLATFORM_NIS_MEAN);
         self.platform_manoeuvres = 0;
         self.last_platform_sample_s = None;
+        self.last_manoeuvre_s = None;
         Ok(())
     }
 
@@ -1109,9 +1113,12 @@ impl Estimator {
                 d.nis_threshold,
                 -(-dt.max(0.0) / d.memory_s).exp_m1(),
             )
+            && self
+                .last_manoeuvre_s
+                .is_none_or(|t| time_s - t >= d.hold_off_s)
         {
-            let offset_m = report.innovation.xy().norm();
-            with_joint!(&mut self.inner, j => j.reopen_platform_motion(&d, offset_m))?;
+            self.last_manoeuvre_s = Some(time_s);
+            with_joint!(&mut self.inner, j => j.reopen_platform_motion(&d))?;
             self.platform_manoeuvres += 1;
         }
         Ok(report)
@@ -1635,20 +1642,13 @@ where
             + self.platform_position.noise().fixed_view::<2, 2>(0, 0)
     }
 
-    /// Raises the platform's horizontal uncertainty after a manoeuvre: its
-    /// position's to the last innovation's size `offset_m` (how far off the
-    /// estimate was found), its velocity's and acceleration's (for a
-    /// coordinated turn, the tangential acceleration; a constant-velocity
-    /// model has none) to the configured figures.
-    fn reopen_platform_motion(
-        &mut self,
-        d: &ManoeuvreDetection,
-        offset_m: f64,
-    ) -> Result<(), FilterError> {
+    /// Raises the platform's horizontal velocity and acceleration (for a
+    /// coordinated turn, its tangential acceleration; a constant-velocity
+    /// model has none) uncertainty after a manoeuvre to the configured
+    /// figures. Not its position's: a position free to jump to each late,
+    /// shifted fix swings with the velocity, and on a fast turn diverged.
+    fn reopen_platform_motion(&mut self, d: &ManoeuvreDetection) -> Result<(), FilterError> {
         let o = self.layout.platform_tangent();
-        if offset_m.is_finite() && offset_m > 0.0 {
-            self.reopen(o..o + 2, offset_m)?;
-        }
         self.reopen(o + 3..o + 5, d.reopen_velocity_sigma_mps)?;
         if (D - o) / 3 > 2 {
             let acceleration = if self.layout.turn {
@@ -1914,7 +1914,7 @@ impl EstimatorConfig {
             "estimator.",
             c.platform_manoeuvre_detection,
             |d: Option<ManoeuvreDetection>| d.is_none_or(|d| d.is_valid()),
-            "needs a NIS threshold over 2, a weight in (0, 1] and positive sigmas"
+            "needs a NIS threshold over 2, a positive memory and sigmas, a hold-off not negative"
         );
         Ok(())
     }
