@@ -490,6 +490,15 @@ fn after_a_platform_manoeuvre(
     detection: Option<ManoeuvreDetection>,
     accel_mps2: f64,
 ) -> (f64, f64, u32) {
+    after_a_platform_manoeuvre_watched(detection, accel_mps2, true)
+}
+
+/// [`after_a_platform_manoeuvre`], the estimator told whether to watch.
+fn after_a_platform_manoeuvre_watched(
+    detection: Option<ManoeuvreDetection>,
+    accel_mps2: f64,
+    watch: bool,
+) -> (f64, f64, u32) {
     let q = quad();
     let mut rng = Rng::new(17);
     let sigma = 0.03;
@@ -501,6 +510,7 @@ fn after_a_platform_manoeuvre(
     let hover = Vector3::new(0.0, 0.0, 2.0);
     let pad0 = Vector3::new(0.0, 0.0, 0.1);
     let mut e = Estimator::new(&q, &c, &hover, &quat::identity(), &pad0).unwrap();
+    e.watch_platform_manoeuvres(watch);
     let (change_s, window_s, dt) = (20.0, 1.5, 0.01);
     let truth = |t: f64| {
         let late = (t - change_s).max(0.0);
@@ -559,6 +569,10 @@ fn a_manoeuvre_in_the_platform_positions_reopens_its_motion() {
         "accelerating: {seen_m} against {blind_m} m"
     );
     assert!(declared >= 1);
+    // Not watched (the lander away from a descent): as if unseen.
+    let unwatched =
+        after_a_platform_manoeuvre_watched(Some(ManoeuvreDetection::default()), -2.0, false);
+    assert_eq!(unwatched, after_a_platform_manoeuvre(None, -2.0));
     // A platform that holds its line for 21.5 s: nothing declared.
     let (_, steady_mps, declared) = seen(0.0);
     assert_eq!(

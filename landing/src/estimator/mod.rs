@@ -216,7 +216,8 @@ pub struct EstimatorConfig {
     /// uncertainty when a run of platform position innovations says it
     /// manoeuvred (braked, accelerated, swerved) beyond what its model's
     /// noise follows. Default on ([`ManoeuvreDetection::default`]); `None`
-    /// leaves the take-up of a manoeuvre to the model's noise.
+    /// leaves the take-up of a manoeuvre to the model's noise. The lander
+    /// lets it act only while descending ([`Estimator::watch_platform_manoeuvres`]).
     pub platform_manoeuvre_detection: Option<ManoeuvreDetection>,
     /// Innovation gate: reject a measurement whose NIS exceeds this
     /// chi-square probability. Default 0.9999 (about 1 in 10^4 good
@@ -533,6 +534,8 @@ pub struct Estimator {
     last_platform_sample_s: Option<f64>,
     /// The filter's time at the last declared manoeuvre, s.
     last_manoeuvre_s: Option<f64>,
+    /// Whether a declared manoeuvre re-opens the platform's motion now.
+    watch_platform_manoeuvres: bool,
     /// The deck's heave, at the present ([`EstimatorConfig::deck`]).
     deck: Option<DeckPredictor>,
     /// Its tilt, at the present, with the deck.
@@ -593,6 +596,7 @@ impl Estimator {
             platform_manoeuvres: 0,
             last_platform_sample_s: None,
             last_manoeuvre_s: None,
+            watch_platform_manoeuvres: true,
             deck: deck_predictor(config, platform_position_m)?,
             tilt: config.deck.as_ref().map(DeckTilt::new).transpose()?,
         })
@@ -1113,6 +1117,7 @@ impl Estimator {
                 d.nis_threshold,
                 -(-dt.max(0.0) / d.memory_s).exp_m1(),
             )
+            && self.watch_platform_manoeuvres
             && self
                 .last_manoeuvre_s
                 .is_none_or(|t| time_s - t >= d.hold_off_s)
@@ -1122,6 +1127,16 @@ impl Estimator {
             self.platform_manoeuvres += 1;
         }
         Ok(report)
+    }
+
+    /// Whether a platform manoeuvre may re-open the platform motion's
+    /// uncertainty ([`EstimatorConfig::platform_manoeuvre_detection`]); on
+    /// from construction. The innovations are watched either way. A caller
+    /// turns it off where the platform's estimate serves no decision near
+    /// the pad: re-opened again and again on a platform its model cannot
+    /// follow (a fast turn), the estimate jumps to each late fix.
+    pub fn watch_platform_manoeuvres(&mut self, on: bool) {
+        self.watch_platform_manoeuvres = on;
     }
 
     /// How many times a platform manoeuvre re-opened the platform motion's

@@ -267,6 +267,11 @@ impl Lander {
         let airborne = !(self.mode.motors_stopped() || matches!(self.mode, Mode::Settle));
         let watch = airborne && !self.within_reach_of_pad();
         self.estimator.watch_angular_faults(watch);
+        // A manoeuvre matters to the descent's aim; away from it, re-opened
+        // again and again on a platform its model cannot follow, the
+        // estimate would swing with each late fix.
+        self.estimator
+            .watch_platform_manoeuvres(matches!(self.mode, Mode::Descend(_)));
         let rejected = self.measure(input);
         self.predict_platform();
         let near_pad = self.mode.near_pad();
