@@ -49,7 +49,9 @@ impl AngularFaultDetection {
     /// Whether the figures make sense: a threshold over the mean, a weight
     /// in (0, 1], a positive sigma, all finite.
     pub(crate) fn is_valid(&self) -> bool {
-        trigger_is_valid(self.nis_threshold, self.nis_weight, ATTITUDE_NIS_MEAN)
+        threshold_is_valid(self.nis_threshold, ATTITUDE_NIS_MEAN)
+            && positive(self.nis_weight)
+            && self.nis_weight <= 1.0
             && positive(self.reopen_sigma_radps2)
     }
 }
@@ -115,7 +117,7 @@ impl ManoeuvreDetection {
     /// Whether the figures make sense: a threshold over the mean, a
     /// positive memory and sigmas, a hold-off not negative, all finite.
     pub(crate) fn is_valid(&self) -> bool {
-        trigger_is_valid(self.nis_threshold, 1.0, PLATFORM_NIS_MEAN)
+        threshold_is_valid(self.nis_threshold, PLATFORM_NIS_MEAN)
             && positive(self.memory_s)
             && self.hold_off_s.is_finite()
             && self.hold_off_s >= 0.0
@@ -124,8 +126,9 @@ impl ManoeuvreDetection {
     }
 }
 
-fn trigger_is_valid(threshold: f64, weight: f64, mean: f64) -> bool {
-    threshold.is_finite() && threshold > mean && weight.is_finite() && weight > 0.0 && weight <= 1.0
+/// A NIS threshold over the consistent filter's mean, finite.
+fn threshold_is_valid(threshold: f64, mean: f64) -> bool {
+    threshold.is_finite() && threshold > mean
 }
 
 fn positive(x: f64) -> bool {

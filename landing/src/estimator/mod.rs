@@ -1646,9 +1646,6 @@ where
         c.surface((hit - pad).xy().norm())
     }
 
-    /// Raises the standard deviation of the tangent coordinates `axes` to
-    /// at least `sigma`, keeping the rest (a PSD diagonal added: the
-    /// covariance stays positive definite).
     /// The horizontal block of the platform position's innovation
     /// covariance `P + R` (the measurement is the state's position).
     fn horizontal_platform_innovation_covariance(&self) -> Matrix2<f64> {
@@ -1676,6 +1673,9 @@ where
         Ok(())
     }
 
+    /// Raises the standard deviation of the tangent coordinates `axes` to
+    /// at least `sigma`, keeping the rest (a PSD diagonal added: the
+    /// covariance stays positive definite).
     fn reopen(&mut self, axes: std::ops::Range<usize>, sigma: f64) -> Result<(), FilterError> {
         let x = *self.filter.state();
         let mut p = *self.filter.covariance();
