@@ -178,6 +178,42 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
         Ok(())
     }
 
+    /// Replaces the configured noise (symmetric positive definite; on error
+    /// the sensor is unchanged) and carries the adapted estimate over to it
+    /// in proportion: with `L` the Cholesky factors, the estimate becomes
+    /// `T N T'` for `T = L_new L_old^-1`, so its ratio to the configured
+    /// noise is kept. For a sensor that reports each sample's accuracy (a
+    /// GNSS receiver's): the reports set the noise at once, and the
+    /// adaptation learns how far they are off, not the noise itself. The
+    /// same noise again changes nothing.
+    pub fn refer_noise(&mut self, noise: SMatrix<f64, R, R>) -> Result<(), FilterError> {
+        if noise == self.noise0 {
+            return Ok(());
+        }
+        check_noise(&noise)?;
+        let (Some(old), Some(new)) = (self.noise0.cholesky(), noise.cholesky()) else {
+            return Err(FilterError::NotPositiveDefinite("measurement noise"));
+        };
+        let old_l_inv = old
+            .l()
+            .solve_lower_triangular(&SMatrix::<f64, R, R>::identity())
+            .ok_or(FilterError::NotPositiveDefinite("measurement noise"))?;
+        let t = new.l() * old_l_inv;
+        let carried = t * self.noise * t.transpose();
+        if carried.iter().any(|x| !x.is_finite()) {
+            return Err(FilterError::NonFinite("measurement noise"));
+        }
+        self.noise0 = noise;
+        self.noise = (carried + carried.transpose()) * 0.5;
+        Ok(())
+    }
+
+    /// The configured noise: the constructor's, or the last one set
+    /// ([`Sensor::set_configured_noise`], [`Sensor::refer_noise`]).
+    pub fn configured_noise(&self) -> &SMatrix<f64, R, R> {
+        &self.noise0
+    }
+
     /// Takes a new noise estimate, scaled back under the ceiling.
     pub(crate) fn set_noise(&mut self, mut noise: SMatrix<f64, R, R>) {
         let worst = (0..R)

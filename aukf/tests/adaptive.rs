@@ -203,6 +203,77 @@ fn the_configured_noise_can_follow_the_geometry() {
     assert_eq!(*s.noise(), far);
 }
 
+/// A noise referred to a new configured one keeps its ratio to it (a
+/// congruence by the Cholesky factors: for diagonal noises, each variance
+/// scaled by its new configured one over its old); a bad one is refused
+/// and changes nothing.
+#[test]
+fn a_referred_noise_keeps_its_ratio_to_the_configured_one() {
+    let r0 = SMatrix::<f64, 3, 3>::identity() * 0.02f64.powi(2);
+    let mut s: Sensor<Position, 3, 3> = Sensor::new(Position, r0, Gate::Off).unwrap();
+    let mut filter = at_rest(Adaptation::FadingMemory(FadingMemory {
+        warmup_updates: 0,
+        ..FadingMemory::default()
+    }));
+    let mut rng = Normal(5);
+    for _ in 0..300 {
+        let z = Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.04;
+        filter.predict(&SVector::zeros(), DT).unwrap();
+        filter.update(&mut s, &z).unwrap();
+    }
+    let adapted = *s.noise();
+    let new = SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(1e-4, 1e-4, 9e-4));
+    s.refer_noise(new).unwrap();
+    assert_eq!(*s.configured_noise(), new);
+    for i in 0..3 {
+        for j in 0..3 {
+            let expected = adapted[(i, j)] * (new[(i, i)] * new[(j, j)] / 0.02f64.powi(4)).sqrt();
+            assert!((s.noise()[(i, j)] - expected).abs() < 1e-15, "{i} {j}");
+        }
+    }
+    let mut not_definite = new;
+    not_definite[(2, 2)] = -1.0;
+    let before = *s.noise();
+    assert!(s.refer_noise(not_definite).is_err());
+    assert_eq!((*s.noise(), *s.configured_noise()), (before, new));
+}
+
+/// Noise whose sigma switches between 0.01 and 0.05 m every 100 samples,
+/// reported with each sample at twice its value (a pessimistic receiver),
+/// on a sensor configured at 0.1. Referred to each report, the adapted
+/// sigma is within 40 % of the truth 10 samples after each switch; adapted
+/// alone, it is still far off (it needs tens of samples to follow).
+#[test]
+fn reported_accuracy_sets_the_noise_at_once() {
+    let fm = Adaptation::FadingMemory(FadingMemory {
+        warmup_updates: 0,
+        ..FadingMemory::default()
+    });
+    let configured = SMatrix::<f64, 3, 3>::identity() * 0.01;
+    let mut worst = [0.0f64; 2];
+    for (slot, reported) in [(0, true), (1, false)] {
+        let mut filter = at_rest(fm);
+        let mut s = Sensor::new(Position, configured, Gate::Off).unwrap();
+        let mut rng = Normal(3);
+        for k in 0..1000 {
+            let sigma: f64 = if (k / 100) % 2 == 0 { 0.01 } else { 0.05 };
+            if reported {
+                s.refer_noise(SMatrix::identity() * (2.0 * sigma).powi(2))
+                    .unwrap();
+            }
+            let z = Vector3::new(rng.sample(), rng.sample(), rng.sample()) * sigma;
+            filter.predict(&SVector::zeros(), DT).unwrap();
+            filter.update(&mut s, &z).unwrap();
+            if k >= 100 && k % 100 == 10 {
+                let adapted = (s.noise().trace() / 3.0).sqrt();
+                worst[slot] = worst[slot].max((adapted / sigma).ln().abs());
+            }
+        }
+    }
+    assert!(worst[0] < 1.4f64.ln(), "{worst:?}");
+    assert!(worst[1] > 2f64.ln(), "{worst:?}");
+}
+
 /// Noise ten times the configured sigma: the ceiling holds the adapted
 /// variance at four times the configured one, where without it the
 /// estimate follows the noise up to about a hundred times.
