@@ -78,13 +78,13 @@ fn estimator_tick_with(c: &mut Criterion, name: &str, config: LanderConfig) {
                 let start = Instant::now();
                 let _ = estimator.predict(&hover, config.control_period_s);
                 if let Some(z) = inp.vehicle_position_m {
-                    let _ = estimator.update_vehicle_position(&z);
+                    let _ = estimator.update_vehicle_position(z);
                 }
                 if let Some(z) = inp.vehicle_attitude {
                     let _ = estimator.update_vehicle_attitude(&z);
                 }
                 if let Some(z) = inp.platform_position_m {
-                    let _ = estimator.update_platform_position(&z);
+                    let _ = estimator.update_platform_position(z);
                 }
                 total += start.elapsed();
                 k += 1;

@@ -118,13 +118,13 @@ fn replay(
         let u = Input::new(c.thrust_n, c.torque_nm.x, c.torque_nm.y, c.torque_nm.z);
         let mut ok = e.predict(&u, row.time_s - prev.time_s).is_ok();
         if let Some(z) = row.input.vehicle_position_m {
-            ok &= e.update_vehicle_position(&z).is_ok();
+            ok &= e.update_vehicle_position(z).is_ok();
         }
         if let Some(z) = row.input.vehicle_attitude {
             ok &= e.update_vehicle_attitude(&z).is_ok();
         }
         if let Some(z) = row.input.platform_position_m {
-            ok &= e.update_platform_position(&z).is_ok();
+            ok &= e.update_platform_position(z).is_ok();
         }
         score.faults += (!ok) as usize;
         let err = e.platform().velocity_mps - row.platform.velocity_mps;

@@ -6,7 +6,7 @@
 //! any f64 at all, timestamps stepping, stalling or going backwards.
 
 use landing::{Lander, LanderConfig, LanderError, LanderInput, Phase, SampleTimes};
-use nalgebra::{Vector3, Vector4};
+use nalgebra::{Vector2, Vector3, Vector4};
 
 /// Ticks one byte string can drive, at most.
 pub const MAX_TICKS: usize = 400;
@@ -25,7 +25,8 @@ pub const MAX_TICKS: usize = 400;
 /// sample (none, about 10 ms of hover, or any f64 in places), a camera's
 /// view of the pad and a range (each one tick in four, ranges negative too),
 /// a deck's attitude and rates (each one tick in four, rates up to beyond
-/// any platform's) and the attitude's time.
+/// any platform's), the attitude's time, and the positions' reported
+/// accuracies (each one tick in four, with or without their sample).
 pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
     let mut r = Reader { data, pos: 0 };
     let mut time_s = 0.0;
@@ -65,6 +66,8 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
                 ..SampleTimes::default()
             },
             imu: r.imu(),
+            vehicle_position_accuracy_m: r.some().then(|| r.accuracy()),
+            platform_position_accuracy_m: r.some().then(|| r.accuracy()),
         };
         match lander.tick(&input) {
             Ok(out) => {
@@ -82,6 +85,7 @@ pub fn lander_ticks_from_bytes(lander: &mut Lander, data: &[u8]) -> Vec<Phase> {
                 | LanderError::ImplausibleMeasurement { .. }
                 | LanderError::BadSampleTime { .. }
                 | LanderError::BadImu(_)
+                | LanderError::AccuracyWithoutSample(_)
                 | LanderError::NotInitialised,
             ) => {}
             Err(e) => panic!("unexpected error {e} from {input:?}"),
@@ -190,6 +194,12 @@ impl Reader<'_> {
             self.value(base[1], scale),
             self.value(base[2], scale),
         )
+    }
+
+    /// A reported horizontal and vertical accuracy: mostly 0-0.11 m, some
+    /// negative or zero, one value in eight any f64.
+    fn accuracy(&mut self) -> Vector2<f64> {
+        Vector2::new(self.value(0.05, 0.06), self.value(0.05, 0.06))
     }
 
     fn vector4(&mut self, scale: f64) -> Vector4<f64> {

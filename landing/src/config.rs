@@ -534,12 +534,22 @@ pub struct TouchdownConfig {
     /// [`LanderConfig::robust`] uses 0.9.
     pub confirm_thrust_ratio: f64,
     /// Largest ratio of an adapted position-noise estimate (vehicle or
-    /// platform sensor, any axis) to its configured sigma under which a
+    /// platform sensor, any axis) to its configured sigma, or to the
+    /// accuracy its samples report, under which a
     /// descent may start, goes on ([`crate::AbortReason::NoisyMeasurements`]
     /// above it) and contact may be presumed: a noise burst outruns the
     /// adaptation, and meanwhile the filter follows the noise. Default 1.5.
-    /// Configure each sensor's sigma at least at its real noise.
+    /// Configure each sensor's sigma at least at its real noise; a receiver
+    /// whose reports are more optimistic than this ratio holds descents
+    /// off unless their noise is below [`Self::min_noisy_sigma_m`]: scale
+    /// its reports up, or leave them out.
     pub max_noise_ratio: f64,
+    /// Adapted position noise, m (largest axis), under which no sensor is
+    /// judged noisy whatever its ratio ([`Self::max_noise_ratio`]). Default
+    /// 0.05, a quarter of [`Self::horizontal_tolerance_m`]: noise that
+    /// small cannot lead the estimate off the pad, and an RTK fix reported
+    /// at 1 cm that delivers 2 must not hold descents off.
+    pub min_noisy_sigma_m: f64,
     /// Largest horizontal distance from the pad centre for touchdown, m.
     /// Default 0.2 (inside the 0.5 m x 0.5 m pad with margin).
     pub horizontal_tolerance_m: f64,
@@ -558,6 +568,7 @@ impl Default for TouchdownConfig {
             confirm_hysteresis_m: 0.03,
             confirm_thrust_ratio: 1.0,
             max_noise_ratio: 1.5,
+            min_noisy_sigma_m: 0.05,
             horizontal_tolerance_m: 0.2,
             relative_speed_tolerance_mps: 0.5,
             settle_s: 0.5,
@@ -922,6 +933,12 @@ fn validate_touchdown(c: &LanderConfig) -> Result<(), LanderError> {
     );
     require!("", c.touchdown.confirm_thrust_ratio, positive, POSITIVE);
     require!("", c.touchdown.max_noise_ratio, positive, POSITIVE);
+    require!(
+        "",
+        c.touchdown.min_noisy_sigma_m,
+        not_negative,
+        NOT_NEGATIVE
+    );
     require!("", c.touchdown.settle_s, not_negative, NOT_NEGATIVE);
     require!("", c.touchdown.confirm_s, not_negative, NOT_NEGATIVE);
     require!("", c.touchdown.clearance_sigmas, not_negative, NOT_NEGATIVE);

@@ -50,8 +50,14 @@ pub enum LanderError {
     /// A measurement held NaN or infinity (or a quaternion of zero length).
     #[error("the {0} measurement is not finite (or not a rotation)")]
     BadMeasurement(&'static str),
+    /// A sample's reported accuracy
+    /// ([`crate::LanderInput::vehicle_position_accuracy_m`]) came without
+    /// the sample.
+    #[error("the {0} came without its sample")]
+    AccuracyWithoutSample(&'static str),
     /// A measurement was finite but beyond any physical range (a
-    /// platform turning faster than [`crate::MAX_PLATFORM_RATE_RADPS`]).
+    /// platform turning faster than [`crate::MAX_PLATFORM_RATE_RADPS`], an
+    /// accuracy over [`crate::MAX_POSITION_ACCURACY_M`]).
     #[error("the {sensor} measurement {value} is beyond any physical range (at most {limit})")]
     ImplausibleMeasurement {
         /// Which measurement.

@@ -1,6 +1,6 @@
 //! What goes into a tick and what comes out.
 
-use nalgebra::{Vector3, Vector4};
+use nalgebra::{Vector2, Vector3, Vector4};
 use nmpc::TickStatus;
 use quad_model::State;
 
@@ -20,6 +20,20 @@ pub struct LanderInput {
     pub vehicle_attitude: Option<Vector4<f64>>,
     /// Platform (pad centre) position, ENU, m.
     pub platform_position_m: Option<Vector3<f64>>,
+    /// The vehicle position's one-sigma accuracy `[horizontal, vertical]`,
+    /// m, as its sensor reports it for this sample: a GNSS receiver's `eph`
+    /// and `epv` (PX4's `SensorGps`), a visual odometry's covariance.
+    /// Optional: the sample is then fused at this accuracy (at least
+    /// [`crate::estimator::EstimatorConfig::min_reported_position_sigma_m`],
+    /// at most [`MAX_POSITION_ACCURACY_M`]),
+    /// the noise adaptation learning how far the reports are off, in place
+    /// of the configured sigma; without it, at the configured sigma.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub vehicle_position_accuracy_m: Option<Vector2<f64>>,
+    /// The platform position's reported accuracy, as
+    /// [`Self::vehicle_position_accuracy_m`] is the vehicle's.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub platform_position_accuracy_m: Option<Vector2<f64>>,
     /// Platform velocity, ENU, m/s, if the platform sends its own (wheel
     /// odometry, GNSS velocity, a deck's inertial navigation): optional,
     /// and never needed to start. It shows a platform that brakes or
@@ -111,6 +125,12 @@ impl SampleTimes {
 /// a half turns a second; a larger rate is a broken sensor or a unit error.
 pub const MAX_PLATFORM_RATE_RADPS: f64 = 10.0;
 
+/// Largest position accuracy a sample may report, m
+/// ([`LanderInput::vehicle_position_accuracy_m`]): far beyond any receiver's
+/// report (a u-blox receiver's `hAcc` tops out at 4.3 km); a larger one is a
+/// unit error or a broken driver.
+pub const MAX_POSITION_ACCURACY_M: f64 = 1.0e5;
+
 /// Where the landing is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
@@ -175,9 +195,11 @@ pub enum AbortReason {
     /// centre than the touchdown allows.
     NotOverPad,
     /// A position sensor's adapted noise rose over
-    /// [`crate::config::TouchdownConfig::max_noise_ratio`] times its configured
-    /// sigma during the descent: the relative estimate the descent flies on
-    /// is no longer trusted.
+    /// [`crate::config::TouchdownConfig::max_noise_ratio`] times its
+    /// configured sigma (or its samples' reported accuracy) and over
+    /// [`crate::config::TouchdownConfig::min_noisy_sigma_m`] during the
+    /// descent: the relative estimate the descent flies on is no longer
+    /// trusted.
     NoisyMeasurements,
     /// Go-arounds used up.
     TooManyGoArounds,

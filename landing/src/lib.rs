@@ -34,6 +34,9 @@
 //!     vehicle_position_m: Some(Vector3::new(2.0, 2.0, 2.0)), // ENU
 //!     vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)), // FLU -> ENU
 //!     platform_position_m: Some(Vector3::new(4.0, 6.0, 0.1)),
+//!     // [eph, epv], m, where the receiver reports them
+//!     vehicle_position_accuracy_m: None,
+//!     platform_position_accuracy_m: None,
 //!     platform_velocity_mps: None,
 //!     pad_in_camera_m: None,
 //!     range_m: None,
@@ -59,8 +62,8 @@ mod thrust;
 pub use config::LanderConfig;
 pub use error::LanderError;
 pub use io::{
-    AbortReason, Command, LanderInput, LanderOutput, MAX_PLATFORM_RATE_RADPS, Phase, PlatformSigma,
-    Rejected, SampleTimes, SolverReport, Telemetry,
+    AbortReason, Command, LanderInput, LanderOutput, MAX_PLATFORM_RATE_RADPS,
+    MAX_POSITION_ACCURACY_M, Phase, PlatformSigma, Rejected, SampleTimes, SolverReport, Telemetry,
 };
 pub use lander::Lander;
 

@@ -82,6 +82,8 @@ fn each_tick_output_serialises_for_logging() {
             platform_rates_radps: None,
             sample_times: Default::default(),
             imu: None,
+            vehicle_position_accuracy_m: None,
+            platform_position_accuracy_m: None,
         })
         .unwrap();
     assert_eq!(out.phase, Phase::Settle);
@@ -89,4 +91,24 @@ fn each_tick_output_serialises_for_logging() {
     assert_eq!(json["phase"], "Settle");
     assert!(json["command"]["thrust_n"].as_f64().unwrap() > 0.0);
     assert!(json["telemetry"]["vehicle"].is_array());
+}
+
+/// A logged input reads back as it was, and one written before the
+/// accuracy fields existed reads with none reported.
+#[test]
+fn inputs_round_trip_and_older_logs_still_read() {
+    let input = LanderInput {
+        time_s: 1.5,
+        vehicle_position_m: Some(Vector3::new(2.0, 2.0, 2.0)),
+        vehicle_position_accuracy_m: Some(nalgebra::Vector2::new(0.02, 0.04)),
+        ..LanderInput::default()
+    };
+    let text = serde_json::to_string(&input).unwrap();
+    assert_eq!(serde_json::from_str::<LanderInput>(&text).unwrap(), input);
+    let older = r#"{ "time_s": 1.5, "vehicle_position_m": [2.0, 2.0, 2.0],
+        "vehicle_attitude": null, "platform_position_m": null,
+        "platform_velocity_mps": null }"#;
+    let read: LanderInput = serde_json::from_str(older).unwrap();
+    assert_eq!(read.vehicle_position_accuracy_m, None);
+    assert_eq!(read.vehicle_position_m, input.vehicle_position_m);
 }

@@ -8,7 +8,7 @@ use landing::frames::{
     flu_to_frd,
 };
 use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, SampleTimes};
-use nalgebra::{Vector3, Vector4};
+use nalgebra::{Vector2, Vector3, Vector4};
 use proptest::prelude::*;
 use quad_model::{ImuSample, quat};
 
@@ -36,6 +36,8 @@ fn input(t: f64) -> LanderInput {
         platform_rates_radps: None,
         sample_times: Default::default(),
         imu: None,
+        vehicle_position_accuracy_m: None,
+        platform_position_accuracy_m: None,
     }
 }
 
@@ -71,7 +73,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 24] = [
+    let cases: [(&str, Breaker); 26] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -84,6 +86,12 @@ fn bad_configuration_is_refused_by_name() {
         }),
         ("touchdown.max_noise_ratio", |c| {
             c.touchdown.max_noise_ratio = f64::NAN
+        }),
+        ("touchdown.min_noisy_sigma_m", |c| {
+            c.touchdown.min_noisy_sigma_m = -0.01
+        }),
+        ("estimator.min_reported_position_sigma_m", |c| {
+            c.estimator.min_reported_position_sigma_m = 0.0
         }),
         ("abort.lateral_gate_m", |c| c.abort.lateral_gate_m = 0.0),
         ("abort.max_sink_ahead_m", |c| {
@@ -341,6 +349,46 @@ fn bad_ticks_are_errors_that_change_nothing() {
                     })
                 ));
             }
+            for bad in [f64::NAN, 0.0, -0.1, f64::INFINITY] {
+                let reported = LanderInput {
+                    vehicle_position_accuracy_m: Some(Vector2::new(0.02, bad)),
+                    ..input(t)
+                };
+                assert_eq!(
+                    probed.tick(&reported),
+                    Err(LanderError::BadMeasurement("vehicle position accuracy"))
+                );
+                let reported = LanderInput {
+                    platform_position_accuracy_m: Some(Vector2::new(bad, 0.02)),
+                    ..input(t)
+                };
+                assert_eq!(
+                    probed.tick(&reported),
+                    Err(LanderError::BadMeasurement("platform position accuracy"))
+                );
+            }
+            let kilometres = LanderInput {
+                vehicle_position_accuracy_m: Some(Vector2::new(1.0e6, 0.02)),
+                ..input(t)
+            };
+            assert!(matches!(
+                probed.tick(&kilometres),
+                Err(LanderError::ImplausibleMeasurement {
+                    sensor: "vehicle position accuracy",
+                    ..
+                })
+            ));
+            let orphan = LanderInput {
+                platform_position_m: None,
+                platform_position_accuracy_m: Some(Vector2::new(0.02, 0.03)),
+                ..input(t)
+            };
+            assert_eq!(
+                probed.tick(&orphan),
+                Err(LanderError::AccuracyWithoutSample(
+                    "platform position accuracy"
+                ))
+            );
             let back = input((k - 1) as f64 * 0.01);
             assert!(matches!(
                 probed.tick(&back),
@@ -649,17 +697,26 @@ proptest! {
     fn commands_are_never_nan(
         samples in prop::collection::vec(
             (prop::array::uniform3(-50.0..50.0f64), prop::array::uniform4(-1.0..1.0f64),
-             prop::array::uniform3(-50.0..50.0f64), 0u8..16),
+             prop::array::uniform3(-50.0..50.0f64), 0u8..16, prop::array::uniform2(1e-4..2.0f64)),
             30..60,
         ),
     ) {
         let mut lander = Lander::new(config()).unwrap();
-        for (k, (p, q, pp, mask)) in samples.into_iter().enumerate() {
+        for (k, (p, q, pp, mask, accuracy)) in samples.into_iter().enumerate() {
+            let vehicle_position_m = (k == 0 || mask & 1 != 0).then(|| Vector3::from(p));
+            let platform_position_m = (k == 0 || mask & 4 != 0).then(|| Vector3::from(pp));
+            // Reported accuracies, from a tenth of a millimetre to 2 m, with
+            // every other sample.
+            let report = |sample: &Option<Vector3<f64>>| {
+                (k % 2 == 0 && sample.is_some()).then(|| Vector2::from(accuracy))
+            };
             let inp = LanderInput {
                 time_s: k as f64 * 0.01,
-                vehicle_position_m: (k == 0 || mask & 1 != 0).then(|| Vector3::from(p)),
+                vehicle_position_accuracy_m: report(&vehicle_position_m),
+                platform_position_accuracy_m: report(&platform_position_m),
+                vehicle_position_m,
                 vehicle_attitude: (k == 0 || mask & 2 != 0).then(|| Vector4::from(q) + Vector4::new(1.5, 0.0, 0.0, 0.0)),
-                platform_position_m: (k == 0 || mask & 4 != 0).then(|| Vector3::from(pp)),
+                platform_position_m,
                 platform_velocity_mps: (mask & 8 != 0).then(|| Vector3::from(pp) * 0.1),
                 pad_in_camera_m: None,
                 range_m: None,

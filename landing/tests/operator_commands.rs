@@ -32,6 +32,8 @@ fn at(t: f64, vehicle_m: Vector3<f64>) -> LanderInput {
         platform_rates_radps: None,
         sample_times: Default::default(),
         imu: None,
+        vehicle_position_accuracy_m: None,
+        platform_position_accuracy_m: None,
     }
 }
 

@@ -2,8 +2,10 @@
 //! horizon gives exactly the estimate it gives on time, in any order of
 //! arrival; an older one is refused and changes nothing.
 
-use landing::estimator::{Estimator, EstimatorConfig, Fusion, Measurement, PlatformModel};
-use nalgebra::{Vector3, Vector4};
+use landing::estimator::{
+    Estimator, EstimatorConfig, Fusion, Measurement, PlatformModel, PositionFix,
+};
+use nalgebra::{Vector2, Vector3, Vector4};
 use quad_model::{Input, QuadParams, Quadrotor, quat};
 
 const DT_S: f64 = 0.01;
@@ -27,7 +29,8 @@ impl Noise {
 }
 
 /// One step's samples: vehicle position and attitude, platform position
-/// (a pad driving a curve) and velocity, each with noise.
+/// (a pad driving a curve) and velocity, each with noise; the vehicle's
+/// position with its reported accuracy.
 fn samples(k: usize, noise: &mut Noise) -> [Measurement; 4] {
     let t = k as f64 * DT_S;
     let pad = Vector3::new(2.0 + 0.8 * t, 0.5 * (0.4 * t).sin(), 0.0);
@@ -40,9 +43,13 @@ fn samples(k: usize, noise: &mut Noise) -> [Measurement; 4] {
     ))
     .unwrap();
     [
-        Measurement::VehiclePosition(Vector3::new(0.0, 0.0, 1.0) + noise.vector(0.02)),
+        // With a reported accuracy that varies, as a GNSS receiver's does.
+        Measurement::VehiclePosition(PositionFix {
+            position_m: Vector3::new(0.0, 0.0, 1.0) + noise.vector(0.02),
+            accuracy_m: Some(Vector2::new(0.025 + 0.01 * noise.next(), 0.04)),
+        }),
         Measurement::VehicleAttitude(q),
-        Measurement::PlatformPosition(pad + noise.vector(0.03)),
+        Measurement::PlatformPosition((pad + noise.vector(0.03)).into()),
         Measurement::PlatformVelocity(pad_v + noise.vector(0.05)),
     ]
 }
@@ -139,9 +146,9 @@ fn samples_out_of_order_within_the_horizon_are_fused_in_the_order_taken() {
 fn a_sample_older_than_the_horizon_is_refused_and_changes_nothing() {
     let mut e = fly(on_time);
     let before = (e.vehicle(), e.platform(), e.queued());
-    let old = Measurement::VehiclePosition(Vector3::new(9.0, 9.0, 0.0));
+    let old = Measurement::VehiclePosition(Vector3::new(9.0, 9.0, 0.0).into());
     assert_eq!(e.fuse(old, HORIZON_S + 0.02).unwrap(), Fusion::TooOld);
-    let pad = Measurement::PlatformPosition(Vector3::new(9.0, 9.0, 0.0));
+    let pad = Measurement::PlatformPosition(Vector3::new(9.0, 9.0, 0.0).into());
     let too_far = HORIZON_S + EstimatorConfig::default().max_platform_shift_s + 0.02;
     assert_eq!(e.fuse(pad, too_far).unwrap(), Fusion::TooOld);
     assert_eq!((e.vehicle(), e.platform(), e.queued()), before);
@@ -159,7 +166,7 @@ fn a_constant_delay_is_a_horizon_with_every_sample_that_old() {
         e.predict(&hover, DT_S).unwrap();
     }
     let mut f = Noise(3);
-    let z = Measurement::PlatformPosition(Vector3::new(2.0, 0.0, 0.0) + f.vector(0.03));
+    let z = Measurement::PlatformPosition((Vector3::new(2.0, 0.0, 0.0) + f.vector(0.03)).into());
     assert!(matches!(e.fuse(z, HORIZON_S).unwrap(), Fusion::Fused(_)));
     assert_eq!(e.fuse(z, 0.5 * HORIZON_S).unwrap(), Fusion::Queued);
 }
@@ -175,7 +182,7 @@ fn a_platform_sample_older_than_the_horizon_is_shifted_along_its_motion() {
     let back_s = 0.2;
     let t = t_filter - back_s;
     let pad_then = Vector3::new(2.0 + 0.8 * t, 0.5 * (0.4 * t).sin(), 0.0);
-    let sample = Measurement::PlatformPosition(pad_then);
+    let sample = Measurement::PlatformPosition(pad_then.into());
     match e.fuse(sample, HORIZON_S + back_s).unwrap() {
         Fusion::Shifted(r) => assert!(r.innovation.norm() < 0.03, "{:?}", r.innovation),
         other => panic!("{other:?}"),

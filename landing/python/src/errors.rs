@@ -76,7 +76,10 @@ pub fn to_py(e: E) -> PyErr {
         E::Estimator(_) => EstimatorError::new_err(m),
         E::Controller(_) => ControllerError::new_err(m),
         E::TimeNotIncreasing { .. } => TimeNotIncreasing::new_err(m),
-        E::BadMeasurement(_) | E::BadSampleTime { .. } | E::BadImu(_) => BadMeasurement::new_err(m),
+        E::BadMeasurement(_)
+        | E::AccuracyWithoutSample(_)
+        | E::BadSampleTime { .. }
+        | E::BadImu(_) => BadMeasurement::new_err(m),
         E::NotInitialised => NotInitialised::new_err(m),
         E::NotLanded(_) | E::CommandRefused { .. } => CommandRefused::new_err(m),
         _ => LanderError::new_err(m),

@@ -3,7 +3,7 @@
 use std::sync::{Mutex, MutexGuard};
 
 use landing::{Lander, LanderInput};
-use nalgebra::{Vector3, Vector4};
+use nalgebra::{Vector2, Vector3, Vector4};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
@@ -53,12 +53,16 @@ impl PyLander {
     /// down axis; `sample_times` takes `pad_in_camera_s` and `range_s` too.
     /// `platform_attitude` (w, x, y, z, the platform's FLU frame to ENU) and
     /// `platform_rates_radps` (its frame) are a ship's INS output, timed by
-    /// `platform_attitude_s` and `platform_rates_s`. Returns the output as a
+    /// `platform_attitude_s` and `platform_rates_s`.
+    /// `vehicle_position_accuracy_m` and `platform_position_accuracy_m`
+    /// (horizontal, vertical; a GNSS receiver's eph and epv) are each
+    /// position sample's reported one-sigma accuracy. Returns the output as a
     /// dict (`command`, `phase`, `telemetry`). On an exception the lander is
     /// as it was before the call.
     #[pyo3(signature = (time_s, vehicle_position_m=None, vehicle_attitude=None,
         platform_position_m=None, platform_velocity_mps=None, pad_in_camera_m=None, range_m=None,
-        sample_times=None, imu=None, platform_attitude=None, platform_rates_radps=None))]
+        sample_times=None, imu=None, platform_attitude=None, platform_rates_radps=None,
+        vehicle_position_accuracy_m=None, platform_position_accuracy_m=None))]
     fn tick<'py>(
         &mut self,
         py: Python<'py>,
@@ -73,6 +77,8 @@ impl PyLander {
         imu: Option<Bound<'py, PyAny>>,
         platform_attitude: Option<[f64; 4]>,
         platform_rates_radps: Option<[f64; 3]>,
+        vehicle_position_accuracy_m: Option<[f64; 2]>,
+        platform_position_accuracy_m: Option<[f64; 2]>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let sample_times = match sample_times {
             Some(d) => pythonize::depythonize(&d)
@@ -96,6 +102,8 @@ impl PyLander {
             range_m,
             platform_attitude: platform_attitude.map(Vector4::from),
             platform_rates_radps: platform_rates_radps.map(Vector3::from),
+            vehicle_position_accuracy_m: vehicle_position_accuracy_m.map(Vector2::from),
+            platform_position_accuracy_m: platform_position_accuracy_m.map(Vector2::from),
             sample_times,
             imu,
         };

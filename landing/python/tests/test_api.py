@@ -142,6 +142,10 @@ def test_a_flight_of_ticks_leaves_settle():
         (dict(pad_in_camera_m=[0.0, math.inf, 1.0]), dl.BadMeasurement),
         (dict(pad_in_camera_m=[0.0, 1.0]), ValueError),
         (dict(imu={**HOVER_IMU, "gyro": [0.0, 0.0, 0.0]}), TypeError),
+        (dict(**FIRST, vehicle_position_accuracy_m=[0.02, math.nan]), dl.BadMeasurement),
+        (dict(**FIRST, platform_position_accuracy_m=[0.0, 0.05]), dl.BadMeasurement),
+        (dict(vehicle_position_accuracy_m=[0.02, 0.04]), dl.BadMeasurement),
+        (dict(**FIRST, vehicle_position_accuracy_m=[0.02]), ValueError),
     ],
 )
 def test_bad_input_raises_and_leaves_the_lander_as_it_was(kwargs, error):

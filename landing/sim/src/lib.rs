@@ -529,10 +529,10 @@ impl Simulation {
     /// it was taken.
     fn deliver(&mut self, t: f64) -> LanderInput {
         let (p, q) = (
-            self.vehicle_position.deliver(t),
+            self.vehicle_position.deliver_reported(t),
             self.vehicle_attitude.deliver(t),
         );
-        let pp = self.platform_position.deliver(t);
+        let pp = self.platform_position.deliver_reported(t);
         let pv = self.platform_velocity.as_mut().and_then(|s| s.deliver(t));
         let pq = self.platform_attitude.as_mut().and_then(|s| s.deliver(t));
         let pw = self.platform_rates.as_mut().and_then(|s| s.deliver(t));
@@ -540,9 +540,11 @@ impl Simulation {
         let range = self.rangefinder.as_mut().and_then(|(_, s)| s.deliver(t));
         LanderInput {
             time_s: t,
-            vehicle_position_m: p.map(|(_, z)| z),
+            vehicle_position_m: p.map(|(_, z, _)| z),
+            vehicle_position_accuracy_m: p.and_then(|(_, _, a)| a).map(|a| Vector2::new(a, a)),
             vehicle_attitude: q.map(|(_, z)| z),
-            platform_position_m: pp.map(|(_, z)| z),
+            platform_position_m: pp.map(|(_, z, _)| z),
+            platform_position_accuracy_m: pp.and_then(|(_, _, a)| a).map(|a| Vector2::new(a, a)),
             platform_velocity_mps: pv.map(|(_, z)| z),
             platform_attitude: pq.map(|(_, z)| z),
             platform_rates_radps: pw.map(|(_, z)| z),
@@ -550,9 +552,9 @@ impl Simulation {
             // A rangefinder reports no less than its smallest range.
             range_m: range.map(|(_, z)| z[0].max(MIN_RANGE_M)),
             sample_times: SampleTimes {
-                vehicle_position_s: p.map(|(t, _)| t),
+                vehicle_position_s: p.map(|(t, _, _)| t),
                 vehicle_attitude_s: q.map(|(t, _)| t),
-                platform_position_s: pp.map(|(t, _)| t),
+                platform_position_s: pp.map(|(t, _, _)| t),
                 platform_velocity_s: pv.map(|(t, _)| t),
                 pad_in_camera_s: cam.map(|(t, _)| t),
                 range_s: range.map(|(t, _)| t),

@@ -47,6 +47,16 @@ pub enum NoiseSigma {
 }
 
 impl NoiseSigma {
+    /// The sigma a sensor that reports its accuracy would report: the
+    /// sigma, but outside a burst (multipath, a corrupted link: noise its
+    /// own estimate does not see).
+    pub fn reported_at(&self, t_s: f64, distance_m: f64) -> f64 {
+        match *self {
+            NoiseSigma::Burst { base, .. } => base,
+            _ => self.at(t_s, distance_m),
+        }
+    }
+
     /// Sigma at time `t_s` and vehicle-platform distance `distance_m`.
     pub fn at(&self, t_s: f64, distance_m: f64) -> f64 {
         match *self {
@@ -107,6 +117,10 @@ pub struct SensorSpec {
     pub outlier_magnitude: f64,
     /// A window `[from, to)` of simulated time, s, in which every sample is lost.
     pub blackout_s: Option<(f64, f64)>,
+    /// The accuracy each sample reports, as a multiple of the sigma it
+    /// would report ([`NoiseSigma::reported_at`]): a receiver's own
+    /// estimate, off by this factor. `None`: no report.
+    pub accuracy_report: Option<f64>,
 }
 
 impl SensorSpec {
@@ -121,6 +135,7 @@ impl SensorSpec {
             outlier_probability: 0.0,
             outlier_magnitude: 0.0,
             blackout_s: None,
+            accuracy_report: None,
         }
     }
 }
@@ -133,8 +148,8 @@ pub(crate) struct Sensor<const N: usize> {
     /// Noise as a body-frame rotation of a quaternion (N = 4) instead of added per axis.
     rotation: bool,
     next_sample_s: f64,
-    /// (time due, time taken, sample).
-    queue: VecDeque<(f64, f64, SVector<f64, N>)>,
+    /// (time due, time taken, sample, reported accuracy).
+    queue: VecDeque<(f64, f64, SVector<f64, N>, Option<f64>)>,
 }
 
 impl<const N: usize> Sensor<N> {
@@ -211,21 +226,34 @@ impl<const N: usize> Sensor<N> {
             j if j > 0.0 => rng.range(0.0, j),
             _ => 0.0,
         };
+        let reported = self
+            .spec
+            .accuracy_report
+            .map(|k| k * self.spec.sigma.reported_at(t_s, distance_m));
         self.queue
-            .push_back((t_s + self.spec.latency_s + jitter, t_s, z));
+            .push_back((t_s + self.spec.latency_s + jitter, t_s, z, reported));
     }
 
     /// The newest sample (by the time it was taken) of those due by `t_s`,
     /// with that time; the other due ones are superseded. With jitter a
     /// sample may come after a newer one.
     pub(crate) fn deliver(&mut self, t_s: f64) -> Option<(f64, SVector<f64, N>)> {
-        let mut out: Option<(f64, SVector<f64, N>)> = None;
-        self.queue.retain(|&(due, taken, z)| {
+        self.deliver_reported(t_s).map(|(t, z, _)| (t, z))
+    }
+
+    /// [`Self::deliver`], with the sample's reported accuracy
+    /// ([`SensorSpec::accuracy_report`]).
+    pub(crate) fn deliver_reported(
+        &mut self,
+        t_s: f64,
+    ) -> Option<(f64, SVector<f64, N>, Option<f64>)> {
+        let mut out: Option<(f64, SVector<f64, N>, Option<f64>)> = None;
+        self.queue.retain(|&(due, taken, z, reported)| {
             if due > t_s + 5e-7 {
                 return true;
             }
-            if out.is_none_or(|(t, _)| taken > t) {
-                out = Some((taken, z));
+            if out.is_none_or(|(t, _, _)| taken > t) {
+                out = Some((taken, z, reported));
             }
             false
         });

@@ -23,6 +23,9 @@ pub enum SensorSuite {
     /// the next), 2-10 % lost. An IMU on the vehicle, 200-1000 Hz, with
     /// the noise, biases and mounting of a flight controller's, drives the
     /// lander's prediction ([`landing::estimator::Prediction::Imu`]).
+    /// Each receiver reports each fix's accuracy
+    /// ([`landing::LanderInput::vehicle_position_accuracy_m`]) at 0.8 to 1.5
+    /// times its real noise, blind to noise bursts.
     Gnss,
     /// A vehicle that finds the pad with its own camera: a downward camera
     /// on a fiducial (20-30 Hz, 30-80 ms late, its noise 0.5 % to 1 % of
@@ -30,7 +33,8 @@ pub enum SensorSuite {
     /// 5-8 m and within 0.3-0.5 m), a rangefinder (20-100 Hz, 1-3 cm, 1 %
     /// outliers, 8-12 m), the gnss suite's IMU and attitude; only coarse
     /// positions: the vehicle's from GNSS without RTK (0.3-1 m, 5-10 Hz),
-    /// the platform's (0.5-1.5 m, 1-5 Hz) over the radio link.
+    /// the platform's (0.5-1.5 m, 1-5 Hz) over the radio link, each
+    /// reporting its accuracy as the gnss suite's receivers do.
     Vision,
 }
 
@@ -76,6 +80,14 @@ impl SensorSuite {
         scenario.imu = Some(draw_imu(r));
         if *self == SensorSuite::Vision {
             fit_vision(scenario, r);
+        }
+        // Each receiver's estimate of its own accuracy, off by a factor of
+        // its own (drawn last: everything else as drawn before).
+        for sensor in [
+            &mut scenario.vehicle_position,
+            &mut scenario.platform_position,
+        ] {
+            sensor.accuracy_report = Some(r.range(0.8, 1.5));
         }
     }
 }

@@ -190,9 +190,9 @@ fn prediction_errors(deck: &DeckMotion, sigma_m: f64) -> ([f64; 2], [f64; 2], f6
         let vehicle = hover + Vector3::from_fn(|_, _| 0.01 * rng.normal());
         for e in [&mut estimator, &mut ship] {
             e.predict(&quad.hover_input(), 0.01).unwrap();
-            e.update_vehicle_position(&vehicle).unwrap();
+            e.update_vehicle_position(vehicle).unwrap();
             e.update_vehicle_attitude(&quat::identity()).unwrap();
-            e.update_platform_position(&z).unwrap();
+            e.update_platform_position(z).unwrap();
         }
         if t > 60.0 && k % 10 == 0 {
             for (i, ahead) in [1.0, 2.0].into_iter().enumerate() {

@@ -1,16 +1,16 @@
 //! The joint estimator: its Jacobians (what the EKF runs on) against
 //! finite differences in every layout, the platform velocity it recovers,
-//! the unmodelled accelerations it finds, and the measurement delay it
-//! compensates.
+//! the unmodelled accelerations it finds, the measurement delay it
+//! compensates; the samples it fuses at their reported accuracies.
 
 use approx::assert_relative_eq;
 use aukf::{Adaptation, Method, ProcessModel};
 use landing::estimator::{
     AngularFaultDetection, Estimator, EstimatorConfig, JointLayout, JointModel, ManoeuvreDetection,
-    PlatformModel,
+    PlatformModel, PositionFix,
 };
 use landing_sim::Rng;
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 use quad_model::{Disturbance, QuadParams, Quadrotor, quat};
 
 fn quad() -> Quadrotor {
@@ -176,14 +176,14 @@ fn run_with(
         let told = if t > extra_from_s { u + told_extra } else { u };
         truth = q.step_disturbed(&truth, &u, &d, dt).unwrap();
         e.predict(&told, dt).unwrap();
-        e.update_vehicle_position(&noisy(truth.fixed_rows::<3>(0).into_owned(), 0.1, &mut rng))
+        e.update_vehicle_position(noisy(truth.fixed_rows::<3>(0).into_owned(), 0.1, &mut rng))
             .unwrap();
         e.update_vehicle_attitude(&quat::boxplus(
             &truth.fixed_rows::<4>(3).into_owned(),
             &Vector3::from_fn(|_, _| 0.01 * rng.normal()),
         ))
         .unwrap();
-        e.update_platform_position(&noisy(pad0 + pad_v * t, 0.1, &mut rng))
+        e.update_platform_position(noisy(pad0 + pad_v * t, 0.1, &mut rng))
             .unwrap();
         watch(t, &e);
     }
@@ -400,10 +400,10 @@ fn compensates_the_measurement_delay() {
             e.predict(&u, dt).unwrap();
             let seen = truth_at(k.saturating_sub(delay_steps));
             let noise = Vector3::from_fn(|_, _| 0.1 * rng.normal());
-            e.update_vehicle_position(&(seen.fixed_rows::<3>(0) + noise))
+            e.update_vehicle_position(seen.fixed_rows::<3>(0) + noise)
                 .unwrap();
             e.update_vehicle_attitude(&quat::identity()).unwrap();
-            e.update_platform_position(&pad).unwrap();
+            e.update_platform_position(pad).unwrap();
             if k > 400 {
                 sum += e.vehicle()[0] - truth_at(k)[0];
                 n += 1;
@@ -530,10 +530,10 @@ fn after_a_platform_manoeuvre_watched(
         let (p, v) = truth(t);
         let mut noisy = |s: f64| Vector3::from_fn(|_, _| s * rng.normal());
         e.predict(&q.hover_input(), dt).unwrap();
-        e.update_vehicle_position(&(hover + noisy(0.1))).unwrap();
+        e.update_vehicle_position(hover + noisy(0.1)).unwrap();
         e.update_vehicle_attitude(&quat::identity()).unwrap();
         if k % 10 == 0 {
-            e.update_platform_position(&(p + noisy(sigma))).unwrap();
+            e.update_platform_position(p + noisy(sigma)).unwrap();
         }
         if t > change_s {
             worst_m = worst_m.max((e.platform().position_m - p).norm());
@@ -719,10 +719,79 @@ fn hover_step(
     platform_sigma_m: f64,
     dt: f64,
 ) {
+    hover_step_reported(e, rng, hover, platform_m, platform_sigma_m, None, dt);
+}
+
+/// [`hover_step`], the platform's sample reporting `accuracy_m`.
+fn hover_step_reported(
+    e: &mut Estimator,
+    rng: &mut Rng,
+    hover: &Vector3<f64>,
+    platform_m: &Vector3<f64>,
+    platform_sigma_m: f64,
+    accuracy_m: Option<f64>,
+    dt: f64,
+) {
     let mut noisy = |s: f64| Vector3::from_fn(|_, _| s * rng.normal());
     e.predict(&quad().hover_input(), dt).unwrap();
-    e.update_vehicle_position(&(hover + noisy(0.1))).unwrap();
+    e.update_vehicle_position(hover + noisy(0.1)).unwrap();
     e.update_vehicle_attitude(&quat::identity()).unwrap();
-    e.update_platform_position(&(platform_m + noisy(platform_sigma_m)))
-        .unwrap();
+    e.update_platform_position(PositionFix {
+        position_m: platform_m + noisy(platform_sigma_m),
+        accuracy_m: accuracy_m.map(|a| Vector2::new(a, a)),
+    })
+    .unwrap();
+}
+
+/// The pad's error and sigma, m, over the last second of each 2 s block
+/// of a pad at rest whose receiver alternates between an RTK fix (1 cm)
+/// and a float solution (30 cm), reporting its accuracy with each sample
+/// when `reported`: `(rms error in the fixed blocks, in the float blocks,
+/// largest sigma the filter gave in the fixed blocks)`.
+fn pad_error_through_fix_changes(reported: bool) -> (f64, f64, f64) {
+    let (hover, pad) = (Vector3::new(0.0, 0.0, 3.0), Vector3::new(2.0, 1.0, 0.0));
+    let mut rng = Rng::new(17);
+    let q = quad();
+    let mut e = Estimator::new(
+        &q,
+        &EstimatorConfig::default(),
+        &hover,
+        &quat::identity(),
+        &pad,
+    )
+    .unwrap();
+    let (mut fixed, mut float, mut fixed_sigma) = ((0.0, 0), (0.0, 0), 0.0f64);
+    for k in 0..1200 {
+        let t = k as f64 * 0.01;
+        let sigma = if ((t / 2.0) as usize).is_multiple_of(2) {
+            0.01
+        } else {
+            0.3
+        };
+        let report = reported.then_some(sigma);
+        hover_step_reported(&mut e, &mut rng, &hover, &pad, sigma, report, 0.01);
+        if t % 2.0 < 1.0 {
+            continue;
+        }
+        let err2 = (e.platform().position_m - pad).norm_squared();
+        let block = if sigma < 0.1 { &mut fixed } else { &mut float };
+        *block = (block.0 + err2, block.1 + 1);
+        if sigma < 0.1 {
+            fixed_sigma = fixed_sigma.max(e.platform_sigma().position_m.max());
+        }
+    }
+    let rms = |(sum, n): (f64, usize)| (sum / n as f64).sqrt();
+    (rms(fixed), rms(float), fixed_sigma)
+}
+
+#[test]
+fn reported_accuracies_weight_each_sample() {
+    let (fixed, float, sigma) = pad_error_through_fix_changes(true);
+    let (fixed_blind, float_blind, _) = pad_error_through_fix_changes(false);
+    // Told of each change, the filter averages 1 cm samples in the fixed
+    // blocks and all but ignores the float ones; its own sigma says so.
+    assert!(fixed < 0.01, "{fixed} m in the fixed blocks");
+    assert!(sigma < 0.01, "sigma {sigma} m in the fixed blocks");
+    assert!(fixed < 0.5 * fixed_blind, "{fixed} against {fixed_blind} m");
+    assert!(float < float_blind, "{float} against {float_blind} m");
 }

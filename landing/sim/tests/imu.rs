@@ -66,8 +66,8 @@ fn fly(
         let noise = |s: f64, rng: &mut Rng| Vector3::from_fn(|_, _| s * rng.normal());
         if k % 10 == 0 {
             let z = truth.fixed_rows::<3>(0) + noise(0.02, &mut rng);
-            e.update_vehicle_position(&z).unwrap();
-            e.update_platform_position(&(pad + noise(0.02, &mut rng)))
+            e.update_vehicle_position(z).unwrap();
+            e.update_platform_position(pad + noise(0.02, &mut rng))
                 .unwrap();
         }
         let q = quat::boxplus(

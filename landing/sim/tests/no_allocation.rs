@@ -121,6 +121,9 @@ fn replay_without_allocating(imu: bool, deck: bool) {
     }
     scenario.platform_velocity = Some(scenario.platform_velocity_sensor(0.05));
     scenario.platform_position.latency_s = 0.03;
+    // Reported accuracies, so that re-referring the noise is replayed too.
+    scenario.platform_position.accuracy_report = Some(1.2);
+    scenario.vehicle_position.accuracy_report = Some(0.9);
     if let Some(v) = &mut scenario.platform_velocity {
         v.latency_s = 0.03;
     }
@@ -158,6 +161,11 @@ fn replay_without_allocating(imu: bool, deck: bool) {
         .unwrap();
     let inputs: Vec<LanderInput> = flight.log.iter().map(|row| row.input).collect();
     assert!(inputs.iter().any(|i| i.platform_velocity_mps.is_some()));
+    assert!(
+        inputs
+            .iter()
+            .any(|i| i.platform_position_accuracy_m.is_some())
+    );
     assert_eq!(inputs.iter().any(|i| i.imu.is_some()), imu);
     assert_eq!(inputs.iter().any(|i| i.pad_in_camera_m.is_some()), imu);
     assert_eq!(inputs.iter().any(|i| i.range_m.is_some()), imu);

@@ -43,9 +43,9 @@ fn hover(config: &EstimatorConfig, camera: bool, seconds: f64) -> f64 {
         e.predict(&q.hover_input(), DT).unwrap();
         e.update_vehicle_attitude(&quat::identity()).unwrap();
         if k % 20 == 0 {
-            e.update_vehicle_position(&(vehicle + noise(1.0, &mut rng)))
+            e.update_vehicle_position(vehicle + noise(1.0, &mut rng))
                 .unwrap();
-            e.update_platform_position(&(pad + noise(1.0, &mut rng)))
+            e.update_platform_position(pad + noise(1.0, &mut rng))
                 .unwrap();
         }
         if camera && k % 4 == 0 {

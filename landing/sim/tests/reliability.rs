@@ -5,7 +5,7 @@ use landing::config::ThrustMap;
 use landing::estimator::EstimatorConfig;
 use landing::{Lander, LanderConfig, LanderError, LanderInput, LanderOutput, Phase, SampleTimes};
 use landing_sim::{PlatformMotion, Scenario, Simulation};
-use nalgebra::{Vector3, Vector4};
+use nalgebra::{Vector2, Vector3, Vector4};
 use proptest::prelude::*;
 use quad_model::{ImuSample, QuadParams, Quadrotor};
 
@@ -84,7 +84,7 @@ c
     /// nothing; a good one commands finite values.
     #[test]
     fn ticks_never_panic_and_never_output_nan(
-        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u16..2048), 1..80),
+        steps in prop::collection::vec((wild(), prop::array::uniform10(wild()), 0u16..8192), 1..80),
         imu_prediction in any::<bool>(),
         deck in any::<bool>(),
     ) {
@@ -122,12 +122,16 @@ c
                 range_m: (mask & 256 != 0).then_some(v[4]),
                 platform_attitude: (mask & 512 != 0).then(|| Vector4::new(v[6], v[7], v[8], v[9])),
                 platform_rates_radps: (mask & 1024 != 0).then(|| Vector3::new(v[2], v[3], v[4])),
+                // Reported accuracies, with or without their samples.
+                vehicle_position_accuracy_m: (mask & 2048 != 0).then(|| Vector2::new(v[3], v[6])),
+                platform_position_accuracy_m: (mask & 4096 != 0).then(|| Vector2::new(v[5], v[1])),
             };
             match lander.tick(&input) {
                 Ok(out) => prop_assert!(finite_command(&out), "{out:?}"),
                 Err(LanderError::TimeNotIncreasing { .. } | LanderError::BadMeasurement(_)
                     | LanderError::ImplausibleMeasurement { .. }
                     | LanderError::BadSampleTime { .. } | LanderError::BadImu(_)
+                    | LanderError::AccuracyWithoutSample(_)
                     | LanderError::NotInitialised) => {}
                 Err(e) => prop_assert!(false, "unexpected error {e}"),
             }
@@ -189,6 +193,8 @@ fn seeded_random_sequences_through_a_whole_landing() {
                     delta_angle_rad: Vector3::new(pick(&mut rng), 0.0, 0.0),
                     delta_velocity_mps: Vector3::new(0.0, 0.0, pick(&mut rng)),
                 }),
+                vehicle_position_accuracy_m: Some(Vector2::new(pick(&mut rng), 0.02)),
+                platform_position_accuracy_m: None,
             };
             if let Ok(out) = lander.tick(&garbage) {
                 assert!(finite_command(&out));

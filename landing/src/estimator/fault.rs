@@ -63,7 +63,8 @@ impl AngularFaultDetection {
 /// clipped low-pass as [`AngularFaultDetection`]'s, its memory set in time
 /// (a sample's weight `1 - exp(-dt / memory)` after `dt` without one), so
 /// that a link at 100 Hz is not declared manoeuvring ten times as often as
-/// one at 10 Hz, and shows a manoeuvre as soon; once over
+/// one at 10 Hz, and shows a manoeuvre as soon; each sample is judged
+/// against the recent samples' level ([`Self::level_memory_s`]); once over
 /// [`Self::nis_threshold`], the platform's horizontal velocity and
 /// acceleration (a coordinated turn's tangential acceleration) standard
 /// deviations are raised to at least the `reopen` figures. A platform's
@@ -94,6 +95,16 @@ pub struct ManoeuvreDetection {
     /// m/s^2. Default 2: a road vehicle braking firmly, a ground robot's
     /// hardest start.
     pub reopen_acceleration_sigma_mps2: f64,
+    /// Memory of the NIS's own level, s: each sample's NIS is judged against
+    /// the mean of the recent ones (when that is above the consistent
+    /// filter's 2), so that a filter a little optimistic about its platform
+    /// (accuracies reported too small, a model that trails a steady turn)
+    /// is not declared manoeuvring at every third sample's tail; a
+    /// manoeuvre is a change in the innovations, not their level. Default
+    /// 5: long against the quarter of a second a declaration takes (and
+    /// the level takes each sample only a few samples later, so that a
+    /// manoeuvre does not raise its own bar).
+    pub level_memory_s: f64,
     /// After a declaration, how long no other is, s. Default 1: a platform
     /// whose motion its model cannot follow (a fast turn, which a
     /// constant-acceleration model trails) would otherwise be re-opened
@@ -106,6 +117,7 @@ impl Default for ManoeuvreDetection {
         Self {
             nis_threshold: 8.0,
             memory_s: 0.15,
+            level_memory_s: 5.0,
             reopen_velocity_sigma_mps: 0.5,
             reopen_acceleration_sigma_mps2: 2.0,
             hold_off_s: 1.0,
@@ -119,6 +131,7 @@ impl ManoeuvreDetection {
     pub(crate) fn is_valid(&self) -> bool {
         threshold_is_valid(self.nis_threshold, PLATFORM_NIS_MEAN)
             && positive(self.memory_s)
+            && positive(self.level_memory_s)
             && self.hold_off_s.is_finite()
             && self.hold_off_s >= 0.0
             && positive(self.reopen_velocity_sigma_mps)
@@ -141,11 +154,23 @@ pub(crate) const ATTITUDE_NIS_MEAN: f64 = 3.0;
 /// The mean of the platform's horizontal NIS (chi-square, 2 degrees of freedom).
 pub(crate) const PLATFORM_NIS_MEAN: f64 = 2.0;
 
+/// Samples a NIS waits before its monitor's level takes it
+/// ([`NisMonitor::observe_change`]): more than the two or three in which a
+/// change is declared, so that a change in progress does not raise its own
+/// bar.
+const LEVEL_DELAY_SAMPLES: usize = 4;
+
 /// A low-passed NIS.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct NisMonitor {
     mean: f64,
     smoothed: f64,
+    /// The NIS's slow mean ([`Self::observe_change`]).
+    level: f64,
+    /// The samples waiting to enter the level, oldest first, with their
+    /// weights in it.
+    waiting: [(f64, f64); LEVEL_DELAY_SAMPLES],
+    waiting_len: usize,
 }
 
 impl NisMonitor {
@@ -155,7 +180,42 @@ impl NisMonitor {
         Self {
             mean,
             smoothed: mean,
+            level: mean,
+            waiting: [(0.0, 0.0); LEVEL_DELAY_SAMPLES],
+            waiting_len: 0,
         }
+    }
+
+    /// [`Self::observe`] with the NIS judged against its own level where
+    /// that is above the consistent filter's mean: `nis * mean / level`,
+    /// the level a low-pass (weight `level_weight`) of the NIS clipped at
+    /// twice `threshold` (an outlier does not raise it far). A sample enters
+    /// the level [`LEVEL_DELAY_SAMPLES`] samples later, and not at all if a
+    /// change is declared before: the level is the background's.
+    pub(crate) fn observe_change(
+        &mut self,
+        nis: f64,
+        threshold: f64,
+        weight: f64,
+        level_weight: f64,
+    ) -> bool {
+        if !nis.is_finite() {
+            return false;
+        }
+        let scaled = nis * self.mean / self.level.max(self.mean);
+        if self.observe(scaled, threshold, weight) {
+            self.waiting_len = 0;
+            return true;
+        }
+        if self.waiting_len == LEVEL_DELAY_SAMPLES {
+            let (old, w) = self.waiting[0];
+            self.level += w * (old - self.level);
+            self.waiting.copy_within(1.., 0);
+            self.waiting_len -= 1;
+        }
+        self.waiting[self.waiting_len] = (nis.clamp(0.0, 2.0 * threshold), level_weight);
+        self.waiting_len += 1;
+        false
     }
 
     /// Takes one sample's NIS; true when it declares a change (and starts
@@ -236,6 +296,51 @@ mod tests {
         assert!(observe(13.0));
     }
 
+    /// A filter a little optimistic about its platform (its NIS half as
+    /// large again as a consistent one's, chi-square tails and all), at
+    /// 8 Hz: judged against the consistent mean its tails declare a
+    /// manoeuvre eleven times as often as a consistent filter's; against
+    /// its own level, under twice as often, and a manoeuvre's two large
+    /// samples still do.
+    #[test]
+    fn an_optimistic_filter_is_judged_against_its_own_level() {
+        let d = ManoeuvreDetection::default();
+        let dt = 0.125;
+        let weight = -(-dt / d.memory_s).exp_m1();
+        let level_weight = -(-dt / d.level_memory_s).exp_m1();
+        let mut state = 7u64;
+        // 1.5 x chi-square(2) = 3 x Exp(1), by inversion of a uniform.
+        let mut exp = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+            -u.ln()
+        };
+        let mut plain = NisMonitor::new(PLATFORM_NIS_MEAN);
+        let mut judged = NisMonitor::new(PLATFORM_NIS_MEAN);
+        let mut consistent = NisMonitor::new(PLATFORM_NIS_MEAN);
+        let (mut plain_fired, mut judged_fired, mut consistent_fired) = (0, 0, 0);
+        let samples = 20_000;
+        for _ in 0..samples {
+            let x = exp();
+            plain_fired += plain.observe(3.0 * x, d.nis_threshold, weight) as u32;
+            judged_fired +=
+                judged.observe_change(3.0 * x, d.nis_threshold, weight, level_weight) as u32;
+            consistent_fired += consistent.observe(2.0 * x, d.nis_threshold, weight) as u32;
+        }
+        // 307, 47 and 28 of 20 000.
+        let rates = format!("{plain_fired}, {judged_fired}, consistent {consistent_fired}");
+        assert!(plain_fired > 5 * consistent_fired, "{rates}");
+        assert!(judged_fired <= 2 * consistent_fired, "{rates}");
+        // A manoeuvre: 13 each (twice the mean's 13 of the other test, on a
+        // filter whose level is 3): declared on the second.
+        let fired: Vec<bool> = (0..2)
+            .map(|_| judged.observe_change(19.5, d.nis_threshold, weight, level_weight))
+            .collect();
+        assert_eq!(fired, [false, true]);
+    }
+
     #[test]
     fn rejects_nonsense_settings() {
         let ok = AngularFaultDetection::default();
@@ -269,6 +374,10 @@ mod tests {
             },
             ManoeuvreDetection {
                 memory_s: f64::INFINITY,
+                ..ok
+            },
+            ManoeuvreDetection {
+                level_memory_s: 0.0,
                 ..ok
             },
             ManoeuvreDetection {

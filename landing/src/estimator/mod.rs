@@ -20,7 +20,7 @@ pub use model::{
 };
 pub use relative::{CameraConfig, MAX_MOUNT_OFFSET_M, RangefinderConfig};
 pub use tilt::DeckTilt;
-pub use timing::{Deferred, Fusion, Measurement, SENSORS};
+pub use timing::{Deferred, Fusion, Measurement, PositionFix, SENSORS};
 
 use aukf::{
     Adaptation, Filter, FilterConfig, FilterError, Gate, MeasurementModel, Method, ProcessModel,
@@ -29,7 +29,7 @@ use aukf::{
 use std::cell::Cell;
 use std::collections::VecDeque;
 
-use nalgebra::{Matrix2, SMatrix, SVector, Vector3, Vector4};
+use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3, Vector4};
 use quad_model::{ImuSample, Input, Quadrotor, State};
 
 use crate::LanderError;
@@ -164,6 +164,12 @@ pub struct EstimatorConfig {
     /// 0.1 (wheel odometry, GNSS velocity). Not adapted: configure it at
     /// the sensor's real noise.
     pub platform_velocity_sigma_mps: f64,
+    /// Smallest sigma a position sample's reported accuracy is taken at, m
+    /// ([`PositionFix::accuracy_m`], `LanderInput`'s
+    /// `vehicle_position_accuracy_m` and `platform_position_accuracy_m`).
+    /// Default 0.005: no RTK or motion-capture fix is better than half a
+    /// centimetre, and a filter told it is would take one sample for the truth.
+    pub min_reported_position_sigma_m: f64,
     /// Largest factor by which noise adaptation may raise a position
     /// sensor's variance over the configured one (vehicle and platform).
     /// Default 100 (sigma x 10): room for noise bursts, not for a filter
@@ -295,6 +301,7 @@ impl Default for EstimatorConfig {
             vehicle_attitude_sigma_rad: 0.01,
             platform_position_sigma_m: 0.1,
             platform_velocity_sigma_mps: 0.1,
+            min_reported_position_sigma_m: 0.005,
             max_position_noise_inflation: 100.0,
             max_attitude_noise_inflation: 4.0,
             vehicle_acceleration_sigma_mps2: 0.3,
@@ -878,14 +885,15 @@ impl Estimator {
     /// }
     /// // The filter is 0.2 s behind: the platform's position 0.2 s late is
     /// // fused at once, at its time.
-    /// let pad_sample = Measurement::PlatformPosition(pad);
+    /// let pad_sample = Measurement::PlatformPosition(pad.into());
     /// assert!(matches!(e.fuse(pad_sample, 0.2)?, Fusion::Fused(_)));
     /// // A vehicle sample older than the horizon: refused.
-    /// assert_eq!(e.fuse(Measurement::VehiclePosition(vehicle), 0.25)?, Fusion::TooOld);
+    /// let vehicle_sample = Measurement::VehiclePosition(vehicle.into());
+    /// assert_eq!(e.fuse(vehicle_sample, 0.25)?, Fusion::TooOld);
     /// // A platform sample: moved along the platform's motion to the filter's time.
     /// assert!(matches!(e.fuse(pad_sample, 0.25)?, Fusion::Shifted(_)));
     /// // Taken now: waits for the filter to get there (0.2 s of ticks on).
-    /// assert_eq!(e.fuse(Measurement::VehiclePosition(vehicle), 0.0)?, Fusion::Queued);
+    /// assert_eq!(e.fuse(vehicle_sample, 0.0)?, Fusion::Queued);
     /// assert_eq!(e.queued(), 1);
     /// # Ok::<(), landing::LanderError>(())
     /// ```
@@ -900,7 +908,9 @@ impl Estimator {
             && fusion != Fusion::TooOld
         {
             match m {
-                Measurement::PlatformPosition(z) => deck.correct_at(false, z[2], age_s)?,
+                Measurement::PlatformPosition(f) => {
+                    deck.correct_at(false, f.position_m[2], age_s)?
+                }
                 Measurement::PlatformVelocity(v) => deck.correct_at(true, v[2], age_s)?,
                 _ => true,
             };
@@ -939,9 +949,10 @@ impl Estimator {
         let now = with_joint!(&self.inner, j => platform(j.filter.state(), &j.layout));
         let then = now.predict(-behind_s);
         match m {
-            Measurement::PlatformPosition(z) => {
-                Measurement::PlatformPosition(z + now.position_m - then.position_m)
-            }
+            Measurement::PlatformPosition(f) => Measurement::PlatformPosition(PositionFix {
+                position_m: f.position_m + now.position_m - then.position_m,
+                ..f
+            }),
             Measurement::PlatformVelocity(z) => {
                 Measurement::PlatformVelocity(z + now.velocity_mps - then.velocity_mps)
             }
@@ -962,9 +973,9 @@ impl Estimator {
     /// Fuses a sample at the filter's time.
     fn fuse_now(&mut self, m: &Measurement) -> Result<UpdateReport<3>, FilterError> {
         match m {
-            Measurement::VehiclePosition(z) => self.update_vehicle_position(z),
+            Measurement::VehiclePosition(f) => self.update_vehicle_position(*f),
             Measurement::VehicleAttitude(z) => self.update_vehicle_attitude(z),
-            Measurement::PlatformPosition(z) => self.correct_platform_position(z),
+            Measurement::PlatformPosition(f) => self.correct_platform_position(f),
             Measurement::PlatformVelocity(z) => self.correct_platform_velocity(z),
             Measurement::PadInCamera(z) => self.update_pad_in_camera(z),
             Measurement::Range(r) => self.update_range(*r),
@@ -1026,14 +1037,19 @@ impl Estimator {
         })
     }
 
-    /// Corrects with a vehicle position (ENU, m).
+    /// Corrects with a vehicle position (ENU, m), at its reported accuracy
+    /// if it has one ([`PositionFix::accuracy_m`]).
     pub fn update_vehicle_position(
         &mut self,
-        z: &Vector3<f64>,
+        fix: impl Into<PositionFix>,
     ) -> Result<UpdateReport<3>, FilterError> {
+        let fix = fix.into();
+        let c = &self.config;
+        let r = position_noise(c.vehicle_position_sigma_m, fix.accuracy_m, c);
         with_joint!(&mut self.inner, j => {
+            j.vehicle_position.refer_noise(r)?;
             j.now.set(None);
-            j.filter.update(&mut j.vehicle_position, z)
+            j.filter.update(&mut j.vehicle_position, &fix.position_m)
         })
     }
 
@@ -1080,25 +1096,31 @@ impl Estimator {
     }
 
     /// Corrects with a platform position (ENU, m), taken at the filter's
-    /// time (the deck's heave, at the present, takes it as that old).
+    /// time (the deck's heave, at the present, takes it as that old), at
+    /// its reported accuracy if it has one.
     pub fn update_platform_position(
         &mut self,
-        z: &Vector3<f64>,
+        fix: impl Into<PositionFix>,
     ) -> Result<UpdateReport<3>, FilterError> {
+        let fix = fix.into();
         if let Some(deck) = &mut self.deck {
-            deck.correct_at(false, z[2], self.held_s)?;
+            deck.correct_at(false, fix.position_m[2], self.held_s)?;
         }
-        self.correct_platform_position(z)
+        self.correct_platform_position(&fix)
     }
 
     /// [`Self::update_platform_position`] in the joint filter, watched for
     /// a manoeuvre ([`EstimatorConfig::platform_manoeuvre_detection`]).
     fn correct_platform_position(
         &mut self,
-        z: &Vector3<f64>,
+        fix: &PositionFix,
     ) -> Result<UpdateReport<3>, FilterError> {
         let time_s = self.clock_s - self.held_s;
+        let z = &fix.position_m;
+        let c = &self.config;
+        let r = position_noise(c.platform_position_sigma_m, fix.accuracy_m, c);
         let (report, horizontal_nis) = with_joint!(&mut self.inner, j => {
+            j.platform_position.refer_noise(r)?;
             j.now.set(None);
             let s = j.horizontal_platform_innovation_covariance();
             let report = j.filter.update(&mut j.platform_position, z)?;
@@ -1112,10 +1134,11 @@ impl Estimator {
         let since_s = self.last_platform_sample_s.map(|t| time_s - t);
         self.last_platform_sample_s = Some(time_s);
         if let (Some(d), Some(dt)) = (self.config.platform_manoeuvre_detection, since_s)
-            && self.manoeuvre_monitor.observe(
+            && self.manoeuvre_monitor.observe_change(
                 horizontal_nis,
                 d.nis_threshold,
                 -(-dt.max(0.0) / d.memory_s).exp_m1(),
+                -(-dt.max(0.0) / d.level_memory_s).exp_m1(),
             )
             && self.watch_platform_manoeuvres
             && self
@@ -1234,6 +1257,21 @@ impl Estimator {
             platform_position_sigma_m: sigma(j.platform_position.noise()),
             platform_velocity_sigma_mps: sigma(j.platform_velocity.noise()),
         })
+    }
+
+    /// How far each position sensor's adapted noise is above the noise it
+    /// was last fused against (its sample's reported accuracy, or the
+    /// configured sigma), as the largest ratio of sigmas over the axes:
+    /// `[vehicle, platform]`. A noise burst the reports do not show.
+    pub fn position_noise_ratios(&self) -> [f64; 2] {
+        fn ratio<M>(s: &aukf::Sensor<M, 3, 3>) -> f64 {
+            let (n, n0) = (s.noise(), s.configured_noise());
+            (0..3)
+                .map(|i| n[(i, i)] / n0[(i, i)])
+                .fold(0.0, f64::max)
+                .sqrt()
+        }
+        with_joint!(&self.inner, j => [ratio(&j.vehicle_position), ratio(&j.platform_position)])
     }
 
     /// The unmodelled acceleration of the vehicle, ENU, m/s^2 (zero unless
@@ -1688,6 +1726,19 @@ where
     }
 }
 
+/// The noise a position sample is fused with, before adaptation: its
+/// reported accuracy, at least [`EstimatorConfig::min_reported_position_sigma_m`],
+/// or the configured sigma.
+fn position_noise(
+    configured_m: f64,
+    accuracy_m: Option<Vector2<f64>>,
+    c: &EstimatorConfig,
+) -> SMatrix<f64, 3, 3> {
+    let floor = c.min_reported_position_sigma_m;
+    let [h, v] = accuracy_m.map_or([configured_m; 2], |a| [a[0].max(floor), a[1].max(floor)]);
+    SMatrix::from_diagonal(&Vector3::new(h * h, h * h, v * v))
+}
+
 /// Adds Bar-Shalom's piecewise-constant white noise of the highest
 /// derivative in a kinematic chain of 3-blocks starting at `chain[k]`
 /// (derivative order k): `Q_ij = sigma_a^2 g_i g_j` on each axis a, with
@@ -1763,6 +1814,12 @@ impl EstimatorConfig {
         require!(
             "estimator.",
             c.platform_position_sigma_m,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "estimator.",
+            c.min_reported_position_sigma_m,
             positive,
             POSITIVE
         );

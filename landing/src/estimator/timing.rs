@@ -5,17 +5,44 @@
 //! gives exactly the estimate it would have given on time.
 
 use aukf::UpdateReport;
-use nalgebra::{Vector3, Vector4};
+use nalgebra::{Vector2, Vector3, Vector4};
+
+/// A position sample and, where its sensor reports one, the accuracy it
+/// gives that sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionFix {
+    /// Position, ENU, m.
+    pub position_m: Vector3<f64>,
+    /// One-sigma accuracy `[horizontal, vertical]`, m, as the sensor
+    /// reports it for this sample (a GNSS receiver's `eph` and `epv`);
+    /// `None`: the configured sigma.
+    pub accuracy_m: Option<Vector2<f64>>,
+}
+
+impl From<Vector3<f64>> for PositionFix {
+    fn from(position_m: Vector3<f64>) -> Self {
+        Self {
+            position_m,
+            accuracy_m: None,
+        }
+    }
+}
+
+impl From<&Vector3<f64>> for PositionFix {
+    fn from(position_m: &Vector3<f64>) -> Self {
+        Self::from(*position_m)
+    }
+}
 
 /// One sample for the joint filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Measurement {
     /// Vehicle position, ENU, m.
-    VehiclePosition(Vector3<f64>),
+    VehiclePosition(PositionFix),
     /// Vehicle attitude, Hamilton `[w, x, y, z]`, body FLU to ENU.
     VehicleAttitude(Vector4<f64>),
     /// Platform (pad centre) position, ENU, m.
-    PlatformPosition(Vector3<f64>),
+    PlatformPosition(PositionFix),
     /// Platform velocity, ENU, m/s.
     PlatformVelocity(Vector3<f64>),
     /// The pad centre in the camera's optical frame, m

@@ -19,7 +19,7 @@ use nalgebra::{Vector3, Vector4};
 use nmpc::Nmpc;
 use quad_model::{Input, MotorLag, POS, Quadrotor, State, VEL, quat};
 
-use crate::estimator::{Fusion, Measurement, Prediction};
+use crate::estimator::{Fusion, Measurement, PositionFix, Prediction};
 use crate::io::{AbortReason, LanderInput, LanderOutput, Phase, Rejected, SolverReport, Telemetry};
 use crate::{
     Estimator, LanderConfig, LanderError, PlatformEstimate, QuadNmpcModel, paper_nmpc_config,
@@ -236,6 +236,8 @@ impl Lander {
     ///     vehicle_position_m: Some(Vector3::new(0.0, 0.0, 1.5)),
     ///     vehicle_attitude: Some(Vector4::new(1.0, 0.0, 0.0, 0.0)),
     ///     platform_position_m: Some(Vector3::zeros()),
+    ///     vehicle_position_accuracy_m: None,
+    ///     platform_position_accuracy_m: None,
     ///     platform_velocity_mps: None,
     ///     pad_in_camera_m: None,
     ///     range_m: None,
@@ -391,9 +393,19 @@ impl Lander {
     fn measure(&mut self, input: &LanderInput) -> Rejected {
         let now = input.time_s;
         let samples = [
-            input.vehicle_position_m.map(Measurement::VehiclePosition),
+            input.vehicle_position_m.map(|position_m| {
+                Measurement::VehiclePosition(PositionFix {
+                    position_m,
+                    accuracy_m: input.vehicle_position_accuracy_m,
+                })
+            }),
             input.vehicle_attitude.map(Measurement::VehicleAttitude),
-            input.platform_position_m.map(Measurement::PlatformPosition),
+            input.platform_position_m.map(|position_m| {
+                Measurement::PlatformPosition(PositionFix {
+                    position_m,
+                    accuracy_m: input.platform_position_accuracy_m,
+                })
+            }),
             input
                 .platform_velocity_mps
                 .map(Measurement::PlatformVelocity),
@@ -646,6 +658,7 @@ fn check(input: &LanderInput) -> Result<(), LanderError> {
     if let Some((sensor, _)) = refused.into_iter().find(|(_, bad)| *bad) {
         return Err(LanderError::BadMeasurement(sensor));
     }
+    check_accuracies(input)?;
     if let Some(w) = input.platform_rates_radps
         && w.norm() > crate::MAX_PLATFORM_RATE_RADPS
     {
@@ -659,6 +672,40 @@ fn check(input: &LanderInput) -> Result<(), LanderError> {
         imu.validate().map_err(LanderError::BadImu)?;
     }
     check_sample_times(input)
+}
+
+/// Every reported accuracy finite, positive and within
+/// [`crate::MAX_POSITION_ACCURACY_M`], and given with its sample.
+fn check_accuracies(input: &LanderInput) -> Result<(), LanderError> {
+    let reports = [
+        (
+            "vehicle position accuracy",
+            input.vehicle_position_accuracy_m,
+            input.vehicle_position_m.is_some(),
+        ),
+        (
+            "platform position accuracy",
+            input.platform_position_accuracy_m,
+            input.platform_position_m.is_some(),
+        ),
+    ];
+    for (sensor, accuracy, with_sample) in reports {
+        let Some(a) = accuracy else { continue };
+        if !a.iter().all(|x| x.is_finite() && *x > 0.0) {
+            return Err(LanderError::BadMeasurement(sensor));
+        }
+        if a.max() > crate::MAX_POSITION_ACCURACY_M {
+            return Err(LanderError::ImplausibleMeasurement {
+                sensor,
+                value: a.max(),
+                limit: crate::MAX_POSITION_ACCURACY_M,
+            });
+        }
+        if !with_sample {
+            return Err(LanderError::AccuracyWithoutSample(sensor));
+        }
+    }
+    Ok(())
 }
 
 /// Every sample's time finite and not after the tick's.

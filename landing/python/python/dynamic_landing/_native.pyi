@@ -64,6 +64,8 @@ class Lander:
         imu: ImuSample | None = None,
         platform_attitude: Vector | None = None,
         platform_rates_radps: Vector | None = None,
+        vehicle_position_accuracy_m: Vector | None = None,
+        platform_position_accuracy_m: Vector | None = None,
     ) -> Output: ...
     @property
     def phase(self) -> Phase: ...
