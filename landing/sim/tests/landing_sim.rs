@@ -396,6 +396,32 @@ fn a_noise_burst_during_the_descent_is_a_go_around() {
     assert_landed("after the burst", &r);
 }
 
+/// Receivers that report each fix at 0.6 of its real noise (1 cm, told
+/// 6 mm): the adapted noise is then over `max_noise_ratio` times the
+/// reports, but at a centimetre it is under `min_noisy_sigma_m`, and the
+/// descent starts; judged on the ratio alone it never would.
+#[test]
+fn optimistic_reports_of_small_noise_do_not_hold_the_descent() {
+    use landing_sim::NoiseSigma;
+    let mut s = Scenario::paper_like(21);
+    for sensor in [&mut s.vehicle_position, &mut s.platform_position] {
+        sensor.sigma = NoiseSigma::Constant(0.01);
+        sensor.accuracy_report = Some(0.6);
+    }
+    let r = fly_with(robust(), s.clone());
+    assert_landed("on optimistic reports", &r);
+    // Twice as long as that flight took to start its descent.
+    s.max_time_s = 2.0 * first_descent_s(&r);
+    let mut ratio_alone = robust();
+    ratio_alone.touchdown.min_noisy_sigma_m = 0.0;
+    let held = fly_with(ratio_alone, s);
+    assert!(
+        !held.phases.iter().any(|(_, p)| *p == Phase::Descend),
+        "{:?}",
+        held.phases
+    );
+}
+
 #[test]
 fn same_seed_same_flight() {
     let a = fly(Scenario::with_motion(19, PlatformMotion::Stationary));
