@@ -333,8 +333,8 @@ mod tests {
         let rates = format!("{plain_fired}, {judged_fired}, consistent {consistent_fired}");
         assert!(plain_fired > 5 * consistent_fired, "{rates}");
         assert!(judged_fired <= 2 * consistent_fired, "{rates}");
-        // A manoeuvre: 13 each (twice the mean's 13 of the other test, on a
-        // filter whose level is 3): declared on the second.
+        // A manoeuvre: the other test's 13 a sample, on a filter whose level
+        // is 3, declared on the second.
         let fired: Vec<bool> = (0..2)
             .map(|_| judged.observe_change(19.5, d.nis_threshold, weight, level_weight))
             .collect();
