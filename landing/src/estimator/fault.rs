@@ -154,6 +154,13 @@ pub(crate) const ATTITUDE_NIS_MEAN: f64 = 3.0;
 /// The mean of the platform's horizontal NIS (chi-square, 2 degrees of freedom).
 pub(crate) const PLATFORM_NIS_MEAN: f64 = 2.0;
 
+/// A low-pass's weight for a sample `dt_s` after the one before, its memory
+/// `memory_s` set in time: `1 - exp(-dt / memory)` (none for a `dt_s` not
+/// positive).
+pub(crate) fn weight_after(dt_s: f64, memory_s: f64) -> f64 {
+    -(-dt_s.max(0.0) / memory_s).exp_m1()
+}
+
 /// Samples a NIS waits before its monitor's level takes it
 /// ([`NisMonitor::observe_change`]): more than the two or three in which a
 /// change is declared, so that a change in progress does not raise its own
@@ -306,8 +313,8 @@ mod tests {
     fn an_optimistic_filter_is_judged_against_its_own_level() {
         let d = ManoeuvreDetection::default();
         let dt = 0.125;
-        let weight = -(-dt / d.memory_s).exp_m1();
-        let level_weight = -(-dt / d.level_memory_s).exp_m1();
+        let weight = weight_after(dt, d.memory_s);
+        let level_weight = weight_after(dt, d.level_memory_s);
         let mut state = 7u64;
         // 1.5 x chi-square(2) = 3 x Exp(1), by inversion of a uniform.
         let mut exp = || {

@@ -33,7 +33,7 @@ use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3, Vector4};
 use quad_model::{ImuSample, Input, Quadrotor, State};
 
 use crate::LanderError;
-use fault::{ATTITUDE_NIS_MEAN, NisMonitor, PLATFORM_NIS_MEAN};
+use fault::{ATTITUDE_NIS_MEAN, NisMonitor, PLATFORM_NIS_MEAN, weight_after};
 use imu::ImuReading;
 use model::{
     angular_disturbance, disturbance, implied_turn_rate, imu_biases, joint_input, platform,
@@ -1137,8 +1137,8 @@ impl Estimator {
             && self.manoeuvre_monitor.observe_change(
                 horizontal_nis,
                 d.nis_threshold,
-                -(-dt.max(0.0) / d.memory_s).exp_m1(),
-                -(-dt.max(0.0) / d.level_memory_s).exp_m1(),
+                weight_after(dt, d.memory_s),
+                weight_after(dt, d.level_memory_s),
             )
             && self.watch_platform_manoeuvres
             && self
