@@ -111,6 +111,13 @@ pub struct FloorConfig {
     /// under it by [`DescentConfig::max_press_m`], as into a pad on the
     /// floor. Default 0.5.
     pub clearance_m: f64,
+    /// On the way down to the pad the floor lies lower by this many
+    /// standard deviations of the vehicle's estimated height. The floor is
+    /// known where the fixes place it: over a pad the rangefinder sees, a
+    /// vehicle whose coarse fixes put it lower than it is would otherwise
+    /// be held on it short of the pad, however well the range to the pad
+    /// is known. Default 3; fixes of centimetres move it by centimetres.
+    pub descent_sigmas: f64,
 }
 
 impl Default for FloorConfig {
@@ -118,6 +125,7 @@ impl Default for FloorConfig {
         Self {
             height_m: 0.0,
             clearance_m: 0.5,
+            descent_sigmas: 3.0,
         }
     }
 }
@@ -327,6 +335,85 @@ pub struct ApproachConfig {
     /// deviations of the deck's estimated height: the vehicle waits
     /// steady, and no swell comes up into it. Default 2.
     pub deck_top_sigmas: f64,
+    /// A downward camera that must find the pad before the descent: the
+    /// tracking point rises until the camera's view covers where the pad
+    /// may be, and the descent waits for the camera to narrow that down.
+    /// Default none (the tracking height alone).
+    pub camera_search: Option<CameraSearch>,
+}
+
+/// The search for the pad with a downward camera, as PX4's precision
+/// landing climbs to a search height while its target is not in sight.
+/// Where the pad is known to no better than the camera's footprint at the
+/// tracking height (coarse fixes, before the camera's first sighting), the
+/// tracking point rises until the footprint, `h tan(half_fov)` across at
+/// height `h`, covers [`Self::sigmas`] standard deviations of the pad's
+/// horizontal position relative to the vehicle, up to
+/// [`Self::max_height_m`]; it comes back down as the sightings narrow the
+/// estimate. No descent starts while the footprint at the tracking height
+/// would not cover them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+// Fields a file leaves out take their defaults.
+#[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
+pub struct CameraSearch {
+    /// Half the camera's narrower field of view, rad. Default 35 degrees.
+    pub half_fov_rad: f64,
+    /// Standard deviations of the relative horizontal position the
+    /// footprint covers. Default 2.
+    pub sigmas: f64,
+    /// Highest the tracking point rises above the pad, m: within the
+    /// fiducial's detection range. Default 3.
+    pub max_height_m: f64,
+    /// Fastest the raised height changes, m/s. Default 0.5: the track
+    /// reference rises and sinks smoothly with the estimate's uncertainty,
+    /// which a camera's first sighting drops at once.
+    pub height_rate_mps: f64,
+}
+
+impl Default for CameraSearch {
+    fn default() -> Self {
+        Self {
+            half_fov_rad: 35f64.to_radians(),
+            sigmas: 2.0,
+            max_height_m: 3.0,
+            height_rate_mps: 0.5,
+        }
+    }
+}
+
+impl CameraSearch {
+    /// The height above the pad at which the footprint covers a horizontal
+    /// relative uncertainty of `sigma_m`, m.
+    pub fn covering_height_m(&self, sigma_m: f64) -> f64 {
+        self.sigmas * sigma_m / self.half_fov_rad.tan()
+    }
+
+    /// Checks every field; `tracking_height_m` is the approach's.
+    pub fn validate(&self, tracking_height_m: f64) -> Result<(), LanderError> {
+        let c = self;
+        require!("approach.camera_search.", c.sigmas, positive, POSITIVE);
+        require!(
+            "approach.camera_search.",
+            c.height_rate_mps,
+            positive,
+            POSITIVE
+        );
+        require!(
+            "approach.camera_search.",
+            c.half_fov_rad,
+            |a: f64| a > 0.0 && a < std::f64::consts::FRAC_PI_2,
+            "must lie strictly between 0 and pi/2"
+        );
+        require!(
+            "approach.camera_search.",
+            c.max_height_m,
+            |h: f64| h.is_finite() && h >= tracking_height_m,
+            "must be finite and at least the tracking height"
+        );
+        Ok(())
+    }
 }
 
 impl Default for ApproachConfig {
@@ -344,6 +431,7 @@ impl Default for ApproachConfig {
             take_off_duration_s: 1.5,
             climb_brake_mps2: 5.0,
             deck_top_sigmas: 2.0,
+            camera_search: None,
         }
     }
 }
@@ -809,6 +897,7 @@ fn validate(c: &LanderConfig) -> Result<(), LanderError> {
     if let Some(floor) = &c.floor {
         require!("floor.", floor.height_m, f64::is_finite, "must be finite");
         require!("floor.", floor.clearance_m, not_negative, NOT_NEGATIVE);
+        require!("floor.", floor.descent_sigmas, not_negative, NOT_NEGATIVE);
     }
     c.estimator.validate()?;
     validate_approach(c)?;
@@ -857,6 +946,9 @@ fn validate_approach(c: &LanderConfig) -> Result<(), LanderError> {
         |h| h > gear_m,
         "must be above the gear height, or the descent would start on the pad"
     );
+    if let Some(search) = &c.approach.camera_search {
+        search.validate(c.approach.tracking_height_m)?;
+    }
     Ok(())
 }
 

@@ -73,7 +73,7 @@ fn is_finite_sees_every_field() {
 #[test]
 fn bad_configuration_is_refused_by_name() {
     type Breaker = fn(&mut LanderConfig);
-    let cases: [(&str, Breaker); 26] = [
+    let cases: [(&str, Breaker); 31] = [
         ("control_period_s", |c| c.control_period_s = 0.0),
         ("horizon", |c| c.horizon = 1),
         ("descent.duration_s", |c| c.descent.duration_s = f64::NAN),
@@ -146,6 +146,32 @@ fn bad_configuration_is_refused_by_name() {
             let mut floor = landing::config::FloorConfig::default();
             floor.clearance_m = -0.1;
             c.floor = Some(floor);
+        }),
+        ("floor.descent_sigmas", |c| {
+            let mut floor = landing::config::FloorConfig::default();
+            floor.descent_sigmas = f64::NAN;
+            c.floor = Some(floor);
+        }),
+        ("approach.camera_search.half_fov_rad", |c| {
+            let mut search = landing::config::CameraSearch::default();
+            search.half_fov_rad = std::f64::consts::FRAC_PI_2;
+            c.approach.camera_search = Some(search);
+        }),
+        ("approach.camera_search.max_height_m", |c| {
+            // Lower than the tracking point it would raise.
+            let mut search = landing::config::CameraSearch::default();
+            search.max_height_m = 0.5 * c.approach.tracking_height_m;
+            c.approach.camera_search = Some(search);
+        }),
+        ("approach.camera_search.sigmas", |c| {
+            let mut search = landing::config::CameraSearch::default();
+            search.sigmas = 0.0;
+            c.approach.camera_search = Some(search);
+        }),
+        ("approach.camera_search.height_rate_mps", |c| {
+            let mut search = landing::config::CameraSearch::default();
+            search.height_rate_mps = -1.0;
+            c.approach.camera_search = Some(search);
         }),
     ];
     for (field, break_it) in cases {
@@ -619,6 +645,75 @@ fn a_camera_sighting_keeps_the_platform_in_sight() {
             out.telemetry.last_abort
         );
     }
+}
+
+/// The lift of the camera search's station over the pad estimate, m.
+fn search_lift_m(lander: &Lander, out: &LanderOutput) -> f64 {
+    lander.platform_prediction()[0].position_m[2] - out.telemetry.platform.position_m[2]
+}
+
+/// With the pad known to a metre at 2 Hz, the camera search raises the station the
+/// vehicle waits over until the camera's footprint covers two sigmas of
+/// the relative position, no faster than its rate and no higher than its
+/// top; fixes of a centimetre bring it back down at the same rate, to the
+/// tracking height itself. Without a search the station is the pad.
+#[test]
+fn the_camera_search_rises_while_the_pad_is_uncertain() {
+    let mut c = config();
+    c.estimator.platform_position_sigma_m = 1.0;
+    c.abort.platform_timeout_s = 1.0;
+    let search = landing::config::CameraSearch::default();
+    c.approach.camera_search = Some(search);
+    let tracking_m = c.approach.tracking_height_m;
+    let top_m = search.max_height_m - tracking_m;
+    let step_m = search.height_rate_mps * c.control_period_s + 1e-9;
+    let mut lander = Lander::new(c.clone()).unwrap();
+    c.approach.camera_search = None;
+    let mut plain = Lander::new(c).unwrap();
+    let (mut last_m, mut highest_m) = (None, 0.0f64);
+    let mut wanted_range_m = (f64::INFINITY, f64::NEG_INFINITY);
+    for k in 0..1200 {
+        let t = k as f64 * 0.01;
+        // Coarse fixes at 2 Hz for six seconds, then centimetre ones.
+        let fine = t >= 6.0;
+        let sample = LanderInput {
+            platform_position_m: (fine || k % 50 == 0).then(|| Vector3::new(4.0, 6.0, 0.1)),
+            platform_position_accuracy_m: fine.then(|| Vector2::new(0.01, 0.01)),
+            ..input(t)
+        };
+        let out = lander.tick(&sample).unwrap();
+        let plain_out = plain.tick(&sample).unwrap();
+        assert_eq!(search_lift_m(&plain, &plain_out), 0.0);
+        if out.phase == Phase::Settle {
+            // Settling on the pad estimate itself, not yet over a station.
+            continue;
+        }
+        let lift_m = search_lift_m(&lander, &out);
+        let last = last_m.unwrap_or(lift_m);
+        assert!(
+            (lift_m - last).abs() <= step_m,
+            "{lift_m} after {last} at {t} s"
+        );
+        assert!((0.0..=top_m + 1e-9).contains(&lift_m), "{lift_m} at {t} s");
+        let sigma = out.telemetry.relative_sigma_m;
+        let covering_m = search.covering_height_m(sigma[0].max(sigma[1]));
+        let wanted_m = (covering_m.min(search.max_height_m) - tracking_m).max(0.0);
+        if (4.0..6.0).contains(&t) {
+            // The wanted lift swings with each coarse fix; the lift follows
+            // within that swing.
+            wanted_range_m = (
+                wanted_range_m.0.min(wanted_m),
+                wanted_range_m.1.max(wanted_m),
+            );
+            let (lo, hi) = wanted_range_m;
+            let inside = lift_m >= lo - step_m && lift_m <= hi + step_m;
+            assert!(t < 5.0 || inside, "{lift_m} for {lo}..{hi} at {t} s");
+        }
+        highest_m = highest_m.max(lift_m);
+        last_m = Some(lift_m);
+    }
+    assert!(highest_m > 1.0, "{highest_m}");
+    assert_eq!(last_m, Some(0.0));
 }
 
 /// Over a platform estimate far under the floor (a sinking fix, the vehicle

@@ -1235,6 +1235,14 @@ impl Estimator {
         })
     }
 
+    /// Standard deviations of the vehicle's position estimate, ENU, m.
+    pub fn vehicle_position_sigma_m(&self) -> Vector3<f64> {
+        with_joint!(&self.inner, j => {
+            let p = j.filter.covariance();
+            Vector3::from_fn(|i, _| p[(i, i)].max(0.0).sqrt())
+        })
+    }
+
     /// Standard deviations of the vehicle's position relative to the
     /// platform's, ENU, m: from the joint covariance, correlation
     /// included (what the touchdown's clearance is uncertain by).

@@ -104,6 +104,40 @@ impl Lander {
         }
     }
 
+    /// Moves the camera search's lift of the tracking point
+    /// ([`crate::config::CameraSearch`]) towards the height whose footprint
+    /// covers the pad's relative uncertainty now, at the search's rate.
+    pub(super) fn update_search_lift(&mut self, now: f64) {
+        let Some(search) = self.config.approach.camera_search else {
+            return;
+        };
+        let (lift_m, then_s) = self.flight.search_lift;
+        let covering_m = search
+            .covering_height_m(self.relative_horizontal_sigma_m())
+            .min(search.max_height_m);
+        let wanted_m = (covering_m - self.config.approach.tracking_height_m).max(0.0);
+        // From the first estimate on: before it nothing was searched.
+        let step_m = then_s.map_or(0.0, |t| search.height_rate_mps * (now - t).max(0.0));
+        let lift_m = lift_m + (wanted_m - lift_m).clamp(-step_m, step_m);
+        self.flight.search_lift = (lift_m, Some(now));
+    }
+
+    /// Whether the camera search, if any, lets the descent start: the
+    /// footprint at the tracking height covers the pad's uncertainty.
+    pub(super) fn pad_in_view(&self) -> bool {
+        self.config.approach.camera_search.is_none_or(|search| {
+            search.covering_height_m(self.relative_horizontal_sigma_m())
+                <= self.config.approach.tracking_height_m
+        })
+    }
+
+    /// The larger horizontal standard deviation of the vehicle's position
+    /// relative to the pad, m.
+    fn relative_horizontal_sigma_m(&self) -> f64 {
+        let sigma_m = self.estimator.relative_position_sigma_m();
+        sigma_m[0].max(sigma_m[1])
+    }
+
     /// Keeps the closing-in carrot's velocity for the next tick.
     fn set_carrot(&mut self, velocity_mps: Vector3<f64>) {
         if let Mode::Approach { carrot_mps, .. } | Mode::GoAround { carrot_mps, .. } =

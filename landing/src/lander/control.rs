@@ -208,7 +208,8 @@ impl Lander {
     /// climbs up from it, which start under the clearance, less the
     /// descent's press depth, as deep as the descent presses into a pad on
     /// the floor (a pad estimate that sinks far under it is still not
-    /// followed, and one above it is flown as it is).
+    /// followed, and one above it is flown as it is), and lower by the
+    /// vehicle's height's uncertainty ([`crate::config::FloorConfig::descent_sigmas`]).
     fn above_floor(
         &self,
         position: &Vector3<f64>,
@@ -219,7 +220,10 @@ impl Lander {
         if let Some(floor) = &self.config.floor {
             let clearance_m = match self.mode {
                 Mode::Approach { .. } | Mode::Track(_) | Mode::Hold(_) => floor.clearance_m,
-                _ => -self.config.descent.max_press_m,
+                _ => {
+                    let sigma_m = self.estimator.vehicle_position_sigma_m()[2];
+                    -self.config.descent.max_press_m - floor.descent_sigmas * sigma_m
+                }
             };
             let lowest_m = floor.height_m + self.config.descent.gear_height_m + clearance_m;
             if p[2] < lowest_m {

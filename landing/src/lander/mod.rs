@@ -101,6 +101,9 @@ struct Flight {
     descent_refusals: u32,
     /// The verdict on the last refused plan (`None` if the check failed).
     descent_refusal: Option<mjt::Verdict>,
+    /// How far the camera search has raised the tracking point, m, and
+    /// when it last moved it, s ([`crate::config::CameraSearch`]).
+    search_lift: (f64, Option<f64>),
 }
 
 impl std::fmt::Debug for Lander {
@@ -173,7 +176,10 @@ impl Lander {
     }
 
     /// The platform's predicted states over the horizon of the last tick
-    /// (`N + 1`, one per controller period from the tick's time).
+    /// (`N + 1`, one per controller period from the tick's time): what the
+    /// references ride on, the pad itself while descending and on it, and
+    /// away from it the station the vehicle waits over (a heaving deck's
+    /// steady top, raised by a camera search).
     pub fn platform_prediction(&self) -> &[PlatformEstimate] {
         &self.prediction
     }
@@ -275,6 +281,7 @@ impl Lander {
         self.estimator
             .watch_platform_manoeuvres(matches!(self.mode, Mode::Descend(_)));
         let rejected = self.measure(input);
+        self.update_search_lift(now);
         self.predict_platform();
         let near_pad = self.mode.near_pad();
         self.advance(now);
@@ -564,12 +571,15 @@ impl Lander {
     /// The platform the phases away from the pad fly over: over a heaving
     /// deck, its steady top ([`crate::PlatformEstimate::steady`], with
     /// [`crate::config::ApproachConfig::deck_top_sigmas`]); otherwise the
-    /// estimate itself.
+    /// estimate itself. Raised by the camera search's lift, if any.
     pub(super) fn station(&self) -> PlatformEstimate {
         let sigma_m = self.estimator.platform_sigma().position_m[2];
-        self.estimator
+        let mut station = self
+            .estimator
             .platform()
-            .steady(self.config.approach.deck_top_sigmas * sigma_m)
+            .steady(self.config.approach.deck_top_sigmas * sigma_m);
+        station.position_m[2] += self.flight.search_lift.0;
+        station
     }
 
     /// The tracking point above the platform, `k` stages ahead.
@@ -603,6 +613,7 @@ impl Flight {
             late_samples: 0,
             descent_refusals: 0,
             descent_refusal: None,
+            search_lift: (0.0, None),
         }
     }
 }

@@ -52,10 +52,12 @@ impl Lander {
         // estimated angular disturbance on its way to a weak rotor's) would
         // not see the change that should abandon it: the dwell also waits
         // for that estimate to hold still. Nor does a descent start on
-        // estimates a noise burst may be leading astray.
+        // estimates a noise burst may be leading astray, nor before the
+        // camera search has the pad.
         let alpha = self.estimator.angular_disturbance_radps2();
         let steady = !self.noise_too_high()
             && self.controller_fit()
+            && self.pad_in_view()
             && (!dwell.steady.holding()
                 || (alpha - dwell.alpha_radps2).norm()
                     <= self.config.abort.max_angular_disturbance_change_radps2);
