@@ -111,8 +111,9 @@ pub struct FloorConfig {
     /// under it by [`DescentConfig::max_press_m`], as into a pad on the
     /// floor. Default 0.5.
     pub clearance_m: f64,
-    /// On the way down to the pad the floor lies lower by this many
-    /// standard deviations of the vehicle's estimated height. The floor is
+    /// On the way down to the pad (and the climbs from low) the floor lies
+    /// lower by this many standard deviations of the vehicle's estimated
+    /// height. The floor is
     /// known where the fixes place it: over a pad the rangefinder sees, a
     /// vehicle whose coarse fixes put it lower than it is would otherwise
     /// be held on it short of the pad, however well the range to the pad
