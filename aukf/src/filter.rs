@@ -343,8 +343,13 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
             return Err(FilterError::ModelDiverged("measurement"));
         }
         let forced = nis > sensor.threshold();
-        if forced && sensor.rejects() {
+        // The innovation's direction in the innovation covariance's metric.
+        let direction = s_chol
+            .solve_lower_triangular(&innovation)
+            .map_or_else(SVector::zeros, |u| u / nis.sqrt().max(f64::MIN_POSITIVE));
+        if forced && sensor.rejects(&direction) {
             sensor.rejection_streak = sensor.rejection_streak.saturating_add(1);
+            sensor.rejected_directions += direction;
             return Ok(UpdateReport {
                 innovation,
                 nis,
@@ -443,11 +448,13 @@ impl<P: ProcessModel<X, D, U>, const X: usize, const D: usize, const U: usize> F
         self.p_sqrt = p_sqrt;
         self.updates += 1;
         // The gate stays open until a measurement passes it.
-        sensor.rejection_streak = if forced {
-            sensor.rejection_streak.saturating_add(1)
+        if forced {
+            sensor.rejection_streak = sensor.rejection_streak.saturating_add(1);
+            sensor.rejected_directions += direction;
         } else {
-            0
-        };
+            sensor.rejection_streak = 0;
+            sensor.rejected_directions = SVector::zeros();
+        }
         Ok(UpdateReport {
             innovation,
             nis,

@@ -82,5 +82,5 @@ pub use error::FilterError;
 pub use filter::{Filter, FilterConfig, Method, check_step};
 pub use model::{MeasurementModel, ProcessModel};
 pub use noise::{Adaptation, FadingMemory, Gate, chi_square_quantile, normal_quantile};
-pub use sensor::{Sensor, UpdateReport};
+pub use sensor::{AGREEMENT, Sensor, UpdateReport};
 pub use sigma::{JITTER_LADDER, SigmaParams, SigmaWeights, sqrt_covariance};

@@ -7,6 +7,14 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::{FilterError, Gate};
 
+/// How closely rejected innovations must agree to reopen the gate
+/// ([`Sensor::with_gate_reopening_on_agreement`]): the length of the mean
+/// of their whitened unit directions. Three independent directions in
+/// three dimensions come this close together about once in a hundred
+/// streaks (once in four for a one-dimensional sensor, whose directions
+/// are signs); an estimate that has left its samples gives near 1.
+pub const AGREEMENT: f64 = 0.9;
+
 /// A sensor the filter can be updated with. Each sensor keeps its own
 /// measurement-noise estimate, so sensors at different rates adapt apart,
 /// and a tick on which a sensor has no sample simply skips its update.
@@ -23,9 +31,14 @@ pub struct Sensor<M, const Z: usize, const R: usize> {
     max_inflation: f64,
     /// Consecutive rejections after which the gate opens (0: never).
     reopen_after: u32,
+    /// Consecutive rejections that agree after which the gate opens (0: never).
+    reopen_agreeing: u32,
     /// Rejections (or updates the open gate forced) since the last
     /// measurement the gate passed.
     pub(crate) rejection_streak: u32,
+    /// The sum of the rejected innovations' whitened directions since the
+    /// last measurement the gate passed.
+    pub(crate) rejected_directions: SVector<f64, R>,
     /// Fading memory: the updates that adapted this sensor's noise, its
     /// own weight's index (a sensor at 5 Hz beside one at 100 Hz starts its
     /// estimate as fast, in its own samples, as the other).
@@ -73,7 +86,9 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
             adapt: true,
             max_inflation: f64::INFINITY,
             reopen_after: 0,
+            reopen_agreeing: 0,
             rejection_streak: 0,
+            rejected_directions: SVector::zeros(),
             adapted: 0,
             count: 0,
             sum: SVector::zeros(),
@@ -123,10 +138,31 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
         self
     }
 
-    /// Whether a measurement the gate fails is rejected now (and counts
-    /// towards reopening), rather than fused by the reopened gate.
-    pub(crate) fn rejects(&self) -> bool {
-        self.reopen_after == 0 || self.rejection_streak < self.reopen_after
+    /// Opens the gate also after `rejections` consecutive rejections that
+    /// agree: the next sample is fused if the whitened innovations of the
+    /// streak and its own point the same way (their unit vectors' mean at
+    /// least [`AGREEMENT`] long). Samples that agree with one another and
+    /// not with the estimate say the estimate has left them (a model that
+    /// stopped matching, a platform's manoeuvre taken up with an outlier),
+    /// and a slow sensor's five rejections in a row would leave it lost
+    /// for most of a second; a noise burst's samples scatter around the
+    /// estimate and keep the gate shut. `0` (the default) waits for
+    /// [`Sensor::with_gate_reopening`]'s count alone.
+    pub fn with_gate_reopening_on_agreement(mut self, rejections: u32) -> Self {
+        self.reopen_agreeing = rejections;
+        self
+    }
+
+    /// Whether a measurement the gate fails, its whitened innovation
+    /// pointing along `direction` (unit length), is rejected now (and
+    /// counts towards reopening), rather than fused by the reopened gate.
+    pub(crate) fn rejects(&self, direction: &SVector<f64, R>) -> bool {
+        let streak = self.rejection_streak;
+        let counted = self.reopen_after != 0 && streak >= self.reopen_after;
+        let agreeing = self.reopen_agreeing != 0
+            && streak >= self.reopen_agreeing
+            && (self.rejected_directions + direction).norm() >= AGREEMENT * f64::from(streak + 1);
+        !(counted || agreeing)
     }
 
     /// The largest ratio of an adapted variance to the configured one
@@ -160,6 +196,7 @@ impl<M, const Z: usize, const R: usize> Sensor<M, Z, R> {
     pub fn reset_noise(&mut self) {
         self.noise = self.noise0;
         self.rejection_streak = 0;
+        self.rejected_directions = SVector::zeros();
         self.adapted = 0;
         self.count = 0;
         self.sum = SVector::zeros();

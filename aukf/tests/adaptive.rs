@@ -355,6 +355,56 @@ fn reopened_gate_follows_a_jump() {
     }
 }
 
+/// Rejected samples that agree with one another reopen the gate after two
+/// (the jump of [`reopened_gate_follows_a_jump`] is fused at its third
+/// sample, not its sixth); a burst of noise ten times the configured one,
+/// its rejected samples scattered about the estimate, is forced in far
+/// less often than by a count of two.
+#[test]
+fn agreeing_rejections_reopen_the_gate_and_a_bursts_do_not() {
+    let r0 = SMatrix::identity() * 0.02f64.powi(2);
+    let gate = Gate::ChiSquare(0.9999);
+    let mut filter = at_rest(Adaptation::None);
+    let mut s = Sensor::new(Position, r0, gate)
+        .unwrap()
+        .with_gate_reopening(5)
+        .with_gate_reopening_on_agreement(2);
+    let mut rng = Normal(11);
+    let mut reports = Vec::new();
+    for k in 0..200 {
+        let jump = if k >= 100 { 1.0 } else { 0.0 };
+        let z = Vector3::new(jump, 0.0, 0.0)
+            + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.02;
+        filter.predict(&SVector::zeros(), DT).unwrap();
+        reports.push(filter.update(&mut s, &z).unwrap());
+    }
+    assert!(reports[100..102].iter().all(|r| r.rejected));
+    assert!(reports[102].forced && !reports[102].rejected);
+    let forced_in_burst = |agreeing: bool| {
+        let mut filter = at_rest(Adaptation::None);
+        let s = Sensor::new(Position, r0, gate).unwrap();
+        let mut s = if agreeing {
+            s.with_gate_reopening_on_agreement(2)
+        } else {
+            s.with_gate_reopening(2)
+        };
+        let mut rng = Normal(5);
+        (0..400)
+            .filter(|_| {
+                let z = Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.2;
+                filter.predict(&SVector::zeros(), DT).unwrap();
+                filter.update(&mut s, &z).unwrap().forced
+            })
+            .count()
+    };
+    let (agreeing, counted) = (forced_in_burst(true), forced_in_burst(false));
+    assert!(counted > 100, "{counted} forced by a count of two");
+    assert!(
+        4 * agreeing < counted,
+        "{agreeing} forced on agreement, {counted} on a count"
+    );
+}
+
 /// A sensor at 5 Hz beside one at 100 Hz, both configured at four times
 /// their sigma (0.08 m against 0.02 m): after 60 of its own samples the
 /// slow one has come as far as the quick one after 60 of its own (to 5 %),

@@ -795,3 +795,44 @@ fn reported_accuracies_weight_each_sample() {
     assert!(fixed < 0.5 * fixed_blind, "{fixed} against {fixed_blind} m");
     assert!(float < float_blind, "{float} against {float_blind} m");
 }
+
+/// Rejections of an 8 Hz platform velocity that stepped by 1 m/s (the
+/// estimate left behind by a sudden manoeuvre) before its gate reopens.
+fn rejections_of_a_stepped_velocity(agreeing: u32) -> usize {
+    let (hover, pad) = (Vector3::new(0.0, 0.0, 3.0), Vector3::new(2.0, 1.0, 0.0));
+    let mut rng = Rng::new(23);
+    let q = quad();
+    let mut c = EstimatorConfig::default();
+    c.platform_gate_reopen_agreeing = agreeing;
+    let mut e = Estimator::new(&q, &c, &hover, &quat::identity(), &pad).unwrap();
+    let mut rejected = 0;
+    for k in 0..600 {
+        let t = k as f64 * 0.01;
+        e.predict(&q.hover_input(), 0.01).unwrap();
+        e.update_vehicle_position(hover + Vector3::from_fn(|_, _| 0.01 * rng.normal()))
+            .unwrap();
+        e.update_vehicle_attitude(&quat::identity()).unwrap();
+        if k % 12 == 0 {
+            let step = if t < 4.0 { 0.0 } else { 1.0 };
+            let v = Vector3::new(step, 0.0, 0.0) + Vector3::from_fn(|_, _| 0.02 * rng.normal());
+            rejected += usize::from(e.update_platform_velocity(&v).unwrap().rejected);
+        }
+    }
+    rejected
+}
+
+/// A platform velocity at 8 Hz that the estimate has lost is rejoined
+/// after two rejected samples that agree (a quarter of a second), not
+/// after five in a row (more than half a second).
+#[test]
+fn a_slow_platform_velocity_is_rejoined_after_two_agreeing_rejections() {
+    let c = EstimatorConfig::default();
+    assert_eq!(
+        rejections_of_a_stepped_velocity(c.platform_gate_reopen_agreeing),
+        2
+    );
+    assert_eq!(
+        rejections_of_a_stepped_velocity(0),
+        c.gate_reopen_after as usize
+    );
+}
