@@ -339,7 +339,10 @@ pub struct ApproachConfig {
     /// A downward camera that must find the pad before the descent: the
     /// tracking point rises until the camera's view covers where the pad
     /// may be, and the descent waits for the camera to narrow that down.
-    /// Default none (the tracking height alone).
+    /// Default none (the tracking height alone). Not yet recommended: in
+    /// the simulator's vision suite it lands the fast circles that never
+    /// saw the pad, but puts as many down beside it, the camera lost in
+    /// the last decimetres over a turning platform (`CHANGELOG.md`).
     pub camera_search: Option<CameraSearch>,
 }
 

@@ -217,8 +217,7 @@ impl TrialSpec {
     /// what the lander is told of the sensors (their latency, as PX4's
     /// `EKF2_EV_DELAY`, the vehicle's largest as the fusion horizon, the
     /// platform's beyond it as the shift, the platform velocity sensor's
-    /// noise, the ground's height as the floor, and a camera's view to
-    /// search for the pad within).
+    /// noise, and the ground's height as the floor).
     pub fn config(&self, base: LanderConfig, scenario: &Scenario) -> LanderConfig {
         let mut config = base;
         if self.no_deadline {
@@ -262,14 +261,6 @@ impl TrialSpec {
             config.estimator.imu = imu.lander_config();
         }
         tell_relative_sensors(&mut config.estimator, scenario);
-        if let Some(camera) = scenario.camera {
-            // The pad searched for within the camera's view and range.
-            let mut search = landing::config::CameraSearch::default();
-            search.half_fov_rad = camera.half_fov_rad;
-            search.max_height_m = (search.max_height_m.min(0.8 * camera.max_range_m))
-                .max(config.approach.tracking_height_m);
-            config.approach.camera_search = Some(search);
-        }
         // Position sensors noisier than the configured sigma: the lander is
         // told their figure (a user knows a GNSS receiver's).
         let e = &mut config.estimator;
