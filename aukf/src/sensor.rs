@@ -9,10 +9,10 @@ use crate::{FilterError, Gate};
 
 /// How closely rejected innovations must agree to reopen the gate
 /// ([`Sensor::with_gate_reopening_on_agreement`]): the length of the mean
-/// of their whitened unit directions. Three independent directions in
-/// three dimensions come this close together about once in a hundred
-/// streaks (once in four for a one-dimensional sensor, whose directions
-/// are signs); an estimate that has left its samples gives near 1.
+/// of their whitened unit directions. Three independent directions come
+/// this close together three times in a hundred in three dimensions,
+/// eight in two and one in four for a one-dimensional sensor, whose
+/// directions are signs; an estimate that has left its samples gives near 1.
 pub const AGREEMENT: f64 = 0.9;
 
 /// A sensor the filter can be updated with. Each sensor keeps its own
