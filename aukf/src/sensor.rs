@@ -36,8 +36,9 @@ pub struct Sensor<M, const Z: usize, const R: usize> {
     /// Rejections (or updates the open gate forced) since the last
     /// measurement the gate passed.
     pub(crate) rejection_streak: u32,
-    /// The sum of the rejected innovations' whitened directions since the
-    /// last measurement the gate passed.
+    /// The sum of the whitened directions of the innovations the gate
+    /// failed (rejected, or forced in once reopened) since the last
+    /// measurement it passed.
     pub(crate) rejected_directions: SVector<f64, R>,
     /// Fading memory: the updates that adapted this sensor's noise, its
     /// own weight's index (a sensor at 5 Hz beside one at 100 Hz starts its

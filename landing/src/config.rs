@@ -113,11 +113,11 @@ pub struct FloorConfig {
     pub clearance_m: f64,
     /// On the way down to the pad (and the climbs from low) the floor lies
     /// lower by this many standard deviations of the vehicle's estimated
-    /// height. The floor is
-    /// known where the fixes place it: over a pad the rangefinder sees, a
-    /// vehicle whose coarse fixes put it lower than it is would otherwise
-    /// be held on it short of the pad, however well the range to the pad
-    /// is known. Default 3; fixes of centimetres move it by centimetres.
+    /// height. The floor is known where the fixes place it: over a pad the
+    /// rangefinder sees, a vehicle whose coarse fixes put it lower than it
+    /// is would otherwise be held on it short of the pad, however well the
+    /// range to the pad is known. Default 3; fixes of centimetres move it
+    /// by centimetres.
     pub descent_sigmas: f64,
 }
 
