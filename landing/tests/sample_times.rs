@@ -3,7 +3,8 @@
 //! arrival; an older one is refused and changes nothing.
 
 use landing::estimator::{
-    Estimator, EstimatorConfig, Fusion, Measurement, PlatformModel, PositionFix,
+    Estimator, EstimatorConfig, Fusion, LatePlatformSamples, Measurement, PlatformModel,
+    PositionFix,
 };
 use nalgebra::{Vector2, Vector3, Vector4};
 use quad_model::{Input, QuadParams, Quadrotor, quat};
@@ -189,4 +190,87 @@ fn a_platform_sample_older_than_the_horizon_is_shifted_along_its_motion() {
     }
     let pad_now = Vector3::new(2.0 + 0.8 * t_filter, 0.5 * (0.4 * t_filter).sin(), 0.0);
     assert!((pad_now - pad_then).norm() > 0.15);
+}
+
+/// A pad at 1 m/s that brakes at 2 m/s^2 to a stop at 2 s, and its velocity.
+fn braking_pad(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+    let (t_brake, a) = (1.5, 2.0);
+    let d = (t - t_brake).clamp(0.0, 0.5);
+    let s = t.min(t_brake) + d - 0.5 * a * d * d;
+    let v = 1.0 - a * d;
+    (Vector3::new(2.0 + s, 0.0, 0.0), Vector3::new(v, 0.0, 0.0))
+}
+
+/// Flies the braking pad 4 s with its position and velocity at 8 Hz, each
+/// delivered 0.25 s after it was taken, the filter `horizon_s` behind, the
+/// later ones fused as `late`; the platform's estimated velocity now at
+/// every step, m/s.
+fn braking_velocity_estimates(horizon_s: f64, late: LatePlatformSamples) -> Vec<Vector3<f64>> {
+    let quad = Quadrotor::new(QuadParams::paper()).unwrap();
+    let mut config = EstimatorConfig::default();
+    config.platform_model = PlatformModel::ConstantAcceleration;
+    config.platform_manoeuvre_sigma = 2.0;
+    config.platform_manoeuvre_detection = None;
+    config.fusion_horizon_s = horizon_s;
+    config.max_platform_shift_s = 0.3;
+    config.late_platform_samples = late;
+    let at = |p| Measurement::VehiclePosition(PositionFix::from(p));
+    let vehicle = Vector3::new(0.0, 0.0, 1.0);
+    let mut e = Estimator::new(
+        &quad,
+        &config,
+        &vehicle,
+        &quat::identity(),
+        &braking_pad(0.0).0,
+    )
+    .unwrap();
+    let hover = quad.hover_input();
+    let mut noise = Noise(11);
+    let (every, late) = (12, 25);
+    (1..=400)
+        .map(|k| {
+            e.predict(&hover, DT_S).unwrap();
+            e.fuse(at(vehicle), 0.0).unwrap();
+            if k >= late && (k - late) % every == 0 {
+                let (p, v) = braking_pad((k - late) as f64 * DT_S);
+                let age_s = late as f64 * DT_S;
+                let z = Measurement::PlatformPosition((p + noise.vector(0.02)).into());
+                e.fuse(z, age_s).unwrap();
+                e.fuse(Measurement::PlatformVelocity(v + noise.vector(0.03)), age_s)
+                    .unwrap();
+            }
+            e.platform().velocity_mps
+        })
+        .collect()
+}
+
+/// A platform link 0.25 s late, past a fusion horizon of 0.02 s: each
+/// sample is compared with the platform's state predicted back to when it
+/// was taken. Through a pad that brakes to a stop, the estimate stays within
+/// 4 cm/s of the one a filter held back to the link's latency gives, which
+/// fuses every sample at its own step (exact; the retrodiction leaves out
+/// only the process noise over the sample's age). Moved forward along the
+/// estimated motion instead ([`LatePlatformSamples::Shifted`]), every sample
+/// carries the estimate's own velocity and acceleration back into it: more
+/// than 0.15 m/s off the exact estimate, ringing after the stop.
+#[test]
+fn a_late_platform_link_follows_a_pad_that_brakes_as_a_filter_that_waited() {
+    let exact = braking_velocity_estimates(0.25, LatePlatformSamples::Retrodicted);
+    let off_exact = |late| {
+        braking_velocity_estimates(0.02, late)
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max)
+    };
+    let retrodicted = off_exact(LatePlatformSamples::Retrodicted);
+    assert!(
+        retrodicted < 0.04,
+        "{retrodicted} m/s from the exact estimate"
+    );
+    let shifted = off_exact(LatePlatformSamples::Shifted);
+    assert!(
+        shifted > 0.15,
+        "shifted: {shifted} m/s from the exact estimate"
+    );
 }

@@ -165,8 +165,9 @@ def test_a_late_sample_is_fused_at_its_time_within_the_horizon():
         t = 0.01 * k
         out = lander.tick(t, **FIRST, sample_times={"platform_position_s": max(t - 0.03, 0.0)})
     assert out["telemetry"]["late_samples"] == 0
-    # A platform sample behind the filter is shifted along the platform's
-    # motion; a vehicle sample that old is refused and counted.
+    # A platform sample behind the filter is fused against the platform's
+    # state predicted back to its time; a vehicle sample that old is
+    # refused and counted.
     out = lander.tick(0.2, **FIRST, sample_times={"platform_position_s": 0.1})
     assert out["telemetry"]["late_samples"] == 0
     out = lander.tick(0.21, **FIRST, sample_times={"vehicle_position_s": 0.1})

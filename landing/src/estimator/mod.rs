@@ -80,6 +80,28 @@ pub enum PlatformModel {
     SteadyOrManoeuvring,
 }
 
+/// How a platform sample later than the filter's time
+/// ([`EstimatorConfig::max_platform_shift_s`]) is fused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
+pub enum LatePlatformSamples {
+    /// Against the platform's state predicted back to when the sample was
+    /// taken ([`PlatformPosition::age_s`]): the update weighs what a late
+    /// sample says of the velocity and acceleration as a filter that waited
+    /// for it would, leaving out only the process noise over its age
+    /// (Bar-Shalom's retrodicted out-of-sequence update, without the
+    /// state-noise cross-covariance). The default.
+    #[default]
+    Retrodicted,
+    /// Moved to the filter's time along the platform's estimated motion
+    /// and fused there as a sample taken then. The move feeds the
+    /// estimate's own velocity and acceleration back into every sample:
+    /// over a slow link a platform that brakes is followed past its stop,
+    /// and fixes configured at millimetres make the estimate swing.
+    Shifted,
+}
+
 /// The estimator's settings. Noise figures are standard deviations; the
 /// process noise is built from them for the nominal time step (piecewise
 /// constant white acceleration / jerk, Bar-Shalom's discrete model).
@@ -263,18 +285,17 @@ pub struct EstimatorConfig {
     /// measurement delay. At most [`MAX_MEASUREMENT_DELAY_S`].
     pub fusion_horizon_s: f64,
     /// A platform sample (position, velocity) taken before the filter's
-    /// time by up to this much is moved to the filter's time along the
-    /// platform's estimated motion and fused there ([`Fusion::Shifted`]),
-    /// s: the platform's fix over a radio link, later than the vehicle's
-    /// own sensors, without holding the whole filter that far back (the
+    /// time by up to this much is fused at the filter's time
+    /// ([`Fusion::Shifted`], [`Self::late_platform_samples`]), s: the
+    /// platform's fix over a radio link, later than the vehicle's own
+    /// sensors, without holding the whole filter that far back (the
     /// vehicle's estimate would be predicted from inputs alone over it).
-    /// Approximate: the shift's own error (the estimated velocity's over
-    /// that time) is not added to the sample's noise, and it feeds back: a
-    /// platform position configured at millimetres, shifted by a quarter of
-    /// a second, can make the estimate swing or diverge. For such a link
-    /// set [`Self::fusion_horizon_s`] to its latency. Default 0.3; 0
-    /// refuses such samples. At most [`MAX_MEASUREMENT_DELAY_S`].
+    /// Default 0.3; 0 refuses such samples. At most
+    /// [`MAX_MEASUREMENT_DELAY_S`].
     pub max_platform_shift_s: f64,
+    /// How those samples are fused. Default
+    /// [`LatePlatformSamples::Retrodicted`].
+    pub late_platform_samples: LatePlatformSamples,
     /// Within this horizontal distance of the platform's centre the pad
     /// stops the vehicle's estimate sinking ([`PadSupport`]; the lander
     /// sets it with its gear height), m. Default 0.25, the half size of the
@@ -334,6 +355,7 @@ impl Default for EstimatorConfig {
             measurement_delay_s: 0.0,
             fusion_horizon_s: 0.0,
             max_platform_shift_s: 0.3,
+            late_platform_samples: LatePlatformSamples::Retrodicted,
             pad_support_radius_m: 0.25,
             deck: None,
         }
@@ -903,7 +925,8 @@ impl Estimator {
     /// // A vehicle sample older than the horizon: refused.
     /// let vehicle_sample = Measurement::VehiclePosition(vehicle.into());
     /// assert_eq!(e.fuse(vehicle_sample, 0.25)?, Fusion::TooOld);
-    /// // A platform sample: moved along the platform's motion to the filter's time.
+    /// // A platform sample: fused against the platform's state predicted
+    /// // back to its time, 0.05 s before the filter's.
     /// assert!(matches!(e.fuse(pad_sample, 0.25)?, Fusion::Shifted(_)));
     /// // Taken now: waits for the filter to get there (0.2 s of ticks on).
     /// assert_eq!(e.fuse(vehicle_sample, 0.0)?, Fusion::Queued);
@@ -943,8 +966,11 @@ impl Estimator {
             if !platform || behind_s > self.config.max_platform_shift_s {
                 return Ok(Fusion::TooOld);
             }
-            let shifted = self.shifted(m, behind_s);
-            return self.fuse_now(&shifted).map(Fusion::Shifted);
+            let report = match self.config.late_platform_samples {
+                LatePlatformSamples::Retrodicted => self.fuse_retrodicted(&m, behind_s),
+                LatePlatformSamples::Shifted => self.fuse_now(&self.shifted(m, behind_s)),
+            };
+            return report.map(Fusion::Shifted);
         }
         if taken_s < self.step_end_s() {
             return self.fuse_now(&m).map(Fusion::Fused);
@@ -954,6 +980,20 @@ impl Estimator {
         } else {
             Fusion::QueueFull
         })
+    }
+
+    /// A platform sample taken `behind_s` before the filter's time, fused
+    /// there against the platform's state predicted back to when it was
+    /// taken ([`PlatformPosition::age_s`]).
+    fn fuse_retrodicted(
+        &mut self,
+        m: &Measurement,
+        behind_s: f64,
+    ) -> Result<UpdateReport<3>, FilterError> {
+        with_joint!(&mut self.inner, j => j.date_platform_samples(behind_s));
+        let report = self.fuse_now(m);
+        with_joint!(&mut self.inner, j => j.date_platform_samples(0.0));
+        report
     }
 
     /// A platform sample taken `behind_s` before the filter's time, moved
@@ -1138,7 +1178,7 @@ impl Estimator {
             let s = j.horizontal_platform_innovation_covariance();
             let report = j.filter.update(&mut j.platform_position, z)?;
             if !report.rejected {
-                j.observe_regime(time_s, z)?;
+                j.observe_regime(time_s - j.platform_position.model.age_s, z)?;
             }
             let v = report.innovation.xy();
             let nis = s.try_inverse().map_or(f64::NAN, |s_inv| v.dot(&(s_inv * v)));
@@ -1451,7 +1491,7 @@ where
                 .with_noise_ceiling(c.max_attitude_noise_inflation)?
                 .with_gate_reopening(c.gate_reopen_after),
             platform_position: Sensor::new(
-                PlatformPosition { layout },
+                PlatformPosition { layout, age_s: 0.0 },
                 r(c.platform_position_sigma_m),
                 gate,
             )?
@@ -1460,7 +1500,7 @@ where
             // Not adapted: a manoeuvre shows in the velocity innovations
             // first, and an adapted noise would take it for noise.
             platform_velocity: Sensor::new(
-                PlatformVelocity { layout },
+                PlatformVelocity { layout, age_s: 0.0 },
                 r(c.platform_velocity_sigma_mps),
                 gate,
             )?
@@ -1707,11 +1747,25 @@ where
     }
 
     /// The horizontal block of the platform position's innovation
-    /// covariance `P + R` (the measurement is the state's position).
+    /// covariance `H P H' + R`.
     fn horizontal_platform_innovation_covariance(&self) -> Matrix2<f64> {
+        let x = self.filter.state();
         let o = self.layout.platform_tangent();
-        self.filter.covariance().fixed_view::<2, 2>(o, o)
-            + self.platform_position.noise().fixed_view::<2, 2>(0, 0)
+        let p = self.filter.covariance();
+        let s = match self.platform_position.model.jacobian(x) {
+            Some(h) => (h * p * h.transpose())
+                .fixed_view::<2, 2>(0, 0)
+                .into_owned(),
+            None => p.fixed_view::<2, 2>(o, o).into_owned(),
+        };
+        s + self.platform_position.noise().fixed_view::<2, 2>(0, 0)
+    }
+
+    /// Dates the platform's position and velocity samples `age_s` before
+    /// the filter's time (0: at it).
+    fn date_platform_samples(&mut self, age_s: f64) {
+        self.platform_position.model.age_s = age_s;
+        self.platform_velocity.model.age_s = age_s;
     }
 
     /// Raises the platform's horizontal velocity and acceleration (for a

@@ -640,19 +640,42 @@ pub struct VehiclePosition;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct VehicleAttitude;
 
-/// The platform's position (ENU, m): the pad centre's surface point.
+/// The platform's position (ENU, m): the pad centre's surface point,
+/// `age_s` before the state's time.
 #[derive(Debug, Clone, Copy)]
 pub struct PlatformPosition {
     /// Where the platform block sits in the state.
     pub layout: JointLayout,
+    /// How long before the state's time the sample was taken, s (0: at it).
+    /// The platform's state is predicted back by it
+    /// ([`super::PlatformEstimate::predict`]) and measured there: the
+    /// retrodicted measurement of out-of-sequence tracking, which reads a
+    /// late sample's innovation through the estimate's velocity and
+    /// acceleration uncertainty, not as the position's alone.
+    pub age_s: f64,
 }
 
 /// The platform's velocity (ENU, m/s): its own odometry, GNSS velocity or
-/// inertial navigation, sent over the link.
+/// inertial navigation, sent over the link; `age_s` as
+/// [`PlatformPosition::age_s`].
 #[derive(Debug, Clone, Copy)]
 pub struct PlatformVelocity {
     /// Where the platform block sits in the state.
     pub layout: JointLayout,
+    /// How long before the state's time the sample was taken, s.
+    pub age_s: f64,
+}
+
+impl PlatformPosition {
+    fn retrodicted<const X: usize>(&self, x: &SVector<f64, X>) -> SVector<f64, 3> {
+        platform(x, &self.layout).predict(-self.age_s).position_m
+    }
+}
+
+impl PlatformVelocity {
+    fn retrodicted<const X: usize>(&self, x: &SVector<f64, X>) -> SVector<f64, 3> {
+        platform(x, &self.layout).predict(-self.age_s).velocity_mps
+    }
 }
 
 /// The pad centre seen by a camera on the vehicle: its position in the
@@ -755,10 +778,18 @@ macro_rules! joint_sensors {
         }
         impl MeasurementModel<$x, $d, 3, 3> for PlatformPosition {
             fn measure(&self, x: &SVector<f64, $x>) -> SVector<f64, 3> {
-                x.fixed_rows::<3>(self.layout.platform()).into_owned()
+                if self.age_s == 0.0 {
+                    return x.fixed_rows::<3>(self.layout.platform()).into_owned();
+                }
+                self.retrodicted(x)
             }
-            fn jacobian(&self, _x: &SVector<f64, $x>) -> Option<SMatrix<f64, 3, $d>> {
-                Some(selector(self.layout.platform_tangent()))
+            fn jacobian(&self, x: &SVector<f64, $x>) -> Option<SMatrix<f64, 3, $d>> {
+                if self.age_s == 0.0 {
+                    return Some(selector(self.layout.platform_tangent()));
+                }
+                Some(measurement_jacobian::<$x, $d, 3>(x, |y| {
+                    self.retrodicted(y)
+                }))
             }
         }
         impl MeasurementModel<$x, $d, 3, 3> for PadInCamera {
@@ -782,10 +813,18 @@ macro_rules! joint_sensors {
         // The velocity follows the position in storage and tangent alike.
         impl MeasurementModel<$x, $d, 3, 3> for PlatformVelocity {
             fn measure(&self, x: &SVector<f64, $x>) -> SVector<f64, 3> {
-                x.fixed_rows::<3>(self.layout.platform() + 3).into_owned()
+                if self.age_s == 0.0 {
+                    return x.fixed_rows::<3>(self.layout.platform() + 3).into_owned();
+                }
+                self.retrodicted(x)
             }
-            fn jacobian(&self, _x: &SVector<f64, $x>) -> Option<SMatrix<f64, 3, $d>> {
-                Some(selector(self.layout.platform_tangent() + 3))
+            fn jacobian(&self, x: &SVector<f64, $x>) -> Option<SMatrix<f64, 3, $d>> {
+                if self.age_s == 0.0 {
+                    return Some(selector(self.layout.platform_tangent() + 3));
+                }
+                Some(measurement_jacobian::<$x, $d, 3>(x, |y| {
+                    self.retrodicted(y)
+                }))
             }
         }
     };

@@ -77,8 +77,9 @@ pub enum Fusion {
     /// Fused now, at the filter's step where it was taken.
     Fused(UpdateReport<3>),
     /// A platform sample taken before the filter's time (by at most
-    /// [`super::EstimatorConfig::max_platform_shift_s`]): moved to the
-    /// filter's time along the platform's estimated motion and fused there.
+    /// [`super::EstimatorConfig::max_platform_shift_s`]): fused at the
+    /// filter's time against the platform's state predicted back to when it
+    /// was taken.
     Shifted(UpdateReport<3>),
     /// Taken after the filter's time: it waits and is fused when the
     /// filter gets there ([`super::Estimator::take_deferred`] reports how).
