@@ -5,7 +5,7 @@
 
 use aukf::{
     Adaptation, FadingMemory, Filter, FilterConfig, Gate, MeasurementModel, Method, ProcessModel,
-    Sensor, SigmaParams,
+    Sensor, SigmaParams, UpdateReport,
 };
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -309,6 +309,25 @@ fn noise_ceiling_bounds_the_adapted_noise() {
     assert!(largest[1] > 50.0, "{largest:?}");
 }
 
+/// `steps` samples of a point at rest, 0.02 m noise, that jumps by 1 m in x
+/// at the hundredth and stays there; each update's report.
+fn fly_a_jump(
+    filter: &mut Filter<Cv, 6, 6, 0>,
+    s: &mut Sensor<Position, 3, 3>,
+    steps: usize,
+) -> Vec<UpdateReport<3>> {
+    let mut rng = Normal(11);
+    (0..steps)
+        .map(|k| {
+            let jump = if k >= 100 { 1.0 } else { 0.0 };
+            let z = Vector3::new(jump, 0.0, 0.0)
+                + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.02;
+            filter.predict(&SVector::zeros(), DT).unwrap();
+            filter.update(s, &z).unwrap()
+        })
+        .collect()
+}
+
 /// The measured point jumps by 1 m (50 sigma) and stays there, as after a
 /// dropout or when the model stops matching. A shut gate keeps the filter
 /// at the old point for good; a gate that reopens after five rejections
@@ -323,15 +342,7 @@ fn reopened_gate_follows_a_jump() {
         let mut s = Sensor::new(Position, r0, gate)
             .unwrap()
             .with_gate_reopening(reopen);
-        let mut rng = Normal(11);
-        let mut reports = Vec::new();
-        for k in 0..300 {
-            let jump = if k >= 100 { 1.0 } else { 0.0 };
-            let z = Vector3::new(jump, 0.0, 0.0)
-                + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.02;
-            filter.predict(&SVector::zeros(), DT).unwrap();
-            reports.push(filter.update(&mut s, &z).unwrap());
-        }
+        let reports = fly_a_jump(&mut filter, &mut s, 300);
         let x = filter.state()[0];
         if reopen == 0 {
             assert!(reports[100..].iter().all(|r| r.rejected && !r.forced));
@@ -369,15 +380,7 @@ fn agreeing_rejections_reopen_the_gate_and_a_bursts_do_not() {
         .unwrap()
         .with_gate_reopening(5)
         .with_gate_reopening_on_agreement(2);
-    let mut rng = Normal(11);
-    let mut reports = Vec::new();
-    for k in 0..200 {
-        let jump = if k >= 100 { 1.0 } else { 0.0 };
-        let z = Vector3::new(jump, 0.0, 0.0)
-            + Vector3::new(rng.sample(), rng.sample(), rng.sample()) * 0.02;
-        filter.predict(&SVector::zeros(), DT).unwrap();
-        reports.push(filter.update(&mut s, &z).unwrap());
-    }
+    let reports = fly_a_jump(&mut filter, &mut s, 200);
     assert!(reports[100..102].iter().all(|r| r.rejected));
     assert!(reports[102].forced && !reports[102].rejected);
     let forced_in_burst = |agreeing: bool| {

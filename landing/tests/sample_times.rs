@@ -172,12 +172,13 @@ fn a_constant_delay_is_a_horizon_with_every_sample_that_old() {
     assert_eq!(e.fuse(z, 0.5 * HORIZON_S).unwrap(), Fusion::Queued);
 }
 
-/// A platform sample older than the filter is moved along the platform's
-/// estimated motion: on a pad the filter has followed, the sample where the
-/// pad was 0.2 s before the filter's time has (nearly) no innovation; the
-/// same sample fused as if taken at the filter's time would be 0.16 m off.
+/// A platform sample older than the filter is compared with the platform's
+/// state predicted back to when it was taken: on a pad the filter has
+/// followed, the sample where the pad was 0.2 s before the filter's time
+/// has (nearly) no innovation; the same sample fused as if taken at the
+/// filter's time would be 0.16 m off.
 #[test]
-fn a_platform_sample_older_than_the_horizon_is_shifted_along_its_motion() {
+fn a_platform_sample_older_than_the_horizon_is_compared_where_the_pad_was() {
     let mut e = fly(on_time);
     let t_filter = 300.0 * DT_S - HORIZON_S;
     let back_s = 0.2;
