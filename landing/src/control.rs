@@ -33,6 +33,11 @@ pub struct QuadNmpcModel {
     /// staying what it was at the current input. Only with
     /// [`Self::rotor_loss`]. Default `None` (the loss held constant).
     pub weak_rotor: Option<WeakRotor>,
+    /// Acceleration along the thrust axis besides the commanded thrust,
+    /// m/s^2 (negative: the thrust falls short): a vehicle heavier than its
+    /// model, or rotors weaker than its thrust map, fall short along the
+    /// thrust whichever way it points, not straight down. Default 0.
+    pub along_thrust_mps2: f64,
 }
 
 impl QuadNmpcModel {
@@ -45,6 +50,7 @@ impl QuadNmpcModel {
             angular_disturbance_radps2: Vector3::zeros(),
             rotor_loss: false,
             weak_rotor: None,
+            along_thrust_mps2: 0.0,
         }
     }
 
@@ -57,10 +63,12 @@ impl QuadNmpcModel {
             &self.angular_disturbance_radps2,
             self.rotor_loss,
         );
-        match self.weak_rotor {
+        let mut felt = match self.weak_rotor {
             Some(w) if self.rotor_loss => felt + w.correction(&self.quad, u),
             _ => felt,
-        }
+        };
+        felt[0] += self.along_thrust_mps2 * self.quad.params().mass_kg;
+        felt
     }
 
     fn push(&self) -> Disturbance {
@@ -279,27 +287,56 @@ mod tests {
         }
     }
 
+    /// The input Jacobian against central differences, with a weak rotor
+    /// and with a shortfall along the thrust as well.
     #[test]
-    fn the_input_jacobian_holds_the_weak_rotor() {
-        let (m, u0) = weak_model();
+    fn the_input_jacobian_holds_the_weak_rotor_and_the_thrust_shortfall() {
+        let (mut m, u0) = weak_model();
         let mut x = Quadrotor::hover_state(&Vector3::new(0.0, 0.0, 1.0));
         x.fixed_rows_mut::<3>(quad_model::RATE)
             .copy_from(&Vector3::new(0.1, -0.2, 0.05));
+        x.fixed_rows_mut::<4>(quad_model::QUAT)
+            .copy_from(&quad_model::quat::from_euler(0.2, -0.1, 0.3));
         let u = u0 + Vector4::new(2.0, 0.01, -0.02, 0.0);
-        let (_, _, b) = m.linearize(&x, &u);
-        let h = 1e-6;
-        let fx = m.step(&x, &u);
-        for j in 0..4 {
-            let mut e = Vector4::zeros();
-            e[j] = h;
-            let plus = m.boxminus(&m.step(&x, &(u + e)), &fx);
-            let minus = m.boxminus(&m.step(&x, &(u - e)), &fx);
-            let numeric = (plus - minus) / (2.0 * h);
-            // Central differences at h = 1e-6 of a smooth map: ~1e-10.
-            assert!((b.column(j) - numeric).amax() < 1e-7, "column {j}");
+        for along in [0.0, -1.5] {
+            m.along_thrust_mps2 = along;
+            let (_, _, b) = m.linearize(&x, &u);
+            let h = 1e-6;
+            let fx = m.step(&x, &u);
+            for j in 0..4 {
+                let mut e = Vector4::zeros();
+                e[j] = h;
+                let plus = m.boxminus(&m.step(&x, &(u + e)), &fx);
+                let minus = m.boxminus(&m.step(&x, &(u - e)), &fx);
+                let numeric = (plus - minus) / (2.0 * h);
+                // Central differences at h = 1e-6 of a smooth map: ~1e-10.
+                assert!(
+                    (b.column(j) - numeric).amax() < 1e-7,
+                    "column {j}, along {along}"
+                );
+            }
+            // The pattern admits what the weak rotor adds.
+            let (_, pb) = m.jacobian_pattern().unwrap();
+            assert!(b.iter().zip(pb.iter()).all(|(v, p)| *v == 0.0 || *p != 0.0));
         }
-        // The pattern admits what the weak rotor adds.
-        let (_, pb) = m.jacobian_pattern().unwrap();
-        assert!(b.iter().zip(pb.iter()).all(|(v, p)| *v == 0.0 || *p != 0.0));
+        // The shortfall acts along the thrust axis: a tilted vehicle falls
+        // short sideways too, in proportion.
+        let tilted = {
+            let mut x = Quadrotor::hover_state(&Vector3::zeros());
+            x.fixed_rows_mut::<4>(quad_model::QUAT)
+                .copy_from(&quad_model::quat::from_euler(0.3, 0.0, 0.0));
+            x
+        };
+        let mut accelerate = |along: f64| {
+            m.along_thrust_mps2 = along;
+            (m.step(&tilted, &u0) - tilted).fixed_rows::<3>(quad_model::VEL) / m.dt_s
+        };
+        let short = accelerate(-1.5) - accelerate(0.0);
+        let axis = quad_model::quat::body_z(&tilted.fixed_rows::<4>(quad_model::QUAT).into_owned());
+        // One RK4 step of 10 ms: the axis turns by the step's rates, ~1e-4.
+        assert!(
+            (short - axis * -1.5).amax() < 1e-3,
+            "{short:?} against {axis:?}"
+        );
     }
 }

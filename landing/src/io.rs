@@ -341,6 +341,11 @@ pub struct Telemetry {
     /// Estimated unmodelled angular acceleration of the vehicle, body FLU,
     /// rad/s^2 (zero unless [`crate::estimator::EstimatorConfig::estimate_disturbance`]).
     pub angular_disturbance_radps2: Vector3<f64>,
+    /// Estimated unmodelled acceleration along the thrust axis, m/s^2
+    /// (negative: the thrust falls short; zero unless
+    /// [`crate::estimator::ImuConfig::read_along_thrust`]). Far from zero
+    /// at hover, the configured mass or thrust map is off.
+    pub along_thrust_mps2: f64,
     /// Reference position for this instant, ENU, m.
     pub reference_position_m: Vector3<f64>,
     /// Reference velocity for this instant, ENU, m/s.

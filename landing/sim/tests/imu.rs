@@ -116,9 +116,10 @@ fn flight_imu() -> ImuSpec {
 /// by gusts of 1 m/s^2 that come and go every 2 s: the rotor model (with
 /// its disturbance estimate) sees the weight and the gusts only through
 /// 10 Hz positions; the IMU feels them. Its position estimate is at least
-/// twice as close, its velocity's at least three times, and the
-/// unmodelled acceleration it reads at the end (the thrust's shortfall
-/// along the thrust axis, and the gust) within 0.1 m/s^2.
+/// twice as close, its velocity's at least three times. What it reads at
+/// the end: the thrust's shortfall along the thrust axis, g (1 - 1 / 1.12),
+/// to 0.05 m/s^2, and the gust beside it within 0.1 m/s^2; or, with the
+/// shortfall read as a world-fixed force, both together within 0.1 m/s^2.
 #[test]
 fn an_imu_feels_what_the_rotor_model_cannot() {
     let model = quad();
@@ -131,15 +132,9 @@ fn an_imu_feels_what_the_rotor_model_cannot() {
     let mut rotor = imu_config();
     rotor.prediction = Prediction::RotorModel;
     let seconds = 11.5;
-    let (_, by_model) = fly(&rotor, &truth_quad, flight_imu(), seconds, rolling, gusts);
-    let (e, by_imu) = fly(
-        &imu_config(),
-        &truth_quad,
-        flight_imu(),
-        seconds,
-        rolling,
-        gusts,
-    );
+    let fly_with = |c: &EstimatorConfig| fly(c, &truth_quad, flight_imu(), seconds, rolling, gusts);
+    let (_, by_model) = fly_with(&rotor);
+    let (e, by_imu) = fly_with(&imu_config());
     assert!(
         by_imu.position_m < 0.5 * by_model.position_m,
         "IMU {} m, rotor model {} m",
@@ -156,8 +151,15 @@ fn an_imu_feels_what_the_rotor_model_cannot() {
     // short along the thrust axis; the gust, on since 10 s (three of the
     // reading's time constants).
     let short = 9.8 * (1.0 - 1.0 / 1.12);
+    let (along, d) = (e.along_thrust_mps2(), e.disturbance_mps2());
+    assert!((along + short).abs() < 0.05, "along the thrust {along}");
+    assert!((d - gusts(seconds)).amax() < 0.1, "read {d:?}");
+    let mut fixed = imu_config();
+    fixed.imu.read_along_thrust = false;
+    let (e, by_imu) = fly_with(&fixed);
     let d = e.disturbance_mps2();
     let expected = gusts(seconds) - by_imu.final_body_z * short;
+    assert_eq!(e.along_thrust_mps2(), 0.0);
     assert!(
         (d - expected).amax() < 0.1,
         "read {d:?}, expected {expected:?}"
@@ -238,4 +240,21 @@ fn a_tick_without_an_imu_sample_is_predicted_from_the_model() {
     bad.delta_velocity_mps[0] = f64::NAN;
     assert!(quiet.predict_with_imu(&q.hover_input(), &bad, DT).is_err());
     assert_eq!(quiet.vehicle(), x);
+}
+
+/// What a caller puts back along the thrust axis: a finite value within
+/// the limit is taken; NaN, infinity or beyond the limit is refused and
+/// changes nothing.
+#[test]
+fn the_shortfall_put_back_is_checked() {
+    let start = Vector3::new(0.0, 0.0, 2.0);
+    let pad = Vector3::new(1.0, 0.0, 0.0);
+    let c = imu_config();
+    let mut e = Estimator::new(&quad(), &c, &start, &quat::identity(), &pad).unwrap();
+    e.set_along_thrust(-1.2).unwrap();
+    let limit = c.imu.along_thrust_limit_mps2;
+    for bad in [f64::NAN, f64::INFINITY, limit + 0.1, -limit - 0.1] {
+        assert!(e.set_along_thrust(bad).is_err(), "{bad}");
+        assert_eq!(e.along_thrust_mps2(), -1.2);
+    }
 }

@@ -63,6 +63,18 @@ pub struct ImuConfig {
     /// torque the lander asks for is not the one applied, and the gyro's
     /// change against it swings by a few rad/s^2 as the vehicle manoeuvres.
     pub angular_disturbance_time_constant_s: f64,
+    /// Read the unmodelled acceleration along the thrust axis apart, as a
+    /// shortfall (or excess) of the thrust that turns with the vehicle,
+    /// not as a force fixed in the world: a vehicle heavier than its
+    /// model, or rotors weaker than its thrust map, fall short along the
+    /// thrust whichever way it points, and a world-fixed force in its place
+    /// leaves the sideways share of the shortfall unmodelled each time the
+    /// vehicle tilts (1.6 m/s^2 short, at 3 degrees, is 0.08 m/s^2
+    /// sideways). Default true.
+    pub read_along_thrust: bool,
+    /// Largest shortfall or excess read along the thrust, m/s^2; what lies
+    /// beyond stays a world-fixed force. Default 5 (half of gravity).
+    pub along_thrust_limit_mps2: f64,
 }
 
 impl Default for ImuConfig {
@@ -77,6 +89,8 @@ impl Default for ImuConfig {
             lever_arm_m: Vector3::zeros(),
             disturbance_time_constant_s: 0.5,
             angular_disturbance_time_constant_s: 1.0,
+            read_along_thrust: true,
+            along_thrust_limit_mps2: 5.0,
         }
     }
 }
@@ -134,6 +148,12 @@ impl ImuConfig {
             positive,
             POSITIVE
         );
+        require!(
+            "estimator.imu.",
+            c.along_thrust_limit_mps2,
+            not_negative,
+            NOT_NEGATIVE
+        );
         require!("estimator.imu.", c.lever_arm_m, mounted, MOUNTED);
         Ok(())
     }
@@ -141,15 +161,33 @@ impl ImuConfig {
 
 /// What the IMU showed beyond the rotor model, and what a step needs of
 /// the samples before it.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct ImuReading {
     /// The unmodelled linear acceleration, ENU, m/s^2.
     pub linear_mps2: Vector3<f64>,
     /// The unmodelled angular acceleration, body FLU, rad/s^2.
     pub angular_radps2: Vector3<f64>,
+    /// The unmodelled acceleration along the thrust axis, m/s^2
+    /// ([`ImuConfig::read_along_thrust`]).
+    pub along_thrust_mps2: f64,
     /// The previous sample's bias-corrected mean rate, rad/s, and its interval, s.
     previous_rate: Option<(Vector3<f64>, f64)>,
 }
+
+impl Default for ImuReading {
+    fn default() -> Self {
+        Self {
+            linear_mps2: Vector3::zeros(),
+            angular_radps2: Vector3::zeros(),
+            along_thrust_mps2: 0.0,
+            previous_rate: None,
+        }
+    }
+}
+
+/// Below this share of gravity the commanded thrust is too small to read
+/// its shortfall from (motors idling on the pad, a vehicle let fall).
+const LEAST_SPECIFIC_THRUST_TO_READ: f64 = 0.25;
 
 /// An IMU sample's mean rate and specific force at the centre of mass,
 /// biases `(b_a, b_g)` taken off.
@@ -189,8 +227,9 @@ impl ImuReading {
     }
 
     /// Moves the readings towards what the sample shows beyond the model
-    /// of vehicle `x` under wrench `u` (low-pass, time constants
-    /// `tau_s = (linear, angular)`).
+    /// of vehicle `x` under wrench `u` (low-pass with the time constants of
+    /// `c`): the part along the thrust axis apart, if `c` reads it, the
+    /// rest into the world-fixed linear acceleration.
     pub fn observe(
         &mut self,
         m: &JointModel,
@@ -198,23 +237,38 @@ impl ImuReading {
         u: &Input,
         imu: &Corrected,
         dt_s: f64,
-        tau_s: (f64, f64),
+        c: &ImuConfig,
     ) {
         let (model_acceleration, model_rate_change) = self.model(m, x, u);
         let r = quat::rotation_matrix(&x.fixed_rows::<4>(quad_model::QUAT).into_owned());
-        let g = Vector3::z() * m.quad.params().gravity_mps2;
-        let measured = r * imu.specific_force_mps2 - g;
+        let gravity = m.quad.params().gravity_mps2;
+        let measured = r * imu.specific_force_mps2 - Vector3::z() * gravity;
         let gain = |tau: f64| (dt_s / tau).min(1.0);
-        self.linear_mps2 += (measured - model_acceleration) * gain(tau_s.0);
-        self.angular_radps2 +=
-            (imu.angular_acceleration_radps2 - model_rate_change) * gain(tau_s.1);
+        let (linear_gain, mut residual) = (
+            gain(c.disturbance_time_constant_s),
+            measured - model_acceleration,
+        );
+        let specific_mps2 = u[0] / m.quad.params().mass_kg;
+        if c.read_along_thrust && specific_mps2 > LEAST_SPECIFIC_THRUST_TO_READ * gravity {
+            let z = r.column(2).into_owned();
+            let limit = c.along_thrust_limit_mps2;
+            let wanted = self.along_thrust_mps2 + residual.dot(&z) * linear_gain;
+            let along = wanted.clamp(-limit, limit);
+            // What the axis took, as the acceleration the gain would have moved.
+            residual -= z * ((along - self.along_thrust_mps2) / linear_gain);
+            self.along_thrust_mps2 = along;
+        }
+        self.linear_mps2 += residual * linear_gain;
+        self.angular_radps2 += (imu.angular_acceleration_radps2 - model_rate_change)
+            * gain(c.angular_disturbance_time_constant_s);
     }
 
     /// The model's linear (ENU) and angular (body) acceleration of `x`
     /// under `u` and the readings.
     fn model(&self, m: &JointModel, x: &State, u: &Input) -> (Vector3<f64>, Vector3<f64>) {
         let quad = &m.quad;
-        let felt = quad.with_angular_disturbance(u, &self.angular_radps2, m.rotor_loss);
+        let mut felt = quad.with_angular_disturbance(u, &self.angular_radps2, m.rotor_loss);
+        felt[0] += self.along_thrust_mps2 * quad.params().mass_kg;
         let push = Disturbance {
             force_n: self.linear_mps2 * quad.params().mass_kg,
             wind_mps: Vector3::zeros(),

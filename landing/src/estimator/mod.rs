@@ -754,14 +754,9 @@ impl Estimator {
         );
         self.step(&joint_input(input, Some((&measured.0, &measured.1))), dt_s)?;
         if self.config.estimate_disturbance {
-            let c = &self.config.imu;
-            let tau = (
-                c.disturbance_time_constant_s,
-                c.angular_disturbance_time_constant_s,
-            );
             let x = self.vehicle();
             let m = with_joint!(&self.inner, j => j.filter.model());
-            reading.observe(m, &x, input, &corrected, dt_s, tau);
+            reading.observe(m, &x, input, &corrected, dt_s, &self.config.imu);
         }
         self.imu = reading;
         Ok(())
@@ -1345,6 +1340,18 @@ impl Estimator {
         with_joint!(&self.inner, j => disturbance(&j.present(&self.history), &j.layout))
     }
 
+    /// The unmodelled acceleration along the thrust axis, m/s^2 (negative:
+    /// the thrust falls short), read from the accelerometer under
+    /// [`Prediction::Imu`] with [`ImuConfig::read_along_thrust`] (and
+    /// [`EstimatorConfig::estimate_disturbance`]); zero otherwise.
+    /// [`Self::disturbance_mps2`] is what acts beside it, fixed in the world.
+    pub fn along_thrust_mps2(&self) -> f64 {
+        if self.config.prediction == Prediction::Imu {
+            return self.imu.along_thrust_mps2;
+        }
+        0.0
+    }
+
     /// The unmodelled angular acceleration of the vehicle, body FLU,
     /// rad/s^2 (zero unless [`EstimatorConfig::estimate_disturbance`]):
     /// filtered under the rotor model, read from the gyro under
@@ -1354,6 +1361,25 @@ impl Estimator {
             return self.imu.angular_radps2;
         }
         with_joint!(&self.inner, j => angular_disturbance(&j.present(&self.history), &j.layout))
+    }
+
+    /// Sets the acceleration along the thrust axis
+    /// ([`Self::along_thrust_mps2`]): what a caller that knows better (the
+    /// lander, leaving the pad, whose push read as thrust) puts back. A
+    /// no-op where it is not read; a value beyond
+    /// [`ImuConfig::along_thrust_limit_mps2`] (or non-finite) is refused
+    /// and changes nothing.
+    pub fn set_along_thrust(&mut self, along_mps2: f64) -> Result<(), FilterError> {
+        let within = along_mps2.abs() <= self.config.imu.along_thrust_limit_mps2;
+        if !within || !along_mps2.is_finite() {
+            return Err(FilterError::InvalidConfig(
+                "acceleration along the thrust beyond estimator.imu.along_thrust_limit_mps2",
+            ));
+        }
+        if self.config.prediction == Prediction::Imu && self.config.estimate_disturbance {
+            self.imu.along_thrust_mps2 = along_mps2;
+        }
+        Ok(())
     }
 
     /// Sets the estimated unmodelled accelerations, linear (ENU, m/s^2) and

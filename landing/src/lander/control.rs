@@ -27,9 +27,11 @@ impl Lander {
         }
         let trim = self.fill_references();
         // Offset-free control: the controller predicts with the
-        // acceleration the estimator attributes to wind and drag.
+        // acceleration the estimator attributes to wind and drag, and with
+        // the thrust's shortfall along its axis.
         let model = self.nmpc.model_mut();
-        model.disturbance_mps2 = self.estimator.disturbance_mps2();
+        model.disturbance_mps2 = trim.acceleration_mps2;
+        model.along_thrust_mps2 = trim.along_thrust_mps2;
         model.angular_disturbance_radps2 = self.estimator.angular_disturbance_radps2();
         model.weak_rotor = trim.weak_rotor;
         let reference = Reference {
@@ -127,7 +129,8 @@ impl Lander {
 
     /// The attitude (zero yaw) and input that produce acceleration `a`
     /// exactly against the estimated disturbances: thrust
-    /// `m ||a + g e3 - d||` along the body z axis, and the torque that
+    /// `m (||a + g e3 - d|| - d_z)` along the body z axis (`d_z` the
+    /// estimated acceleration along that axis), and the torque that
     /// cancels the angular disturbance. Without the disturbances in the
     /// reference input, the input weight holds the vehicle off its
     /// reference by whatever the disturbance asks (centimetres at
@@ -146,7 +149,12 @@ impl Lander {
             quat::identity()
         };
         let t = trim.torque_nm;
-        let constant = Input::new(params.mass_kg * norm + trim.lost_thrust_n, t[0], t[1], t[2]);
+        let constant = Input::new(
+            params.mass_kg * (norm - trim.along_thrust_mps2) + trim.lost_thrust_n,
+            t[0],
+            t[1],
+            t[2],
+        );
         let input = match trim.weak_rotor {
             Some(w) => w.reference_input(&self.quad, &constant),
             None => constant,
@@ -175,6 +183,7 @@ impl Lander {
         let alpha = self.estimator.angular_disturbance_radps2();
         Trim {
             acceleration_mps2: self.estimator.disturbance_mps2(),
+            along_thrust_mps2: self.estimator.along_thrust_mps2(),
             torque_nm: -(self.quad.params().inertia_kgm2 * alpha),
             lost_thrust_n: self.estimator.lost_thrust_n(),
             weak_rotor: self.weak_rotor(),
@@ -275,6 +284,8 @@ const SETTLE_DAMPING: f64 = 0.7;
 /// thrust a weak rotor lost.
 pub(super) struct Trim {
     pub(super) acceleration_mps2: Vector3<f64>,
+    /// The acceleration along the thrust axis, m/s^2.
+    pub(super) along_thrust_mps2: f64,
     pub(super) torque_nm: Vector3<f64>,
     /// The thrust the angular disturbance says a rotor lost, N (see
     /// [`crate::estimator::EstimatorConfig::rotor_loss_thrust`]).

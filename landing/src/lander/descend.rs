@@ -86,6 +86,7 @@ impl Lander {
             d.pre_contact_disturbances = Some((
                 self.estimator.disturbance_mps2(),
                 self.estimator.angular_disturbance_radps2(),
+                self.estimator.along_thrust_mps2(),
             ));
         }
         self.confirm_contact(now, d, x)

@@ -71,9 +71,11 @@ impl Lander {
         let Mode::Descend(d) = &mut self.mode else {
             return;
         };
-        if let Some((d, alpha)) = d.pre_contact_disturbances.take() {
-            // Only non-finite values are refused, and these were estimates.
+        if let Some((d, alpha, along)) = d.pre_contact_disturbances.take() {
+            // Only non-finite values (and those beyond their limit) are
+            // refused, and these were estimates.
             let _ = self.estimator.set_disturbances(&d, &alpha);
+            let _ = self.estimator.set_along_thrust(along);
         }
     }
 

@@ -363,6 +363,7 @@ impl Lander {
             relative_sigma_m: e.relative_position_sigma_m(),
             noise: e.noise(),
             disturbance_mps2: e.disturbance_mps2(),
+            along_thrust_mps2: e.along_thrust_mps2(),
             angular_disturbance_radps2: e.angular_disturbance_radps2(),
             reference_position_m: self.ref_states[0].fixed_rows::<3>(POS).into_owned(),
             reference_velocity_mps: self.ref_states[0].fixed_rows::<3>(VEL).into_owned(),

@@ -151,10 +151,10 @@ pub(super) struct Descent {
     pub(super) alpha_radps2: Vector3<f64>,
     /// The estimate puts the vehicle on the pad (contact presumed).
     pub(super) contact: Debounce,
-    /// The estimated disturbances (linear m/s^2, angular rad/s^2) when the
-    /// estimate first put the vehicle within reach of the pad: what leaving
-    /// the pad restores (see `Lander::leave_pad`).
-    pub(super) pre_contact_disturbances: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// The estimated disturbances (linear m/s^2, angular rad/s^2) and
+    /// acceleration along the thrust when the estimate first put the vehicle within reach
+    /// of the pad: what leaving the pad restores (see `Lander::leave_pad`).
+    pub(super) pre_contact_disturbances: Option<(Vector3<f64>, Vector3<f64>, f64)>,
     /// How much later than prescribed the flare's floor brings the vehicle
     /// down, s, judged once as the flare begins (see `Lander::flare_delay_s`).
     pub(super) flare_delay_s: Option<f64>,
