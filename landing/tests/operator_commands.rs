@@ -143,3 +143,53 @@ fn motors_off_stops_the_motors_in_any_phase_until_take_off() {
     assert_eq!(out.phase, Phase::TakeOff);
     assert!(!out.command.motors_off && out.command.thrust_n > 0.0);
 }
+
+/// A go-around ordered while the vehicle stands on the pad: while it may
+/// still be on it (the first tenth of a second, whatever the thrust, which
+/// the pad holds down here), the disturbances stay what they were before
+/// the contact; once it is measured clear of the pad, they are estimated
+/// again.
+#[test]
+fn a_go_around_from_the_pad_holds_the_disturbances_until_clear_of_it() {
+    let mut c = config();
+    c.estimator.estimate_disturbance = true;
+    let mut lander = Lander::new(c).unwrap();
+    let (mut t, over) = (0.0, over_the_pad(&lander));
+    tick_until(&mut lander, &mut t, over, Phase::Descend, 10.0);
+    // Down on the descent's own reference, to a hand's width over the pad.
+    let on_pad = PAD_M + Vector3::new(0.0, 0.0, lander.config().descent.gear_height_m);
+    let mut here = over;
+    while here[2] > on_pad[2] + 0.05 {
+        here = lander
+            .tick(&at(t, here))
+            .unwrap()
+            .telemetry
+            .reference_position_m;
+        assert_eq!(lander.phase(), Phase::Descend, "at {t} s");
+        t += 0.01;
+    }
+    // On the pad until the estimate has it there too.
+    while lander.tick(&at(t, on_pad)).unwrap().telemetry.vehicle[2] > on_pad[2] + 0.01 {
+        assert_eq!(lander.phase(), Phase::Descend, "at {t} s");
+        t += 0.01;
+    }
+    t += 0.01;
+    lander.abort().unwrap();
+    let first = lander.tick(&at(t, on_pad)).unwrap().telemetry;
+    for _ in 0..10 {
+        t += 0.01;
+        let now = lander.tick(&at(t, on_pad)).unwrap().telemetry;
+        assert_eq!(now.disturbance_mps2, first.disturbance_mps2, "at {t} s");
+        assert_eq!(
+            now.angular_disturbance_radps2,
+            first.angular_disturbance_radps2
+        );
+    }
+    let clear = on_pad + Vector3::new(0.0, 0.0, 1.0);
+    for _ in 0..50 {
+        t += 0.01;
+        lander.tick(&at(t, clear)).unwrap();
+    }
+    let later = lander.tick(&at(t + 0.01, clear)).unwrap().telemetry;
+    assert_ne!(later.disturbance_mps2, first.disturbance_mps2);
+}

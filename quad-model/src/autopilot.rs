@@ -151,6 +151,9 @@ pub struct Autopilot {
     derivative_radps2: Vector3<f64>,
     /// The last mix had to cut roll, pitch or yaw: the integrator holds.
     saturated: bool,
+    /// On the ground (or a pad): the integrator holds, as PX4's does while
+    /// its land detector says landed or maybe landed.
+    landed: bool,
 }
 
 impl Autopilot {
@@ -165,12 +168,22 @@ impl Autopilot {
             last_rate_radps: None,
             derivative_radps2: Vector3::zeros(),
             saturated: false,
+            landed: false,
         })
     }
 
     /// The gains.
     pub fn config(&self) -> &RateLoopConfig {
         &self.config
+    }
+
+    /// Whether the vehicle stands on the ground or a pad: while it does, the
+    /// integrator holds (PX4's rate controller updates its integral only
+    /// when not landed), and rates the ground keeps from following their
+    /// setpoint do not wind it up into a torque that flips the vehicle as
+    /// it lifts off.
+    pub fn set_landed(&mut self, landed: bool) {
+        self.landed = landed;
     }
 
     /// Clears the integrator and the derivative's memory (motors stopped).
@@ -222,7 +235,7 @@ impl Autopilot {
             self.derivative_radps2 += (raw - self.derivative_radps2) * blend;
         }
         self.last_rate_radps = Some(*rate);
-        if !self.saturated {
+        if !(self.saturated || self.landed) {
             let lim = c.integrator_limit_radps2;
             self.integral_radps2 = (self.integral_radps2
                 + c.i_gain_per_s2.component_mul(&error) * dt_s)

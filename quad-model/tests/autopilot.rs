@@ -45,6 +45,37 @@ fn unsaturated_the_mixer_gives_the_wrench() {
     );
 }
 
+/// Landed, a rate error the ground holds does not wind the integrator up:
+/// after two seconds of it the torque is the proportional term's alone, as
+/// on the first step less its one step of integral; flying, the same error
+/// winds it up.
+#[test]
+fn landed_the_integrator_holds() {
+    let config = RateLoopConfig::with_time_constant(0.05);
+    let sp = RateSetpoint {
+        body_rate_flu_radps: Vector3::new(0.2, -0.1, 0.0),
+        thrust: 0.5,
+    };
+    let torque_after = |landed: bool| {
+        let (mut ap, quad) = autopilot(config);
+        ap.set_landed(landed);
+        for _ in 0..2000 {
+            ap.rotor_thrusts_n(&sp, &Vector3::zeros(), 1e-3);
+        }
+        ap.set_landed(false);
+        let t = ap.rotor_thrusts_n(&sp, &Vector3::zeros(), 1e-3);
+        quad.allocation().wrench(&t).fixed_rows::<3>(1).into_owned()
+    };
+    let (mut fresh, quad) = autopilot(config);
+    let first = quad
+        .allocation()
+        .wrench(&fresh.rotor_thrusts_n(&sp, &Vector3::zeros(), 1e-3))
+        .fixed_rows::<3>(1)
+        .into_owned();
+    assert_relative_eq!(torque_after(true), first, epsilon = 1e-9);
+    assert!(torque_after(false).norm() > 2.0 * first.norm());
+}
+
 /// At full thrust a roll command is kept by lowering the collective, and
 /// yaw gives way before roll does.
 #[test]

@@ -514,6 +514,7 @@ impl Simulation {
             (Drive::Thrusts(t), _) => *t,
             (Drive::Rates(sp), Some(ap)) => {
                 let rate = self.plant.state().fixed_rows::<3>(RATE).into_owned();
+                ap.set_landed(self.riding.is_some());
                 ap.rotor_thrusts_n(sp, &rate, h)
             }
             (Drive::Rates(_), None) | (Drive::Off, _) => {

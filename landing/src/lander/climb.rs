@@ -20,6 +20,10 @@ pub(super) struct Climb {
     /// validated configuration and accepted estimate produce (the
     /// references then aim at the tracking point).
     rise: Option<Quintic>,
+    /// The disturbances from before the contact of the descent it leaves,
+    /// held while the vehicle may still be on the pad (see
+    /// `Lander::hold_pad_free_disturbances`).
+    pub(super) pad_free: Option<super::mode::PadFree>,
 }
 
 impl Climb {
@@ -48,6 +52,7 @@ impl Climb {
             start_s,
             brake,
             rise: Quintic::new([rest_m, rise_mps, 0.0], [to_m, 0.0, 0.0], duration_s).ok(),
+            pad_free: None,
         }
     }
 

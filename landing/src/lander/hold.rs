@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use quad_model::{POS, VEL};
 
 use super::control::Trim;
-use super::mode::HoldPoint;
+use super::mode::{HoldPoint, PadFree};
 use super::{Climb, Lander, Mode};
 use crate::io::AbortReason;
 
@@ -19,7 +19,7 @@ impl Lander {
     /// was flying with the platform brakes to its hold point instead of
     /// stopping where it was.
     pub(super) fn hold_at(&mut self, at: Vector3<f64>, reason: AbortReason) {
-        self.leave_pad();
+        let pad_free = self.leave_pad();
         let safe_z = self.station().position_m[2] + self.config.approach.tracking_height_m;
         let mut position_m = at;
         let mut climb = Climb::default();
@@ -27,6 +27,7 @@ impl Lander {
             position_m[2] = safe_z;
             climb = self.climb_from_height(at[2], self.estimator.vehicle()[VEL + 2]);
         }
+        climb.pad_free = pad_free;
         let v = self.estimator.vehicle().fixed_rows::<3>(VEL).into_owned();
         let v = Vector3::new(v[0], v[1], 0.0);
         let a = self.config.abort.hold_deceleration_mps2;
@@ -50,12 +51,13 @@ impl Lander {
             return self.hold_at(at, AbortReason::TooManyGoArounds);
         }
         self.flight.last_abort = Some(reason);
-        self.leave_pad();
+        let pad_free = self.leave_pad();
         // The climb back to the tracking height is fixed now, not
         // re-anchored on the estimate each tick: an estimate that misses
         // a sink (a weak rotor, a noise burst) would take the reference
         // down with it, into the ground.
-        let climb = self.climb_from_height(at[2], self.estimator.vehicle()[VEL + 2]);
+        let mut climb = self.climb_from_height(at[2], self.estimator.vehicle()[VEL + 2]);
+        climb.pad_free = pad_free;
         self.mode = Mode::GoAround {
             climb,
             carrot_mps: None,
@@ -63,20 +65,50 @@ impl Lander {
     }
 
     /// Puts back the disturbances estimated before this descent's contact,
-    /// if it came within reach of the pad. The filter knows no contact: on
-    /// the pad it takes the pad's push and drag (a platform accelerating
-    /// under the skids) for disturbances, and a vehicle that left the pad
-    /// with them would fly against forces that have gone.
-    fn leave_pad(&mut self) {
+    /// if it came within reach of the pad, and returns them. The filter
+    /// knows no contact: on the pad it takes the pad's push and drag (a
+    /// platform accelerating under the skids) for disturbances, and a
+    /// vehicle that left the pad with them would fly against forces that
+    /// have gone.
+    fn leave_pad(&mut self) -> Option<PadFree> {
         let Mode::Descend(d) = &mut self.mode else {
+            return None;
+        };
+        let pad_free = d.pre_contact_disturbances.take();
+        if let Some(saved) = &pad_free {
+            self.put_back(saved);
+        }
+        pad_free
+    }
+
+    /// While a climb from the pad may still be on it, holds the
+    /// disturbances at what they were before the contact: the pad that
+    /// carries the vehicle resists its tilt and its thrust, and read as
+    /// disturbances these would be flown against once it lifts off (torques
+    /// that saturate the rotors and keep it down, then flip it). Clear of
+    /// the pad the estimator reads them again.
+    pub(super) fn hold_pad_free_disturbances(&mut self) {
+        let within = !self.clear_of_pad();
+        let climb = match &mut self.mode {
+            Mode::GoAround { climb, .. } => climb,
+            Mode::Hold(h) => &mut h.climb,
+            _ => return,
+        };
+        let Some(saved) = climb.pad_free else {
             return;
         };
-        if let Some((d, alpha, along)) = d.pre_contact_disturbances.take() {
-            // Only non-finite values (and those beyond their limit) are
-            // refused, and these were estimates.
-            let _ = self.estimator.set_disturbances(&d, &alpha);
-            let _ = self.estimator.set_along_thrust(along);
+        if within {
+            self.put_back(&saved);
+        } else {
+            climb.pad_free = None;
         }
+    }
+
+    fn put_back(&mut self, (d, alpha, along): &PadFree) {
+        // Only non-finite values (and those beyond their limit) are
+        // refused, and these were estimates.
+        let _ = self.estimator.set_disturbances(d, alpha);
+        let _ = self.estimator.set_along_thrust(*along);
     }
 
     /// The climb of a take-off, go-around or hold from height `z_m` (ENU)

@@ -208,6 +208,16 @@ impl Lander {
             <= self.contact_clearance_m() + td.confirm_hysteresis_m
     }
 
+    /// Whether the vehicle is estimated clear of the pad: beyond its reach
+    /// by [`crate::config::TouchdownConfig::confirm_hysteresis_m`] once
+    /// more. Pushed by a thrust the pad holds down, the estimate rises a
+    /// little before the vehicle does.
+    pub(super) fn clear_of_pad(&self) -> bool {
+        let td = self.config.touchdown;
+        self.clearance_m(&self.estimator.vehicle())
+            > self.contact_clearance_m() + 2.0 * td.confirm_hysteresis_m
+    }
+
     /// The estimated clearance at or under which contact is presumed, m:
     /// [`crate::config::TouchdownConfig::clearance_m`] plus
     /// `clearance_sigmas` standard deviations of the estimated height over
@@ -285,6 +295,7 @@ impl Lander {
         self.predict_platform();
         let near_pad = self.mode.near_pad();
         self.advance(now);
+        self.hold_pad_free_disturbances();
         if self.mode.near_pad() != near_pad {
             self.predict_platform();
         }

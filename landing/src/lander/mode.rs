@@ -154,7 +154,7 @@ pub(super) struct Descent {
     /// The estimated disturbances (linear m/s^2, angular rad/s^2) and
     /// acceleration along the thrust when the estimate first put the vehicle within reach
     /// of the pad: what leaving the pad restores (see `Lander::leave_pad`).
-    pub(super) pre_contact_disturbances: Option<(Vector3<f64>, Vector3<f64>, f64)>,
+    pub(super) pre_contact_disturbances: Option<PadFree>,
     /// How much later than prescribed the flare's floor brings the vehicle
     /// down, s, judged once as the flare begins (see `Lander::flare_delay_s`).
     pub(super) flare_delay_s: Option<f64>,
@@ -162,6 +162,11 @@ pub(super) struct Descent {
     /// current plan was made.
     pub(super) relative_shift: RelativeShift,
 }
+
+/// The estimated disturbances (linear m/s^2, angular rad/s^2) and
+/// acceleration along the thrust (m/s^2) from before a contact: what the
+/// vehicle feels off the pad.
+pub(super) type PadFree = (Vector3<f64>, Vector3<f64>, f64);
 
 /// How far corrections of the estimate moved the platform relative to the
 /// vehicle: each tick's change of the estimated relative position beyond
