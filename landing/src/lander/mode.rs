@@ -151,9 +151,9 @@ pub(super) struct Descent {
     pub(super) alpha_radps2: Vector3<f64>,
     /// The estimate puts the vehicle on the pad (contact presumed).
     pub(super) contact: Debounce,
-    /// The estimated disturbances (linear m/s^2, angular rad/s^2) and
-    /// acceleration along the thrust when the estimate first put the vehicle within reach
-    /// of the pad: what leaving the pad restores (see `Lander::leave_pad`).
+    /// The estimated disturbances ([`PadFree`]) when the estimate first put
+    /// the vehicle within reach of the pad: what leaving the pad restores
+    /// (see `Lander::leave_pad`).
     pub(super) pre_contact_disturbances: Option<PadFree>,
     /// How much later than prescribed the flare's floor brings the vehicle
     /// down, s, judged once as the flare begins (see `Lander::flare_delay_s`).
