@@ -161,7 +161,7 @@ impl ImuConfig {
 
 /// What the IMU showed beyond the rotor model, and what a step needs of
 /// the samples before it.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct ImuReading {
     /// The unmodelled linear acceleration, ENU, m/s^2.
     pub linear_mps2: Vector3<f64>,
@@ -172,17 +172,6 @@ pub(crate) struct ImuReading {
     pub along_thrust_mps2: f64,
     /// The previous sample's bias-corrected mean rate, rad/s, and its interval, s.
     previous_rate: Option<(Vector3<f64>, f64)>,
-}
-
-impl Default for ImuReading {
-    fn default() -> Self {
-        Self {
-            linear_mps2: Vector3::zeros(),
-            angular_radps2: Vector3::zeros(),
-            along_thrust_mps2: 0.0,
-            previous_rate: None,
-        }
-    }
 }
 
 /// Below this share of gravity the commanded thrust is too small to read

@@ -203,9 +203,7 @@ impl Lander {
     /// [`crate::config::TouchdownConfig::confirm_hysteresis_m`] of where contact
     /// is presumed: the vehicle may be on the pad.
     pub(super) fn within_reach_of_pad(&self) -> bool {
-        let td = self.config.touchdown;
-        self.clearance_m(&self.estimator.vehicle())
-            <= self.contact_clearance_m() + td.confirm_hysteresis_m
+        self.over_contact_m() <= self.config.touchdown.confirm_hysteresis_m
     }
 
     /// Whether the vehicle is estimated clear of the pad: beyond its reach
@@ -213,9 +211,12 @@ impl Lander {
     /// more. Pushed by a thrust the pad holds down, the estimate rises a
     /// little before the vehicle does.
     pub(super) fn clear_of_pad(&self) -> bool {
-        let td = self.config.touchdown;
-        self.clearance_m(&self.estimator.vehicle())
-            > self.contact_clearance_m() + 2.0 * td.confirm_hysteresis_m
+        self.over_contact_m() > 2.0 * self.config.touchdown.confirm_hysteresis_m
+    }
+
+    /// The estimated clearance over the one at which contact is presumed, m.
+    fn over_contact_m(&self) -> f64 {
+        self.clearance_m(&self.estimator.vehicle()) - self.contact_clearance_m()
     }
 
     /// The estimated clearance at or under which contact is presumed, m:
