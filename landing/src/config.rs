@@ -21,6 +21,11 @@ pub fn landing_state_weight() -> SMatrix<f64, 12, 12> {
     w
 }
 
+/// The NMPC's weight on each input's deviation from its feed-forward
+/// (collective thrust in N, torques in N m) when an IMU drives the
+/// prediction ([`LanderConfig::with_imu`]): 3, against the paper's 100.
+pub const IMU_INPUT_WEIGHT: f64 = 3.0;
+
 /// Everything a [`crate::Lander`] needs.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -277,6 +282,37 @@ impl LanderConfig {
             vehicle,
             ..self
         }
+    }
+
+    /// This configuration with `imu` driving the estimator's prediction
+    /// ([`crate::estimator::Prediction::Imu`]), and the NMPC's input weight
+    /// lowered to [`IMU_INPUT_WEIGHT`] from the paper's 100.
+    ///
+    /// The input's feed-forward comes from a model the vehicle differs from
+    /// (its mass, inertia, thrust curve, rate loop). At 100 a tenth of a
+    /// newton of correction costs as much as a centimetre of position
+    /// error: the vehicle flies centimetres off its reference, brakes late
+    /// or early at the descent's end and meets the pad a tenth of a second
+    /// off its time. An IMU's prediction gives a state estimate smooth
+    /// enough to track stiffly; on position fixes alone the stiffer NMPC
+    /// follows their noise, and a vehicle with faults lands less often
+    /// (`CHANGELOG.md`), so the weight stays the paper's without an IMU.
+    ///
+    /// ```
+    /// use landing::LanderConfig;
+    /// use landing::config::IMU_INPUT_WEIGHT;
+    /// use landing::estimator::{ImuConfig, Prediction};
+    /// let c = LanderConfig::robust().with_imu(ImuConfig::default());
+    /// assert_eq!(c.estimator.prediction, Prediction::Imu);
+    /// assert_eq!(c.input_weight[(0, 0)], IMU_INPUT_WEIGHT);
+    /// c.validate()?;
+    /// # Ok::<(), landing::LanderError>(())
+    /// ```
+    pub fn with_imu(mut self, imu: crate::estimator::ImuConfig) -> Self {
+        self.estimator.prediction = crate::estimator::Prediction::Imu;
+        self.estimator.imu = imu;
+        self.input_weight = SMatrix::identity() * IMU_INPUT_WEIGHT;
+        self
     }
 }
 

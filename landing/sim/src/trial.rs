@@ -257,8 +257,7 @@ impl TrialSpec {
             .max(shift + config.control_period_s)
             .min(landing::estimator::MAX_MEASUREMENT_DELAY_S);
         if let Some(imu) = scenario.imu {
-            config.estimator.prediction = landing::estimator::Prediction::Imu;
-            config.estimator.imu = imu.lander_config();
+            config = config.with_imu(imu.lander_config());
         }
         tell_relative_sensors(&mut config.estimator, scenario);
         // Position sensors noisier than the configured sigma: the lander is

@@ -88,7 +88,11 @@ fn lands_on_rtk_gnss_with_the_platforms_fix_over_a_radio_link() {
 
 /// With the suite's IMU driving the prediction: eight landings, every one
 /// on the pad, their touchdown error 0.08 m on average at most (the
-/// 200-trial campaign's is 0.063 m, its spread over eight trials 0.016).
+/// 200-trial campaign's is 0.053 m, its spread over eight trials 0.013),
+/// and the contact within 0.05 s of its prescribed time on average. These
+/// eight meet their time to 0.037 s with the IMU's input weight
+/// (`LanderConfig::with_imu`) and to 0.061 s with the paper's, whose
+/// vehicle flies centimetres off its reference as it brakes.
 #[test]
 fn lands_on_rtk_gnss_and_an_imu() {
     let spec = gnss();
@@ -96,12 +100,13 @@ fn lands_on_rtk_gnss_and_an_imu() {
     for t in &trials {
         assert!(t.landed(), "{t:?}");
     }
-    let mean = trials
-        .iter()
-        .map(|t| t.touchdown_error_m.unwrap())
-        .sum::<f64>()
-        / trials.len() as f64;
-    assert!(mean < 0.08, "mean touchdown error {mean} m");
+    let mean = |f: fn(&landing_sim::trial::Trial) -> f64| {
+        trials.iter().map(f).sum::<f64>() / trials.len() as f64
+    };
+    let error_m = mean(|t| t.touchdown_error_m.unwrap());
+    assert!(error_m < 0.08, "mean touchdown error {error_m} m");
+    let late_s = mean(|t| t.time_error_s.unwrap().abs());
+    assert!(late_s < 0.05, "mean touchdown time error {late_s} s");
 }
 
 /// On the vision suite's coarse fixes (0.3-1 m, the platform's at 1-5 Hz
