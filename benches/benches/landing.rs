@@ -1,7 +1,8 @@
 //! `landing/*`: the whole per-tick call of the lander (joint estimator,
 //! phase logic, descent planning, NMPC with N = 80, command), replaying the
 //! measurements of the paper's simulated landing in order from the first
-//! tick (a fresh lander each pass); and the joint estimator's share of a
+//! tick (a fresh lander each pass), with the paper's input weight and with
+//! the one an IMU's configuration flies; and the joint estimator's share of a
 //! tick on its own (predict, then updates with vehicle position, vehicle
 //! attitude and platform position): the paper's, `robust()`'s, and
 //! `robust()`'s with the platform judged steady or manoeuvring.
@@ -9,21 +10,32 @@
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use landing::config::IMU_INPUT_WEIGHT;
 use landing::estimator::{Estimator, PlatformModel};
 use landing::{Lander, LanderConfig};
 use landing_sim::tracking::record_landing_inputs;
+use nalgebra::SMatrix;
 use quad_model::Quadrotor;
 
 fn lander_tick(c: &mut Criterion) {
+    lander_tick_with(c, "landing/tick_n80", LanderConfig::default());
+    // The input weight an IMU's configuration flies (`with_imu`): a stiffer
+    // NMPC whose QPs take more iterations.
+    let mut stiff = LanderConfig::default();
+    stiff.input_weight = SMatrix::identity() * IMU_INPUT_WEIGHT;
+    lander_tick_with(c, "landing/tick_n80_imu_input_weight", stiff);
+}
+
+fn lander_tick_with(c: &mut Criterion, name: &str, config: LanderConfig) {
     let inputs = record_landing_inputs(1).expect("the paper's landing flies");
-    let mut lander = Lander::new(LanderConfig::default()).expect("valid");
+    let mut lander = Lander::new(config.clone()).expect("valid");
     let mut k = 0;
-    c.bench_function("landing/tick_n80", |b| {
+    c.bench_function(name, |b| {
         b.iter_custom(|iters| {
             let mut total = Duration::ZERO;
             for _ in 0..iters {
                 if k == inputs.len() {
-                    lander = Lander::new(LanderConfig::default()).expect("valid");
+                    lander = Lander::new(config.clone()).expect("valid");
                     k = 0;
                 }
                 let start = Instant::now();
