@@ -22,8 +22,15 @@ pub struct QuadNmpcModel {
     /// Acceleration acting on the vehicle besides rotors and gravity, ENU, m/s^2.
     pub disturbance_mps2: Vector3<f64>,
     /// Angular acceleration acting on the vehicle besides the commanded
-    /// torque, body FLU, rad/s^2.
+    /// torque, body FLU, rad/s^2: at the hover thrust with
+    /// [`Self::torque_follows_thrust`].
     pub angular_disturbance_radps2: Vector3<f64>,
+    /// The angular disturbance grows in proportion to the collective
+    /// thrust, as the estimator reads it
+    /// ([`crate::estimator::EstimatorConfig::torque_follows_thrust`]): a
+    /// plan that brakes on more thrust meets the larger torque of a centre
+    /// of mass off the rotors' centre. Default false (held constant).
+    pub torque_follows_thrust: bool,
     /// Read the angular disturbance as one rotor's lost thrust and take it
     /// off the collective, as the estimator does
     /// ([`crate::estimator::EstimatorConfig::rotor_loss_thrust`]). Default false.
@@ -48,6 +55,7 @@ impl QuadNmpcModel {
             dt_s,
             disturbance_mps2: Vector3::zeros(),
             angular_disturbance_radps2: Vector3::zeros(),
+            torque_follows_thrust: false,
             rotor_loss: false,
             weak_rotor: None,
             along_thrust_mps2: 0.0,
@@ -58,17 +66,50 @@ impl QuadNmpcModel {
     /// the thrust it says a rotor lost, in proportion to that rotor's
     /// thrust with a [`WeakRotor`]).
     pub(crate) fn felt(&self, u: &Input) -> Input {
-        let felt = self.quad.with_angular_disturbance(
-            u,
-            &self.angular_disturbance_radps2,
-            self.rotor_loss,
-        );
+        let alpha = self.angular_disturbance_at(u);
+        let felt = self
+            .quad
+            .with_angular_disturbance(u, &alpha, self.rotor_loss);
         let mut felt = match self.weak_rotor {
             Some(w) if self.rotor_loss => felt + w.correction(&self.quad, u),
             _ => felt,
         };
         felt[0] += self.along_thrust_mps2 * self.quad.params().mass_kg;
         felt
+    }
+
+    /// The angular disturbance acting at input `u`.
+    fn angular_disturbance_at(&self, u: &Input) -> Vector3<f64> {
+        if self.torque_follows_thrust {
+            self.angular_disturbance_radps2 * (u[0] / self.quad.hover_input()[0]).max(0.0)
+        } else {
+            self.angular_disturbance_radps2
+        }
+    }
+
+    /// `d felt / d u`, but for the torque the disturbance adds as a
+    /// function of the thrust (with [`Self::torque_follows_thrust`]) and
+    /// the weak rotor's loss that follows its thrust.
+    fn felt_jacobian(&self, u: &Input) -> SMatrix<f64, 4, 4> {
+        let mut d = SMatrix::<f64, 4, 4>::identity();
+        if let Some(w) = self.weak_rotor.filter(|_| self.rotor_loss) {
+            d += w.correction_jacobian(&self.quad);
+        }
+        if self.torque_follows_thrust && u[0] > 0.0 {
+            let per_n = self.angular_disturbance_radps2 / self.quad.hover_input()[0];
+            let tau = self.quad.params().inertia_kgm2 * per_n;
+            for i in 0..3 {
+                d[(1 + i, 0)] += tau[i];
+            }
+            if self.rotor_loss {
+                let grad = self
+                    .quad
+                    .rotor_loss(&self.angular_disturbance_at(u))
+                    .gradient;
+                d[(0, 0)] -= grad.dot(&per_n);
+            }
+        }
+        d
     }
 
     fn push(&self) -> Disturbance {
@@ -96,12 +137,9 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
         // A constant force enters the rigid body additively: the Jacobians
         // are the undisturbed ones, the next state is the disturbed step.
         // A torque is part of the input; with respect to the commanded
-        // input, B is unchanged, but for a weak rotor's loss that follows
-        // its thrust.
-        let b = |b: SMatrix<f64, 12, 4>| match self.weak_rotor {
-            Some(w) if self.rotor_loss => b + b * w.correction_jacobian(&self.quad),
-            _ => b,
-        };
+        // input, B is unchanged, but for a torque or a weak rotor's loss
+        // that follows the thrust.
+        let b = |b: SMatrix<f64, 12, 4>| b * self.felt_jacobian(u);
         match self
             .quad
             .step_tangent_jacobians(x, &self.felt(u), self.dt_s)
@@ -123,7 +161,8 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
     /// position-position, position-velocity and velocity-velocity blocks are
     /// diagonal. Thrust moves velocity and position, torque everything but
     /// nothing reaches the rate from the thrust, unless a weak rotor's loss
-    /// follows its thrust ([`Self::rotor_loss`]: it may, from any tick on).
+    /// or the disturbance's torque follows the thrust ([`Self::rotor_loss`],
+    /// [`Self::torque_follows_thrust`]: they may, from any tick on).
     fn jacobian_pattern(&self) -> Option<(SMatrix<f64, 12, 12>, SMatrix<f64, 12, 4>)> {
         // 0: none, 1: dense, 2: diagonal.
         let blocks_a = [[2, 1, 2, 1], [0, 1, 0, 1], [0, 1, 2, 1], [0, 0, 0, 1]];
@@ -133,7 +172,7 @@ impl DiscreteModel<13, 12, 4> for QuadNmpcModel {
         });
         let b = SMatrix::from_fn(|i, j| match (i / 3, j) {
             (0, _) | (2, _) => 1.0,
-            (1, 0) | (3, 0) if !self.rotor_loss => 0.0,
+            (1, 0) | (3, 0) if !(self.rotor_loss || self.torque_follows_thrust) => 0.0,
             _ => 1.0,
         });
         Some((a, b))
@@ -338,5 +377,50 @@ mod tests {
             (short - axis * -1.5).amax() < 1e-3,
             "{short:?} against {axis:?}"
         );
+    }
+
+    /// A torque that follows the thrust (a centre of mass 2 cm off the
+    /// rotors' centre): felt in proportion to the collective, its input
+    /// Jacobian against central differences, with and without the rotor
+    /// loss read from it, inside the declared pattern.
+    #[test]
+    fn a_torque_that_follows_the_thrust_grows_with_it() {
+        let quad = Quadrotor::new(QuadParams::paper()).unwrap();
+        let u0 = quad.hover_input();
+        let j_inv = quad.params().inertia_kgm2.try_inverse().unwrap();
+        let offset_torque = Vector3::new(0.02, -0.01, 0.0).cross(&Vector3::new(0.0, 0.0, u0[0]));
+        let mut m = QuadNmpcModel::new(quad.clone(), 0.01);
+        m.angular_disturbance_radps2 = j_inv * offset_torque;
+        m.torque_follows_thrust = true;
+        let torque =
+            |m: &QuadNmpcModel, u: &Input| m.felt(u).fixed_rows::<3>(1) - u.fixed_rows::<3>(1);
+        assert!((torque(&m, &u0) - offset_torque).amax() < 1e-12);
+        let braking = u0 * 1.6;
+        assert!((torque(&m, &braking) - offset_torque * 1.6).amax() < 1e-12);
+        let mut x = Quadrotor::hover_state(&Vector3::new(0.0, 0.0, 1.0));
+        x.fixed_rows_mut::<3>(quad_model::RATE)
+            .copy_from(&Vector3::new(0.1, -0.2, 0.05));
+        let u = u0 + Vector4::new(3.0, 0.01, -0.02, 0.0);
+        for rotor_loss in [false, true] {
+            m.rotor_loss = rotor_loss;
+            let (_, _, b) = m.linearize(&x, &u);
+            let (h, fx) = (1e-6, m.step(&x, &u));
+            for j in 0..4 {
+                let mut e = Vector4::zeros();
+                e[j] = h;
+                let plus = m.boxminus(&m.step(&x, &(u + e)), &fx);
+                let minus = m.boxminus(&m.step(&x, &(u - e)), &fx);
+                let numeric = (plus - minus) / (2.0 * h);
+                // Central differences at h = 1e-6 of a smooth map: ~1e-10.
+                assert!(
+                    (b.column(j) - numeric).amax() < 1e-7,
+                    "column {j}, rotor loss {rotor_loss}"
+                );
+            }
+            // The thrust now reaches the rates.
+            assert!(b.fixed_view::<3, 1>(9, 0).amax() > 1e-4);
+            let (_, pb) = m.jacobian_pattern().unwrap();
+            assert!(b.iter().zip(pb.iter()).all(|(v, p)| *v == 0.0 || *p != 0.0));
+        }
     }
 }

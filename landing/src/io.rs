@@ -339,7 +339,11 @@ pub struct Telemetry {
     /// unless [`crate::estimator::EstimatorConfig::estimate_disturbance`]).
     pub disturbance_mps2: Vector3<f64>,
     /// Estimated unmodelled angular acceleration of the vehicle, body FLU,
-    /// rad/s^2 (zero unless [`crate::estimator::EstimatorConfig::estimate_disturbance`]).
+    /// rad/s^2 (zero unless [`crate::estimator::EstimatorConfig::estimate_disturbance`]):
+    /// at the hover thrust where it follows the thrust
+    /// ([`crate::estimator::EstimatorConfig::torque_follows_thrust`]), so
+    /// that a centre of mass off the rotors' centre reads the same whatever
+    /// the thrust.
     pub angular_disturbance_radps2: Vector3<f64>,
     /// Estimated unmodelled acceleration along the thrust axis, m/s^2
     /// (negative: the thrust falls short; zero unless

@@ -67,11 +67,14 @@ fn check_jacobian_with<const X: usize, const D: usize>(
 {
     let q = quad();
     // With a rotor's loss read from the angular disturbance: the state's
-    // alpha below fits one rotor, so its thrust term is checked too.
+    // alpha below fits one rotor, so its thrust term is checked too; and
+    // with the torque following the thrust, which the input below is
+    // above hover.
     let model = JointModel {
         quad: q.clone(),
         layout,
         rotor_loss: layout.disturbance,
+        torque_follows_thrust: layout.disturbance,
         steady_probability,
     };
     let mut x = SVector::<f64, X>::from_fn(|i, _| 0.1 * ((i * 7 % 5) as f64 - 2.0));
@@ -278,6 +281,75 @@ fn finds_the_unmodelled_acceleration() {
     assert_eq!(plain.disturbance_mps2(), Vector3::zeros());
     assert_eq!(plain.angular_disturbance_radps2(), Vector3::zeros());
     assert_eq!(plain.tangent_dim(), 18);
+}
+
+/// A centre of mass 2 cm off the rotors' centre (a torque of 15 rad/s^2 at
+/// hover), cancelled by the command while the collective swings 30 % either
+/// way at 1 Hz: the filter is told the torque the vehicle does not feel.
+/// Read as following the thrust, the angular disturbance keeps up with the
+/// swing and its value at hover holds still; held constant, it trails it.
+#[test]
+fn reads_a_torque_that_follows_the_thrust() {
+    let q = quad();
+    let offset_m = Vector3::new(0.02, -0.01, 0.0);
+    let truth_quad = {
+        let mut p = QuadParams::paper();
+        for r in &mut p.rotors {
+            r.position_m -= offset_m;
+        }
+        Quadrotor::new(p).unwrap()
+    };
+    let j_inv = q.params().inertia_kgm2.try_inverse().unwrap();
+    let hover_n = q.hover_input()[0];
+    // What the offset leaves unmodelled at collective `t`.
+    let alpha_at = |t: f64| -(j_inv * offset_m.cross(&Vector3::new(0.0, 0.0, t)));
+    let worst_error = |follows: bool| {
+        let mut c = EstimatorConfig::default();
+        c.estimate_disturbance = true;
+        c.adaptation = Adaptation::None;
+        c.rotor_loss_thrust = false;
+        c.torque_follows_thrust = follows;
+        let mut rng = Rng::new(11);
+        let start = Vector3::new(0.0, 0.0, 3.0);
+        let pad = Vector3::new(1.0, 0.0, 0.1);
+        let mut e = Estimator::new(&q, &c, &start, &quat::identity(), &pad).unwrap();
+        let mut truth = Quadrotor::hover_state(&start);
+        let (dt, mut worst) = (0.01, (0.0f64, 0.0f64));
+        for k in 1..=1000 {
+            let t = k as f64 * dt;
+            let thrust = hover_n * (1.0 + 0.3 * (std::f64::consts::TAU * t).sin());
+            let cancel = -(q.params().inertia_kgm2 * alpha_at(thrust));
+            let told = nalgebra::Vector4::new(thrust, cancel[0], cancel[1], cancel[2]);
+            let felt = truth_quad.allocation().matrix() * q.allocation().thrusts(&told);
+            truth = truth_quad.step(&truth, &felt, dt).unwrap();
+            e.predict(&told, dt).unwrap();
+            let noisy = |s: f64, rng: &mut Rng| Vector3::from_fn(|_, _| s * rng.normal());
+            e.update_vehicle_position(truth.fixed_rows::<3>(0) + noisy(0.01, &mut rng))
+                .unwrap();
+            e.update_vehicle_attitude(&quat::boxplus(
+                &truth.fixed_rows::<4>(3).into_owned(),
+                &noisy(0.005, &mut rng),
+            ))
+            .unwrap();
+            e.update_platform_position(pad + noisy(0.01, &mut rng))
+                .unwrap();
+            if t > 5.0 {
+                let now = (e.angular_disturbance_radps2() - alpha_at(thrust)).norm();
+                let at_hover = (e.angular_disturbance_at_hover_radps2() - alpha_at(hover_n)).norm();
+                worst = (worst.0.max(now), worst.1.max(at_hover));
+            }
+        }
+        worst
+    };
+    // The swing is 4.5 rad/s^2 either way; followed, what is left is the
+    // random walk's jitter against 5 mrad attitude noise.
+    let (now, at_hover) = worst_error(true);
+    assert!(
+        now < 0.5 && at_hover < 0.5,
+        "followed: {now}, {at_hover} rad/s^2"
+    );
+    let (now, _) = worst_error(false);
+    assert!(now > 2.0, "held constant: {now} rad/s^2");
 }
 
 /// Rotor 0 makes 80 % of its command, and the commands make up for it: the

@@ -165,7 +165,8 @@ impl ImuConfig {
 pub(crate) struct ImuReading {
     /// The unmodelled linear acceleration, ENU, m/s^2.
     pub linear_mps2: Vector3<f64>,
-    /// The unmodelled angular acceleration, body FLU, rad/s^2.
+    /// The unmodelled angular acceleration, body FLU, rad/s^2: at the hover
+    /// thrust where it follows the thrust ([`JointModel::torque_scale`]).
     pub angular_radps2: Vector3<f64>,
     /// The unmodelled acceleration along the thrust axis, m/s^2
     /// ([`ImuConfig::read_along_thrust`]).
@@ -248,15 +249,20 @@ impl ImuReading {
             self.along_thrust_mps2 = along;
         }
         self.linear_mps2 += residual * linear_gain;
-        self.angular_radps2 += (imu.angular_acceleration_radps2 - model_rate_change)
-            * gain(c.angular_disturbance_time_constant_s);
+        // A torque that follows the thrust is read back to the hover
+        // thrust's, where there is thrust enough to read it from.
+        let scale = m.torque_scale(u);
+        if scale > LEAST_SPECIFIC_THRUST_TO_READ {
+            self.angular_radps2 += (imu.angular_acceleration_radps2 - model_rate_change)
+                * (gain(c.angular_disturbance_time_constant_s) / scale);
+        }
     }
 
     /// The model's linear (ENU) and angular (body) acceleration of `x`
     /// under `u` and the readings.
     fn model(&self, m: &JointModel, x: &State, u: &Input) -> (Vector3<f64>, Vector3<f64>) {
         let quad = &m.quad;
-        let mut felt = quad.with_angular_disturbance(u, &self.angular_radps2, m.rotor_loss);
+        let mut felt = m.felt(u, &self.angular_radps2);
         felt[0] += self.along_thrust_mps2 * quad.params().mass_kg;
         let push = Disturbance {
             force_n: self.linear_mps2 * quad.params().mass_kg,

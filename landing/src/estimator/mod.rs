@@ -159,6 +159,16 @@ pub struct EstimatorConfig {
     /// horizon the controller lets the loss follow that rotor's thrust
     /// ([`quad_model::WeakRotor`]).
     pub rotor_loss_thrust: bool,
+    /// Read the unmodelled angular acceleration as what acts at the hover
+    /// thrust, growing in proportion to the collective thrust the rotors
+    /// produce: a centre of mass off the rotors' centre, a rotor or
+    /// propeller that makes a share less than its model, a motor's reaction
+    /// torque off its model are each a torque that follows the thrust.
+    /// Held constant, the torque read at hover falls behind the braking at
+    /// a descent's end (a centre of mass 2 cm off is 0.3 N m more at 1.6
+    /// times the hover thrust) and tips a vehicle whose rotors are
+    /// commanded directly at contact. Default true.
+    pub torque_follows_thrust: bool,
     /// Initial uncertainty of the unmodelled angular acceleration, rad/s^2.
     /// Default 5: a centre of mass 1 cm off the rotors' centre is 5 to 10
     /// rad/s^2 on a 0.5 to 2.5 kg vehicle, and a filter sure of less takes
@@ -327,6 +337,7 @@ impl Default for EstimatorConfig {
             initial_disturbance_sigma_mps2: 0.5,
             angular_disturbance_drift_sigma: 1.0,
             rotor_loss_thrust: true,
+            torque_follows_thrust: true,
             initial_angular_disturbance_sigma_radps2: 5.0,
             angular_fault_detection: Some(AngularFaultDetection::default()),
             nominal_dt_s: 0.01,
@@ -555,6 +566,9 @@ pub struct Estimator {
     imu: ImuReading,
     /// Their total duration, s.
     held_s: f64,
+    /// The rotors' input of the latest step: the present's, at which the
+    /// angular disturbance acts ([`EstimatorConfig::torque_follows_thrust`]).
+    latest_input: Input,
     /// The present on the estimator's clock (zero at the first
     /// measurements), s.
     clock_s: f64,
@@ -626,6 +640,7 @@ impl Estimator {
             config: *config,
             history: VecDeque::with_capacity(capacity),
             held_s: 0.0,
+            latest_input: quad.hover_input(),
             clock_s: 0.0,
             // A sample of each sensor per step.
             pending: Pending::with_capacity(SENSORS * capacity),
@@ -768,6 +783,7 @@ impl Estimator {
         let horizon = self.config.horizon_s();
         if horizon == 0.0 {
             with_joint!(&mut self.inner, j => j.predict(input, dt_s))?;
+            self.latest_input = input.fixed_rows::<4>(0).into_owned();
             self.advance_clock(dt_s)?;
             return Ok(());
         }
@@ -777,6 +793,7 @@ impl Estimator {
             self.apply_oldest()?;
         }
         self.history.push_back((dt_s, *input));
+        self.latest_input = input.fixed_rows::<4>(0).into_owned();
         self.held_s += dt_s;
         self.advance_clock(dt_s)?;
         with_joint!(&mut self.inner, j => j.now.set(None));
@@ -1352,11 +1369,20 @@ impl Estimator {
         0.0
     }
 
-    /// The unmodelled angular acceleration of the vehicle, body FLU,
-    /// rad/s^2 (zero unless [`EstimatorConfig::estimate_disturbance`]):
+    /// The unmodelled angular acceleration of the vehicle acting now, body
+    /// FLU, rad/s^2 (zero unless [`EstimatorConfig::estimate_disturbance`]):
     /// filtered under the rotor model, read from the gyro under
-    /// [`Prediction::Imu`].
+    /// [`Prediction::Imu`]; at the thrust of the latest prediction.
     pub fn angular_disturbance_radps2(&self) -> Vector3<f64> {
+        let scale =
+            with_joint!(&self.inner, j => j.filter.model().torque_scale(&self.latest_input));
+        self.angular_disturbance_at_hover_radps2() * scale
+    }
+
+    /// [`Self::angular_disturbance_radps2`] at the hover thrust, where it
+    /// follows the thrust ([`EstimatorConfig::torque_follows_thrust`]): the
+    /// same torque whatever the vehicle's thrust does.
+    pub fn angular_disturbance_at_hover_radps2(&self) -> Vector3<f64> {
         if self.config.prediction == Prediction::Imu {
             return self.imu.angular_radps2;
         }
@@ -1383,7 +1409,8 @@ impl Estimator {
     }
 
     /// Sets the estimated unmodelled accelerations, linear (ENU, m/s^2) and
-    /// angular (body FLU, rad/s^2), keeping the covariance: what a caller
+    /// angular (body FLU, rad/s^2, at the hover thrust:
+    /// [`Self::angular_disturbance_at_hover_radps2`]), keeping the covariance: what a caller
     /// that knows better (the lander, leaving the pad, restores what it
     /// estimated before the contact) puts back. A no-op without
     /// [`EstimatorConfig::estimate_disturbance`]; non-finite values are
@@ -1493,6 +1520,7 @@ where
                 quad: quad.clone(),
                 layout,
                 rotor_loss: c.rotor_loss_thrust,
+                torque_follows_thrust: c.torque_follows_thrust,
                 steady_probability,
             },
             FilterConfig {

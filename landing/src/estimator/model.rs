@@ -92,6 +92,10 @@ pub struct JointModel {
     /// that thrust off the collective
     /// ([`crate::estimator::EstimatorConfig::rotor_loss_thrust`]).
     pub rotor_loss: bool,
+    /// The angular disturbance is what acts at the hover thrust and grows
+    /// in proportion to the collective the rotors produce
+    /// ([`crate::estimator::EstimatorConfig::torque_follows_thrust`]).
+    pub torque_follows_thrust: bool,
     /// With the constant-acceleration layout, the probability that the
     /// platform holds its course ([`super::PlatformModel::SteadyOrManoeuvring`]):
     /// the platform's step is this share of one whose acceleration turns
@@ -153,6 +157,25 @@ impl PadSupport {
 }
 
 impl JointModel {
+    /// The angular disturbance's share at input `u`: its collective over
+    /// the hover thrust with [`Self::torque_follows_thrust`] (none on
+    /// rotors that push nothing), 1 without.
+    pub(crate) fn torque_scale(&self, u: &Input) -> f64 {
+        if self.torque_follows_thrust {
+            (u[0] / self.quad.hover_input()[0]).max(0.0)
+        } else {
+            1.0
+        }
+    }
+
+    /// The rigid body's input under the angular disturbance `alpha` (at
+    /// hover thrust) at the commanded `u`.
+    pub(crate) fn felt(&self, u: &Input, alpha: &Vector3<f64>) -> Input {
+        let alpha = alpha * self.torque_scale(u);
+        self.quad
+            .with_angular_disturbance(u, &alpha, self.rotor_loss)
+    }
+
     /// The paper's layout: vehicle and platform, no disturbance.
     pub fn paper(quad: Quadrotor) -> Self {
         Self {
@@ -163,6 +186,7 @@ impl JointModel {
                 imu: false,
             },
             rotor_loss: false,
+            torque_follows_thrust: false,
             steady_probability: 0.0,
         }
     }
@@ -347,9 +371,7 @@ fn rotor_model<const X: usize>(m: &JointModel, x: &SVector<f64, X>, u: &Input, d
         force_n: disturbance(x, &m.layout) * m.quad.params().mass_kg,
         wind_mps: Vector3::zeros(),
     };
-    let u = m
-        .quad
-        .with_angular_disturbance(u, &angular_disturbance(x, &m.layout), m.rotor_loss);
+    let u = m.felt(u, &angular_disturbance(x, &m.layout));
     // A step that cannot be taken (non-finite data) propagates NaN, which
     // the filter reports as divergence and refuses.
     m.quad
@@ -432,7 +454,8 @@ fn jacobian<const X: usize, const D: usize>(
     let u = &u.fixed_rows::<4>(0).into_owned();
     // A constant force enters the rigid body additively, so the vehicle's
     // Jacobian does not depend on it; a constant torque is part of the input.
-    let alpha = angular_disturbance(x, &m.layout);
+    let scale = m.torque_scale(u);
+    let alpha = angular_disturbance(x, &m.layout) * scale;
     let u = m.quad.with_angular_disturbance(u, &alpha, m.rotor_loss);
     let j = m.quad.step_tangent_jacobians(&vehicle(x), &u, dt).ok()?;
     let mut f = SMatrix::<f64, D, D>::identity();
@@ -451,6 +474,7 @@ fn jacobian<const X: usize, const D: usize>(
             let grad = m.quad.rotor_loss(&alpha).gradient;
             by_alpha -= j.b.column(0) * grad.transpose();
         }
+        by_alpha *= scale;
         f.fixed_view_mut::<12, 3>(0, c + 3).copy_from(&by_alpha);
     }
     let o = m.layout.platform_tangent();

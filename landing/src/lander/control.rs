@@ -2,12 +2,11 @@
 
 use nalgebra::{Vector3, Vector4};
 use nmpc::{Reference, TickStatus};
-use quad_model::{Input, POS, QUAT, RATE, State, quat};
+use quad_model::{Input, POS, QUAT, Quadrotor, RATE, State, WeakRotor, quat};
 
 use super::{Lander, Mode};
 use crate::io::{Command, SolverReport};
 use crate::reference_state;
-use quad_model::WeakRotor;
 
 impl Lander {
     /// Fills the references for the phase and runs the NMPC.
@@ -32,7 +31,7 @@ impl Lander {
         let model = self.nmpc.model_mut();
         model.disturbance_mps2 = trim.acceleration_mps2;
         model.along_thrust_mps2 = trim.along_thrust_mps2;
-        model.angular_disturbance_radps2 = self.estimator.angular_disturbance_radps2();
+        model.angular_disturbance_radps2 = trim.alpha_radps2;
         model.weak_rotor = trim.weak_rotor;
         let reference = Reference {
             states: &self.ref_states,
@@ -148,13 +147,15 @@ impl Lander {
         } else {
             quat::identity()
         };
-        let t = trim.torque_nm;
-        let constant = Input::new(
-            params.mass_kg * (norm - trim.along_thrust_mps2) + trim.lost_thrust_n,
-            t[0],
-            t[1],
-            t[2],
-        );
+        let thrust_n = params.mass_kg * (norm - trim.along_thrust_mps2);
+        let alpha = trim.alpha_at(&self.quad, thrust_n);
+        let lost_n = if trim.rotor_loss {
+            self.quad.rotor_loss(&alpha).loss_n
+        } else {
+            0.0
+        };
+        let t = -(params.inertia_kgm2 * alpha);
+        let constant = Input::new(thrust_n + lost_n, t[0], t[1], t[2]);
         let input = match trim.weak_rotor {
             Some(w) => w.reference_input(&self.quad, &constant),
             None => constant,
@@ -164,13 +165,18 @@ impl Lander {
 
     /// The weak rotor the estimated angular disturbance says there is, at
     /// the input the rotors produce now (with
-    /// [`crate::estimator::EstimatorConfig::rotor_loss_thrust`]). Not
+    /// [`crate::estimator::EstimatorConfig::rotor_loss_thrust`]), where
+    /// the whole torque does not follow the thrust already
+    /// ([`crate::estimator::EstimatorConfig::torque_follows_thrust`]). Not
     /// within reach of the pad: there the angular disturbance holds the
     /// pad's push on the skids too, which read as a loss that grows with
     /// the thrust would tilt the vehicle at contact.
     fn weak_rotor(&self) -> Option<WeakRotor> {
         let e = self.estimator.config();
-        if !(e.rotor_loss_thrust && e.estimate_disturbance) || self.within_reach_of_pad() {
+        if !(e.rotor_loss_thrust && e.estimate_disturbance)
+            || e.torque_follows_thrust
+            || self.within_reach_of_pad()
+        {
             return None;
         }
         let alpha = self.estimator.angular_disturbance_radps2();
@@ -180,12 +186,13 @@ impl Lander {
     /// What the references compensate: the estimator's disturbances, as
     /// the controller's model adds them.
     fn trim(&self) -> Trim {
-        let alpha = self.estimator.angular_disturbance_radps2();
+        let e = self.estimator.config();
         Trim {
             acceleration_mps2: self.estimator.disturbance_mps2(),
             along_thrust_mps2: self.estimator.along_thrust_mps2(),
-            torque_nm: -(self.quad.params().inertia_kgm2 * alpha),
-            lost_thrust_n: self.estimator.lost_thrust_n(),
+            alpha_radps2: self.estimator.angular_disturbance_at_hover_radps2(),
+            torque_follows_thrust: e.torque_follows_thrust && e.estimate_disturbance,
+            rotor_loss: e.rotor_loss_thrust && e.estimate_disturbance,
             weak_rotor: self.weak_rotor(),
         }
     }
@@ -280,18 +287,32 @@ impl Lander {
 const SETTLE_DAMPING: f64 = 0.7;
 
 /// The disturbances the references cancel: linear acceleration (ENU,
-/// m/s^2), the torque against the angular one (body FLU, N m) and the
-/// thrust a weak rotor lost.
+/// m/s^2), the angular one (body FLU, rad/s^2) and the thrust it says a
+/// weak rotor lost.
 pub(super) struct Trim {
     pub(super) acceleration_mps2: Vector3<f64>,
     /// The acceleration along the thrust axis, m/s^2.
     pub(super) along_thrust_mps2: f64,
-    pub(super) torque_nm: Vector3<f64>,
-    /// The thrust the angular disturbance says a rotor lost, N (see
-    /// [`crate::estimator::EstimatorConfig::rotor_loss_thrust`]).
-    pub(super) lost_thrust_n: f64,
+    /// At the hover thrust where it follows the thrust.
+    pub(super) alpha_radps2: Vector3<f64>,
+    /// [`crate::estimator::EstimatorConfig::torque_follows_thrust`].
+    pub(super) torque_follows_thrust: bool,
+    /// Whether the angular disturbance is read as a rotor's lost thrust
+    /// ([`crate::estimator::EstimatorConfig::rotor_loss_thrust`]).
+    pub(super) rotor_loss: bool,
     /// That rotor, its loss in proportion to its thrust.
     pub(super) weak_rotor: Option<WeakRotor>,
+}
+
+impl Trim {
+    /// The angular disturbance at the collective `thrust_n`.
+    fn alpha_at(&self, quad: &Quadrotor, thrust_n: f64) -> Vector3<f64> {
+        if self.torque_follows_thrust {
+            self.alpha_radps2 * (thrust_n / quad.hover_input()[0]).max(0.0)
+        } else {
+            self.alpha_radps2
+        }
+    }
 }
 
 fn motors_off() -> Command {

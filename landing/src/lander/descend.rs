@@ -49,7 +49,7 @@ impl Lander {
         let tilt = quat::tilt(&x.fixed_rows::<4>(QUAT).into_owned());
         let clearance = self.clearance_m(x);
         let alpha0 = d.alpha_radps2;
-        let alpha_change = (self.estimator.angular_disturbance_radps2() - alpha0).norm();
+        let alpha_change = (self.estimator.angular_disturbance_at_hover_radps2() - alpha0).norm();
         if lost.is_some() {
             lost
         } else if tilt > ab.tilt_max_rad {
@@ -85,7 +85,7 @@ impl Lander {
         if d.pre_contact_disturbances.is_none() && self.within_reach_of_pad() {
             d.pre_contact_disturbances = Some((
                 self.estimator.disturbance_mps2(),
-                self.estimator.angular_disturbance_radps2(),
+                self.estimator.angular_disturbance_at_hover_radps2(),
                 self.estimator.along_thrust_mps2(),
             ));
         }

@@ -376,7 +376,7 @@ impl Lander {
             noise: e.noise(),
             disturbance_mps2: e.disturbance_mps2(),
             along_thrust_mps2: e.along_thrust_mps2(),
-            angular_disturbance_radps2: e.angular_disturbance_radps2(),
+            angular_disturbance_radps2: e.angular_disturbance_at_hover_radps2(),
             reference_position_m: self.ref_states[0].fixed_rows::<3>(POS).into_owned(),
             reference_velocity_mps: self.ref_states[0].fixed_rows::<3>(VEL).into_owned(),
             solver,
@@ -645,6 +645,8 @@ fn controller(quad: &Quadrotor, config: &LanderConfig) -> Result<Controller, Lan
     // Without the disturbance estimates there is no loss to read, and
     // the QP keeps the sparser pattern of a model without it.
     model.rotor_loss = config.estimator.rotor_loss_thrust && config.estimator.estimate_disturbance;
+    model.torque_follows_thrust =
+        config.estimator.torque_follows_thrust && config.estimator.estimate_disturbance;
     let level = Quadrotor::hover_state(&Vector3::zeros());
     Ok(Nmpc::new(model, nmpc_config, level, quad.hover_input())?)
 }

@@ -131,7 +131,8 @@ impl Debounce {
 pub(super) struct Dwell {
     /// Errors inside the tolerances and the estimates steady.
     pub(super) steady: Debounce,
-    /// The estimated angular disturbance when the dwell began, rad/s^2.
+    /// The estimated angular disturbance (at hover thrust) when the dwell
+    /// began, rad/s^2.
     pub(super) alpha_radps2: Vector3<f64>,
     /// Smoothed track errors `(time s, position m, velocity m/s)`.
     pub(super) errors: Option<(f64, f64, f64)>,
@@ -147,7 +148,8 @@ pub(super) struct Descent {
     pub(super) flare_height_m: f64,
     /// The platform estimate the current plan was made with, and when, s.
     pub(super) platform: (PlatformEstimate, f64),
-    /// The estimated angular disturbance when the descent began, rad/s^2.
+    /// The estimated angular disturbance (at hover thrust) when the descent
+    /// began, rad/s^2.
     pub(super) alpha_radps2: Vector3<f64>,
     /// The estimate puts the vehicle on the pad (contact presumed).
     pub(super) contact: Debounce,
@@ -163,7 +165,8 @@ pub(super) struct Descent {
     pub(super) relative_shift: RelativeShift,
 }
 
-/// The estimated disturbances (linear m/s^2, angular rad/s^2) and
+/// The estimated disturbances (linear m/s^2, angular rad/s^2 at hover
+/// thrust) and
 /// acceleration along the thrust (m/s^2) from before a contact: what the
 /// vehicle feels off the pad.
 pub(super) type PadFree = (Vector3<f64>, Vector3<f64>, f64);

@@ -54,7 +54,7 @@ impl Lander {
         // for that estimate to hold still. Nor does a descent start on
         // estimates a noise burst may be leading astray, nor before the
         // camera search has the pad.
-        let alpha = self.estimator.angular_disturbance_radps2();
+        let alpha = self.estimator.angular_disturbance_at_hover_radps2();
         let steady = !self.noise_too_high()
             && self.controller_fit()
             && self.pad_in_view()
@@ -106,7 +106,7 @@ impl Lander {
             touchdown_time_s: t_c,
             flare_height_m,
             platform: (self.estimator.platform(), now),
-            alpha_radps2: self.estimator.angular_disturbance_radps2(),
+            alpha_radps2: self.estimator.angular_disturbance_at_hover_radps2(),
             contact: Debounce::default(),
             pre_contact_disturbances: None,
             flare_delay_s: None,
