@@ -80,11 +80,7 @@ impl QuadNmpcModel {
 
     /// The angular disturbance acting at input `u`.
     fn angular_disturbance_at(&self, u: &Input) -> Vector3<f64> {
-        if self.torque_follows_thrust {
-            self.angular_disturbance_radps2 * (u[0] / self.quad.hover_input()[0]).max(0.0)
-        } else {
-            self.angular_disturbance_radps2
-        }
+        self.angular_disturbance_radps2 * torque_share(&self.quad, self.torque_follows_thrust, u[0])
     }
 
     /// `d felt / d u`, but for the torque the disturbance adds as a
@@ -117,6 +113,18 @@ impl QuadNmpcModel {
             force_n: self.disturbance_mps2 * self.quad.params().mass_kg,
             wind_mps: Vector3::zeros(),
         }
+    }
+}
+
+/// The share of an angular disturbance read at the hover thrust that acts
+/// at the collective `thrust_n`: `thrust_n` over the hover thrust where the
+/// torque follows the thrust (none on rotors that push nothing), all of it
+/// where it does not.
+pub(crate) fn torque_share(quad: &Quadrotor, follows_thrust: bool, thrust_n: f64) -> f64 {
+    if follows_thrust {
+        (thrust_n / quad.hover_input()[0]).max(0.0)
+    } else {
+        1.0
     }
 }
 

@@ -1410,9 +1410,10 @@ impl Estimator {
 
     /// Sets the estimated unmodelled accelerations, linear (ENU, m/s^2) and
     /// angular (body FLU, rad/s^2, at the hover thrust:
-    /// [`Self::angular_disturbance_at_hover_radps2`]), keeping the covariance: what a caller
-    /// that knows better (the lander, leaving the pad, restores what it
-    /// estimated before the contact) puts back. A no-op without
+    /// [`Self::angular_disturbance_at_hover_radps2`]), keeping the
+    /// covariance: what a caller that knows better (the lander, leaving the
+    /// pad, restores what it estimated before the contact) puts back. A
+    /// no-op without
     /// [`EstimatorConfig::estimate_disturbance`]; non-finite values are
     /// refused and change nothing.
     pub fn set_disturbances(

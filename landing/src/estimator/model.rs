@@ -161,11 +161,7 @@ impl JointModel {
     /// the hover thrust with [`Self::torque_follows_thrust`] (none on
     /// rotors that push nothing), 1 without.
     pub(crate) fn torque_scale(&self, u: &Input) -> f64 {
-        if self.torque_follows_thrust {
-            (u[0] / self.quad.hover_input()[0]).max(0.0)
-        } else {
-            1.0
-        }
+        crate::control::torque_share(&self.quad, self.torque_follows_thrust, u[0])
     }
 
     /// The rigid body's input under the angular disturbance `alpha` (at

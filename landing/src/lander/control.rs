@@ -307,11 +307,7 @@ pub(super) struct Trim {
 impl Trim {
     /// The angular disturbance at the collective `thrust_n`.
     fn alpha_at(&self, quad: &Quadrotor, thrust_n: f64) -> Vector3<f64> {
-        if self.torque_follows_thrust {
-            self.alpha_radps2 * (thrust_n / quad.hover_input()[0]).max(0.0)
-        } else {
-            self.alpha_radps2
-        }
+        self.alpha_radps2 * crate::control::torque_share(quad, self.torque_follows_thrust, thrust_n)
     }
 }
 
