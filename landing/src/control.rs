@@ -347,24 +347,8 @@ mod tests {
         let u = u0 + Vector4::new(2.0, 0.01, -0.02, 0.0);
         for along in [0.0, -1.5] {
             m.along_thrust_mps2 = along;
-            let (_, _, b) = m.linearize(&x, &u);
-            let h = 1e-6;
-            let fx = m.step(&x, &u);
-            for j in 0..4 {
-                let mut e = Vector4::zeros();
-                e[j] = h;
-                let plus = m.boxminus(&m.step(&x, &(u + e)), &fx);
-                let minus = m.boxminus(&m.step(&x, &(u - e)), &fx);
-                let numeric = (plus - minus) / (2.0 * h);
-                // Central differences at h = 1e-6 of a smooth map: ~1e-10.
-                assert!(
-                    (b.column(j) - numeric).amax() < 1e-7,
-                    "column {j}, along {along}"
-                );
-            }
             // The pattern admits what the weak rotor adds.
-            let (_, pb) = m.jacobian_pattern().unwrap();
-            assert!(b.iter().zip(pb.iter()).all(|(v, p)| *v == 0.0 || *p != 0.0));
+            assert_input_jacobian(&m, &x, &u, &format!("along {along}"));
         }
         // The shortfall acts along the thrust axis: a tilted vehicle falls
         // short sideways too, in proportion.
@@ -411,24 +395,33 @@ mod tests {
         let u = u0 + Vector4::new(3.0, 0.01, -0.02, 0.0);
         for rotor_loss in [false, true] {
             m.rotor_loss = rotor_loss;
-            let (_, _, b) = m.linearize(&x, &u);
-            let (h, fx) = (1e-6, m.step(&x, &u));
-            for j in 0..4 {
-                let mut e = Vector4::zeros();
-                e[j] = h;
-                let plus = m.boxminus(&m.step(&x, &(u + e)), &fx);
-                let minus = m.boxminus(&m.step(&x, &(u - e)), &fx);
-                let numeric = (plus - minus) / (2.0 * h);
-                // Central differences at h = 1e-6 of a smooth map: ~1e-10.
-                assert!(
-                    (b.column(j) - numeric).amax() < 1e-7,
-                    "column {j}, rotor loss {rotor_loss}"
-                );
-            }
+            let b = assert_input_jacobian(&m, &x, &u, &format!("rotor loss {rotor_loss}"));
             // The thrust now reaches the rates.
             assert!(b.fixed_view::<3, 1>(9, 0).amax() > 1e-4);
-            let (_, pb) = m.jacobian_pattern().unwrap();
-            assert!(b.iter().zip(pb.iter()).all(|(v, p)| *v == 0.0 || *p != 0.0));
         }
+    }
+
+    /// Asserts `m`'s input Jacobian at `(x, u)` against central
+    /// differences, and inside the declared pattern; returns it.
+    fn assert_input_jacobian(
+        m: &QuadNmpcModel,
+        x: &State,
+        u: &Input,
+        what: &str,
+    ) -> SMatrix<f64, 12, 4> {
+        let (_, _, b) = m.linearize(x, u);
+        let (h, fx) = (1e-6, m.step(x, u));
+        for j in 0..4 {
+            let mut e = Vector4::zeros();
+            e[j] = h;
+            let plus = m.boxminus(&m.step(x, &(u + e)), &fx);
+            let minus = m.boxminus(&m.step(x, &(u - e)), &fx);
+            let numeric = (plus - minus) / (2.0 * h);
+            // Central differences at h = 1e-6 of a smooth map: ~1e-10.
+            assert!((b.column(j) - numeric).amax() < 1e-7, "column {j}, {what}");
+        }
+        let (_, pb) = m.jacobian_pattern().unwrap();
+        assert!(b.iter().zip(pb.iter()).all(|(v, p)| *v == 0.0 || *p != 0.0));
+        b
     }
 }
