@@ -751,10 +751,13 @@ pub struct AbortConfig {
     /// and descends again. Default 2.0 (a fifth of one rotor's thrust is
     /// 7-10 rad/s^2 on the paper's vehicle, the estimate's jitter under 0.5).
     /// Only with [`crate::estimator::EstimatorConfig::estimate_disturbance`].
+    /// The dwell before a descent restarts on the same change since it
+    /// began.
     pub max_angular_disturbance_change_radps2: f64,
-    /// ... plus this fraction of the angular disturbance the descent began
-    /// with: a rotor's lost thrust grows and shrinks with the thrust the
-    /// descent asks for. Default 0.5.
+    /// ... plus this fraction of the angular disturbance the descent (or
+    /// dwell) began with: the larger a torque, the more its estimate
+    /// wanders (under an IMU's reading, on a vehicle whose rotors the
+    /// lander drives, by a few rad/s^2 at 10). Default 0.5.
     pub angular_disturbance_change_ratio: f64,
     /// ... checked only while the estimated skid clearance is above this, m.
     /// Default 0.1: the pad's push on the skids is a torque too.

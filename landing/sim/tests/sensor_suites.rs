@@ -1,6 +1,7 @@
 //! Sensor suites: what the GNSS suite draws, a radio link that delivers
 //! each sample with its time, landings on RTK GNSS, with the IMU's
-//! prediction and without, and on a camera over coarse fixes.
+//! prediction and without, through a rate loop and on the rotors, and on a
+//! camera over coarse fixes.
 
 use landing::estimator::Prediction;
 use landing::{LanderConfig, Phase};
@@ -107,6 +108,22 @@ fn lands_on_rtk_gnss_and_an_imu() {
     assert!(error_m < 0.08, "mean touchdown error {error_m} m");
     let late_s = mean(|t| t.time_error_s.unwrap().abs());
     assert!(late_s < 0.05, "mean touchdown time error {late_s} s");
+}
+
+/// RTK GNSS and an IMU on a vehicle whose rotors the lander drives: the
+/// IMU's reading of the angular disturbance wanders by a few rad/s^2 at
+/// 10, and a dwell that restarted on a change the descent would tolerate
+/// never let the descent start (6 of these 8 landed, the rest tracking
+/// until the time ran out).
+#[test]
+fn lands_on_rtk_gnss_driving_the_rotors() {
+    let spec = TrialSpec {
+        actuation: Some(landing_sim::trial::Drive::RotorThrusts),
+        ..gnss()
+    };
+    let trials: Vec<_> = (1..=8).map(|seed| spec.fly(seed)).collect();
+    let landed = trials.iter().filter(|t| t.landed()).count();
+    assert!(landed >= 7, "{landed} of 8 landed: {trials:?}");
 }
 
 /// On the vision suite's coarse fixes (0.3-1 m, the platform's at 1-5 Hz

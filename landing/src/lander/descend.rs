@@ -48,8 +48,6 @@ impl Lander {
         let ab = &self.config.abort;
         let tilt = quat::tilt(&x.fixed_rows::<4>(QUAT).into_owned());
         let clearance = self.clearance_m(x);
-        let alpha0 = d.alpha_radps2;
-        let alpha_change = (self.estimator.angular_disturbance_at_hover_radps2() - alpha0).norm();
         if lost.is_some() {
             lost
         } else if tilt > ab.tilt_max_rad {
@@ -61,14 +59,26 @@ impl Lander {
             // filter follows the noise into the pad early.
             Some(AbortReason::NoisyMeasurements)
         } else if clearance > ab.disturbance_check_clearance_m
-            && alpha_change
-                > ab.max_angular_disturbance_change_radps2
-                    + ab.angular_disturbance_change_ratio * alpha0.norm()
+            && self.angular_disturbance_moved(&d.alpha_radps2)
         {
             Some(AbortReason::DisturbanceChange)
         } else {
             None
         }
+    }
+
+    /// Whether the estimated angular disturbance (at hover thrust) has
+    /// moved from `since` by more than a new fault's: the abort's fixed
+    /// tolerance plus its share of `since`
+    /// ([`crate::config::AbortConfig::angular_disturbance_change_ratio`]).
+    /// The dwell before a descent waits for the same steadiness the
+    /// descent then asks for.
+    pub(super) fn angular_disturbance_moved(&self, since: &Vector3<f64>) -> bool {
+        let ab = &self.config.abort;
+        let change = (self.estimator.angular_disturbance_at_hover_radps2() - since).norm();
+        change
+            > ab.max_angular_disturbance_change_radps2
+                + ab.angular_disturbance_change_ratio * since.norm()
     }
 
     /// Replans and checks the contact; whether the vehicle is down.

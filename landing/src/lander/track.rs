@@ -54,17 +54,14 @@ impl Lander {
         // for that estimate to hold still. Nor does a descent start on
         // estimates a noise burst may be leading astray, nor before the
         // camera search has the pad.
-        let alpha = self.estimator.angular_disturbance_at_hover_radps2();
         let steady = !self.noise_too_high()
             && self.controller_fit()
             && self.pad_in_view()
-            && (!dwell.steady.holding()
-                || (alpha - dwell.alpha_radps2).norm()
-                    <= self.config.abort.max_angular_disturbance_change_radps2);
+            && (!dwell.steady.holding() || !self.angular_disturbance_moved(&dwell.alpha_radps2));
         let inside =
             ep < a.dwell_position_tolerance_m && ev < a.dwell_velocity_tolerance_mps && steady;
         if inside && !dwell.steady.holding() {
-            dwell.alpha_radps2 = alpha;
+            dwell.alpha_radps2 = self.estimator.angular_disturbance_at_hover_radps2();
         }
         dwell.steady.held_for(inside, now, a.dwell_s)
     }
