@@ -1413,9 +1413,8 @@ impl Estimator {
     /// [`Self::angular_disturbance_at_hover_radps2`]), keeping the
     /// covariance: what a caller that knows better (the lander, leaving the
     /// pad, restores what it estimated before the contact) puts back. A
-    /// no-op without
-    /// [`EstimatorConfig::estimate_disturbance`]; non-finite values are
-    /// refused and change nothing.
+    /// no-op without [`EstimatorConfig::estimate_disturbance`]; non-finite
+    /// values are refused and change nothing.
     pub fn set_disturbances(
         &mut self,
         linear_mps2: &Vector3<f64>,

@@ -452,7 +452,7 @@ fn jacobian<const X: usize, const D: usize>(
     // Jacobian does not depend on it; a constant torque is part of the input.
     let scale = m.torque_scale(u);
     let alpha = angular_disturbance(x, &m.layout) * scale;
-    let u = m.quad.with_angular_disturbance(u, &alpha, m.rotor_loss);
+    let u = m.felt(u, &angular_disturbance(x, &m.layout));
     let j = m.quad.step_tangent_jacobians(&vehicle(x), &u, dt).ok()?;
     let mut f = SMatrix::<f64, D, D>::identity();
     f.fixed_view_mut::<12, 12>(0, 0).copy_from(&j.a);
