@@ -16,6 +16,7 @@ use aukf::{
 };
 use nalgebra::{SMatrix, SVector};
 
+use super::forecast::{Forecast, ForecastConfig, HeaveForecaster};
 use crate::LanderError;
 use crate::config::{POSITIVE, positive, require};
 
@@ -30,6 +31,10 @@ const N: usize = 2 + 3 * DECK_OSCILLATORS;
 /// takes for its highest: a narrow-band sea's crests exceed three in about
 /// one in a hundred (Rayleigh: `exp(-9/2)`).
 pub const HEAVE_PEAK_FACTOR: f64 = 3.0;
+
+/// Time over which the heave passes from the forecast's table to the
+/// oscillators where the table ends, s.
+const FORECAST_HANDOVER_S: f64 = 1.0;
 
 /// Slowest frequency an oscillator's estimate may take, rad/s (a 60 s period).
 const MIN_FREQUENCY_RADPS: f64 = core::f64::consts::TAU / 60.0;
@@ -81,6 +86,13 @@ pub struct DeckPredictorConfig {
     /// Unscented (the default) or extended filter: on simulated decks the
     /// unscented one predicts a second ahead a fifth closer.
     pub method: Method,
+    /// The heave ahead from a linear forecast of the height samples once
+    /// it has a record long enough ([`ForecastConfig`]); the oscillators
+    /// before that and beyond its table. Default None (the oscillators
+    /// alone): on the simulator's seaways the forecast predicts the pad a
+    /// second ahead with about half the oscillators' error, but the
+    /// lander's descent does not yet land more with it (`docs/departures.md`).
+    pub forecast: Option<ForecastConfig>,
 }
 
 impl Default for DeckPredictorConfig {
@@ -99,6 +111,7 @@ impl Default for DeckPredictorConfig {
             initial_wave_sigma_m: 0.3,
             nominal_dt_s: 0.01,
             method: Method::Unscented(aukf::SigmaParams::default()),
+            forecast: None,
         }
     }
 }
@@ -144,7 +157,10 @@ impl DeckPredictorConfig {
             POSITIVE
         );
         require!("estimator.deck.", c.nominal_dt_s, positive, POSITIVE);
-        Ok(())
+        match &c.forecast {
+            Some(f) => f.validate(),
+            None => Ok(()),
+        }
     }
 
     /// The settings of a tilt component's predictor ([`super::DeckTilt`]):
@@ -158,6 +174,7 @@ impl DeckPredictorConfig {
             wave_drift_sigma: self.wave_drift_sigma * scale,
             level_drift_sigma: self.level_drift_sigma * scale,
             initial_wave_sigma_m: self.initial_tilt_sigma_rad,
+            forecast: None,
             ..*self
         }
     }
@@ -185,12 +202,42 @@ pub struct Heave {
     /// Per oscillator: its cosine part (what it adds to the height now, m),
     /// its sine part (m) and its angular frequency (rad/s).
     pub oscillators: [[f64; 3]; DECK_OSCILLATORS],
+    /// The forecast's table, where it is warm ([`DeckPredictorConfig::forecast`]):
+    /// within it the heave ahead is the forecast's.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub forecast: Option<Forecast>,
 }
 
 impl Heave {
     /// Height (m), vertical velocity (m/s) and acceleration (m/s^2)
-    /// `ahead_s` from now (negative: before), in closed form.
+    /// `ahead_s` from now (negative: before): on the forecast's table where
+    /// there is one, otherwise the oscillators' closed form.
     pub fn ahead(&self, ahead_s: f64) -> [f64; 3] {
+        let bank = self.oscillators_ahead(ahead_s);
+        let Some((f, forecast)) = self
+            .forecast
+            .and_then(|f| f.ahead(ahead_s).map(|out| (f, out)))
+        else {
+            return bank;
+        };
+        // Over the table's last stretch, handed on to the oscillators
+        // linearly in time (and the derivatives with it).
+        let left_s = (f.end_s() - ahead_s) / FORECAST_HANDOVER_S;
+        let (w, dw) = if left_s < 1.0 {
+            (left_s.max(0.0), -1.0 / FORECAST_HANDOVER_S)
+        } else {
+            (1.0, 0.0)
+        };
+        let d: [f64; 3] = core::array::from_fn(|i| forecast[i] - bank[i]);
+        [
+            bank[0] + w * d[0],
+            bank[1] + w * d[1] + dw * d[0],
+            bank[2] + w * d[2] + 2.0 * dw * d[1],
+        ]
+    }
+
+    /// [`Self::ahead`] by the level and the oscillators alone.
+    fn oscillators_ahead(&self, ahead_s: f64) -> [f64; 3] {
         let t = ahead_s;
         let mut out = [
             self.level_m + self.level_rate_mps * t,
@@ -229,6 +276,11 @@ impl Heave {
             oscillators: self.oscillators.map(|[c, s, w]| {
                 let (sn, cs) = (w.max(MIN_FREQUENCY_RADPS) * t).sin_cos();
                 [c * cs - s * sn, c * sn + s * cs, w]
+            }),
+            forecast: self.forecast.map(|mut f| {
+                f.first_node_s -= t;
+                f.offset_at_s -= t;
+                f
             }),
         }
     }
@@ -333,6 +385,7 @@ fn heave(x: &DeckState) -> Heave {
             let (c, s, _) = oscillator(k);
             [x[c], x[s], frequency(x, k)]
         }),
+        forecast: None,
     }
 }
 
@@ -386,6 +439,7 @@ pub struct DeckPredictor {
     filter: Filter<Bank, N, N, 0>,
     height: Sensor<DeckSample, 1, 1>,
     rate: Sensor<DeckSample, 1, 1>,
+    forecaster: Option<HeaveForecaster>,
     config: DeckPredictorConfig,
 }
 
@@ -436,6 +490,10 @@ impl DeckPredictor {
             filter,
             height: sensor(false, config.height_sigma_m)?,
             rate: sensor(true, config.rate_sigma_mps)?,
+            forecaster: config
+                .forecast
+                .map(|f| HeaveForecaster::new(&f, height_m))
+                .transpose()?,
             config: *config,
         })
     }
@@ -448,7 +506,11 @@ impl DeckPredictor {
 
     /// [`Self::predict`], with the filter's error.
     pub(crate) fn step(&mut self, dt_s: f64) -> Result<(), FilterError> {
-        self.filter.predict(&SVector::zeros(), dt_s)
+        self.filter.predict(&SVector::zeros(), dt_s)?;
+        if let Some(f) = &mut self.forecaster {
+            f.step(dt_s);
+        }
+        Ok(())
     }
 
     /// Corrects with one sample of the pad's height, m, taken now; whether
@@ -492,6 +554,12 @@ impl DeckPredictor {
         };
         sensor.model.lag_s = age_s;
         let report = self.filter.update(sensor, &SVector::from([value]))?;
+        if let Some(f) = &mut self.forecaster
+            && !rate
+            && !report.rejected
+        {
+            f.add(value, age_s);
+        }
         Ok(!report.rejected)
     }
 
@@ -503,7 +571,17 @@ impl DeckPredictor {
 
     /// The heave as estimated now.
     pub fn heave(&self) -> Heave {
-        heave(self.filter.state())
+        let mut h = heave(self.filter.state());
+        h.forecast = self.forecast(&h);
+        h
+    }
+
+    /// The forecast, drawn to the height `bank` (the oscillators' heave)
+    /// puts the pad at now.
+    fn forecast(&self, bank: &Heave) -> Option<Forecast> {
+        let mut f = self.forecaster.as_ref()?.forecast()?;
+        f.offset_m = bank.ahead(0.0)[0] - f.table_at(0.0)?[0];
+        Some(f)
     }
 
     /// The height now and its rate.
@@ -516,16 +594,24 @@ impl DeckPredictor {
     pub fn ahead(&self, ahead_s: f64) -> DeckPrediction {
         let tau = ahead_s.max(0.0);
         let x = self.filter.state();
-        let [height, rate, _] = heave(x).ahead(tau);
+        let heave = self.heave();
+        let [height, rate, _] = heave.ahead(tau);
         let g = height_gradient(x, tau);
         let c = &self.config;
         let drift = c.level_drift_sigma.powi(2) * tau.powi(3) / 3.0
             + DECK_OSCILLATORS as f64 * c.wave_drift_sigma.powi(2) * tau;
         let variance = (g.transpose() * self.filter.covariance() * g)[(0, 0)] + drift;
+        let mut sigma_m = variance.max(0.0).sqrt();
+        if let Some(f) = heave.forecast
+            && let Some(forecast_m) = f.sigma_at(tau)
+        {
+            let w = ((f.end_s() - tau) / FORECAST_HANDOVER_S).clamp(0.0, 1.0);
+            sigma_m += w * (forecast_m - sigma_m);
+        }
         DeckPrediction {
             height_m: height,
             rate_mps: rate,
-            sigma_m: variance.max(0.0).sqrt(),
+            sigma_m,
         }
     }
 }

@@ -2,6 +2,7 @@
 
 mod deck;
 mod fault;
+mod forecast;
 mod imu;
 mod model;
 mod regime;
@@ -13,6 +14,7 @@ pub use deck::{
     DECK_OSCILLATORS, DeckPrediction, DeckPredictor, DeckPredictorConfig, HEAVE_PEAK_FACTOR, Heave,
 };
 pub use fault::{AngularFaultDetection, ManoeuvreDetection};
+pub use forecast::{FORECAST_LAGS, FORECAST_NODES, Forecast, ForecastConfig};
 pub use imu::{ImuConfig, Prediction};
 pub use model::{
     JointInput, JointLayout, JointModel, PadInCamera, PadSupport, PlatformPosition,
