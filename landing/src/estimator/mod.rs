@@ -223,7 +223,13 @@ pub struct EstimatorConfig {
     /// for the constant-velocity model, white jerk (m/s^3) for constant
     /// acceleration, for the coordinated turn's tangential acceleration
     /// and for [`PlatformModel::SteadyOrManoeuvring`]'s manoeuvring model
-    /// (at least its steady one's). Default 0.5.
+    /// (at least its steady one's). Default 0.5. On the velocity and
+    /// acceleration chains it is piecewise constant (held over each
+    /// [`Self::nominal_dt_s`], Bar-Shalom's discrete white noise): a
+    /// continuous intensity of `sigma^2 nominal_dt_s`, so that 2 m/s^3 at
+    /// 100 Hz is a continuous white jerk of 0.2 m/s^3 per sqrt(Hz). The
+    /// coordinated turn's tangential acceleration is a continuous random
+    /// walk of `sigma` per sqrt(s).
     pub platform_manoeuvre_sigma: f64,
     /// Platform manoeuvre noise, vertical, same units (white jerk for the
     /// coordinated turn). Default 0.05: a
