@@ -894,17 +894,52 @@ fn rejections_of_a_stepped_velocity(agreeing: u32) -> usize {
 }
 
 /// A platform velocity at 8 Hz that the estimate has lost is rejoined
-/// after two rejected samples that agree (a quarter of a second), not
-/// after five in a row (more than half a second).
+/// after one rejected sample that the next agrees with (an eighth of a
+/// second), not after five in a row (more than half a second).
 #[test]
-fn a_slow_platform_velocity_is_rejoined_after_two_agreeing_rejections() {
+fn a_slow_platform_velocity_is_rejoined_after_one_agreeing_rejection() {
     let c = EstimatorConfig::default();
     assert_eq!(
         rejections_of_a_stepped_velocity(c.platform_gate_reopen_agreeing),
-        2
+        1
     );
     assert_eq!(
         rejections_of_a_stepped_velocity(0),
         c.gate_reopen_after as usize
     );
+}
+
+/// A lone 1 m/s outlier in an 8 Hz platform velocity is rejected, and the
+/// estimate does not follow it: the sample after it does not agree.
+#[test]
+fn a_lone_platform_velocity_outlier_is_not_followed() {
+    let (hover, pad) = (Vector3::new(0.0, 0.0, 3.0), Vector3::new(2.0, 1.0, 0.0));
+    let mut rng = Rng::new(29);
+    let q = quad();
+    let mut e = Estimator::new(
+        &q,
+        &EstimatorConfig::default(),
+        &hover,
+        &quat::identity(),
+        &pad,
+    )
+    .unwrap();
+    let mut worst_mps = 0.0f64;
+    for k in 0..600 {
+        let t = k as f64 * 0.01;
+        e.predict(&q.hover_input(), 0.01).unwrap();
+        e.update_vehicle_position(hover + Vector3::from_fn(|_, _| 0.01 * rng.normal()))
+            .unwrap();
+        e.update_vehicle_attitude(&quat::identity()).unwrap();
+        if k % 12 == 0 {
+            let outlier = if k == 408 { 1.0 } else { 0.0 };
+            let v = Vector3::new(outlier, 0.0, 0.0) + Vector3::from_fn(|_, _| 0.02 * rng.normal());
+            let report = e.update_platform_velocity(&v).unwrap();
+            assert_eq!(report.rejected, k == 408, "sample at {t} s");
+        }
+        if t > 3.0 {
+            worst_mps = worst_mps.max(e.platform().velocity_mps.norm());
+        }
+    }
+    assert!(worst_mps < 0.1, "{worst_mps} m/s");
 }

@@ -277,15 +277,18 @@ pub struct EstimatorConfig {
     pub gate_reopen_after: u32,
     /// Consecutive rejections of the platform's velocity that agree (their
     /// innovations point the same way) after which its gate opens
-    /// ([`aukf::Sensor::with_gate_reopening_on_agreement`]). Default 2: a
+    /// ([`aukf::Sensor::with_gate_reopening_on_agreement`]). Default 1: a
     /// platform link delivers 5-10 samples a second, and five rejections
     /// in a row would leave its estimate lost for half a second or more,
     /// long enough to run metres away (a manoeuvre taken up together with
-    /// an outlier, every true sample after it rejected); a noise burst's
-    /// samples scatter and keep the gate shut. The positions keep the
-    /// count alone: the velocity's samples bring the estimate back, and
-    /// with the positions too the campaigns measured the same. 0 waits for
-    /// [`Self::gate_reopen_after`].
+    /// an outlier, every true sample after it rejected); a platform that
+    /// stops dead under a descending vehicle is rejoined at its second
+    /// sample, a fifth of a second sooner than at its third, before the
+    /// vehicle has run off the pad. A lone outlier is still rejected, and
+    /// a noise burst's samples scatter and keep the gate shut. The
+    /// positions keep the count alone: the velocity's samples bring the
+    /// estimate back, and with the positions too the campaigns measured
+    /// the same. 0 waits for [`Self::gate_reopen_after`].
     pub platform_gate_reopen_agreeing: u32,
     /// Delay from sampling to delivery of the measurements, s (all sensors;
     /// PX4's `EKF2_EV_DELAY` is the same figure). Default 0. The filter runs
@@ -370,7 +373,7 @@ impl Default for EstimatorConfig {
             platform_manoeuvre_detection: Some(ManoeuvreDetection::default()),
             gate_probability: Some(0.9999),
             gate_reopen_after: 5,
-            platform_gate_reopen_agreeing: 2,
+            platform_gate_reopen_agreeing: 1,
             measurement_delay_s: 0.0,
             fusion_horizon_s: 0.0,
             max_platform_shift_s: 0.3,
