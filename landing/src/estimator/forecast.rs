@@ -250,15 +250,19 @@ impl HeaveForecaster {
         if !height_m.is_finite() {
             return Err(LanderError::BadMeasurement("deck height"));
         }
-        let mut open = [OpenBin::default(); OPEN_BINS];
-        for (k, b) in open.iter_mut().enumerate() {
-            b.index = k as i64;
-        }
-        Ok(Self {
+        Ok(Self::unfilled(config, height_m))
+    }
+
+    /// A forecaster with no record, its first bin starting now.
+    fn unfilled(config: &ForecastConfig, origin_m: f64) -> Self {
+        Self {
             config: *config,
             clock_s: 0.0,
-            origin_m: height_m,
-            open,
+            origin_m,
+            open: core::array::from_fn(|k| OpenBin {
+                index: k as i64,
+                ..OpenBin::default()
+            }),
             next_bin: 0,
             history: [0.0; FORECAST_LAGS],
             closed: 0,
@@ -272,7 +276,7 @@ impl HeaveForecaster {
             variance: 0.0,
             table: None,
             table_s: 0.0,
-        })
+        }
     }
 
     /// The clock moves on by `dt_s`; the bins that can take no more samples close.
@@ -282,7 +286,21 @@ impl HeaveForecaster {
         }
         self.clock_s += dt_s;
         let c = self.config;
-        while (self.next_bin + 1) as f64 * c.bin_s + c.max_sample_age_s <= self.clock_s {
+        let due = ((self.clock_s - c.max_sample_age_s) / c.bin_s).floor() as i64;
+        if due - self.next_bin > (FORECAST_LAGS + FORECAST_NODES) as i64 {
+            // A gap longer than the record it forecasts from: start again.
+            *self = Self {
+                clock_s: self.clock_s,
+                next_bin: due,
+                open: core::array::from_fn(|k| OpenBin {
+                    index: due + k as i64,
+                    ..OpenBin::default()
+                }),
+                ..Self::unfilled(&c, self.origin_m)
+            };
+            return;
+        }
+        while self.next_bin < due {
             self.close_bin();
         }
     }
@@ -601,6 +619,24 @@ mod tests {
         // Beyond the table, the oscillators.
         let beyond = f.first_node_s + f.step_s * FORECAST_NODES as f64 + 1.0;
         assert!(f.ahead(beyond).is_none());
+    }
+
+    #[test]
+    fn a_long_gap_starts_the_record_again() {
+        let mut deck = DeckPredictor::new(&with_forecast(), 1.0).unwrap();
+        for k in 1..=3000 {
+            deck.predict(0.01).unwrap();
+            deck.update(seaway(k as f64 * 0.01)).unwrap();
+        }
+        assert!(deck.heave().forecast.is_some());
+        // A day without samples is one step, not half a million bins.
+        deck.predict(86_400.0).unwrap();
+        assert!(deck.heave().forecast.is_none());
+        for k in 1..=1500 {
+            deck.predict(0.01).unwrap();
+            deck.update(seaway(k as f64 * 0.01)).unwrap();
+        }
+        assert!(deck.heave().forecast.is_some());
     }
 
     #[test]
