@@ -868,28 +868,44 @@ fn reported_accuracies_weight_each_sample() {
     assert!(float < float_blind, "{float} against {float_blind} m");
 }
 
-/// Rejections of an 8 Hz platform velocity that stepped by 1 m/s (the
-/// estimate left behind by a sudden manoeuvre) before its gate reopens.
-fn rejections_of_a_stepped_velocity(agreeing: u32) -> usize {
+/// A vehicle hovering for 6 s over a pad that sends its velocity,
+/// `velocity(k)` at tick `k`, at 8 Hz under 2 cm/s of noise; `watch` sees
+/// each tick, the estimate and whether that tick's velocity sample was
+/// rejected (none without one).
+fn hover_over_sent_velocity(
+    c: &EstimatorConfig,
+    seed: u64,
+    velocity: impl Fn(usize) -> f64,
+    mut watch: impl FnMut(usize, &Estimator, Option<bool>),
+) {
     let (hover, pad) = (Vector3::new(0.0, 0.0, 3.0), Vector3::new(2.0, 1.0, 0.0));
-    let mut rng = Rng::new(23);
+    let mut rng = Rng::new(seed);
     let q = quad();
-    let mut c = EstimatorConfig::default();
-    c.platform_gate_reopen_agreeing = agreeing;
-    let mut e = Estimator::new(&q, &c, &hover, &quat::identity(), &pad).unwrap();
-    let mut rejected = 0;
-    for k in 0..600 {
-        let t = k as f64 * 0.01;
+    let mut e = Estimator::new(&q, c, &hover, &quat::identity(), &pad).unwrap();
+    for k in 0..600usize {
         e.predict(&q.hover_input(), 0.01).unwrap();
         e.update_vehicle_position(hover + Vector3::from_fn(|_, _| 0.01 * rng.normal()))
             .unwrap();
         e.update_vehicle_attitude(&quat::identity()).unwrap();
-        if k % 12 == 0 {
-            let step = if t < 4.0 { 0.0 } else { 1.0 };
-            let v = Vector3::new(step, 0.0, 0.0) + Vector3::from_fn(|_, _| 0.02 * rng.normal());
-            rejected += usize::from(e.update_platform_velocity(&v).unwrap().rejected);
-        }
+        let rejected = k.is_multiple_of(12).then(|| {
+            let v =
+                Vector3::new(velocity(k), 0.0, 0.0) + Vector3::from_fn(|_, _| 0.02 * rng.normal());
+            e.update_platform_velocity(&v).unwrap().rejected
+        });
+        watch(k, &e, rejected);
     }
+}
+
+/// Rejections of an 8 Hz platform velocity that stepped by 1 m/s (the
+/// estimate left behind by a sudden manoeuvre) before its gate reopens.
+fn rejections_of_a_stepped_velocity(agreeing: u32) -> usize {
+    let mut c = EstimatorConfig::default();
+    c.platform_gate_reopen_agreeing = agreeing;
+    let mut rejected = 0;
+    let step = |k: usize| if k < 400 { 0.0 } else { 1.0 };
+    hover_over_sent_velocity(&c, 23, step, |_, _, r| {
+        rejected += usize::from(r == Some(true));
+    });
     rejected
 }
 
@@ -913,33 +929,15 @@ fn a_slow_platform_velocity_is_rejoined_after_one_agreeing_rejection() {
 /// estimate does not follow it: the sample after it does not agree.
 #[test]
 fn a_lone_platform_velocity_outlier_is_not_followed() {
-    let (hover, pad) = (Vector3::new(0.0, 0.0, 3.0), Vector3::new(2.0, 1.0, 0.0));
-    let mut rng = Rng::new(29);
-    let q = quad();
-    let mut e = Estimator::new(
-        &q,
-        &EstimatorConfig::default(),
-        &hover,
-        &quat::identity(),
-        &pad,
-    )
-    .unwrap();
     let mut worst_mps = 0.0f64;
-    for k in 0..600 {
-        let t = k as f64 * 0.01;
-        e.predict(&q.hover_input(), 0.01).unwrap();
-        e.update_vehicle_position(hover + Vector3::from_fn(|_, _| 0.01 * rng.normal()))
-            .unwrap();
-        e.update_vehicle_attitude(&quat::identity()).unwrap();
-        if k % 12 == 0 {
-            let outlier = if k == 408 { 1.0 } else { 0.0 };
-            let v = Vector3::new(outlier, 0.0, 0.0) + Vector3::from_fn(|_, _| 0.02 * rng.normal());
-            let report = e.update_platform_velocity(&v).unwrap();
-            assert_eq!(report.rejected, k == 408, "sample at {t} s");
+    let outlier = |k: usize| if k == 408 { 1.0 } else { 0.0 };
+    hover_over_sent_velocity(&EstimatorConfig::default(), 29, outlier, |k, e, r| {
+        if let Some(rejected) = r {
+            assert_eq!(rejected, k == 408, "sample at tick {k}");
         }
-        if t > 3.0 {
+        if k > 300 {
             worst_mps = worst_mps.max(e.platform().velocity_mps.norm());
         }
-    }
+    });
     assert!(worst_mps < 0.1, "{worst_mps} m/s");
 }

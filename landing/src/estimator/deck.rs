@@ -213,21 +213,20 @@ impl Heave {
     /// `ahead_s` from now (negative: before): on the forecast's table where
     /// there is one, otherwise the oscillators' closed form.
     pub fn ahead(&self, ahead_s: f64) -> [f64; 3] {
-        let bank = self.oscillators_ahead(ahead_s);
         let Some((f, forecast)) = self
             .forecast
             .and_then(|f| f.ahead(ahead_s).map(|out| (f, out)))
         else {
-            return bank;
+            return self.oscillators_ahead(ahead_s);
         };
         // Over the table's last stretch, handed on to the oscillators
         // linearly in time (and the derivatives with it).
-        let left_s = (f.end_s() - ahead_s) / FORECAST_HANDOVER_S;
-        let (w, dw) = if left_s < 1.0 {
-            (left_s.max(0.0), -1.0 / FORECAST_HANDOVER_S)
-        } else {
-            (1.0, 0.0)
-        };
+        let left = (f.end_s() - ahead_s) / FORECAST_HANDOVER_S;
+        if left >= 1.0 {
+            return forecast;
+        }
+        let (w, dw) = (left.max(0.0), -1.0 / FORECAST_HANDOVER_S);
+        let bank = self.oscillators_ahead(ahead_s);
         let d: [f64; 3] = core::array::from_fn(|i| forecast[i] - bank[i]);
         [
             bank[0] + w * d[0],

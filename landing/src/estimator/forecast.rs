@@ -367,28 +367,42 @@ impl HeaveForecaster {
         phi[FORECAST_LAGS] = 1.0;
         self.regressors.rotate_right(1);
         self.regressors[0] = (phi, self.closed >= FORECAST_LAGS);
-        // Filled regressors so far; the lead of `h` bins has `h` fewer rows.
-        let filled = (self.closed + 1).saturating_sub(FORECAST_LAGS);
-        let leads = filled.saturating_sub(MIN_ROWS).min(LEADS);
+        let leads = self.leads();
         if leads > 0 {
-            self.solve();
+            self.solve(leads);
             self.build_table(leads);
         }
     }
 
+    /// The leads whose regressions have enough rows to be solved: the
+    /// lead of `h` bins has `h` fewer than the regressors filled so far.
+    fn leads(&self) -> usize {
+        self.solves(0).min(LEADS)
+    }
+
+    /// How many times lead `h` (0: one bin ahead) has been solved so far.
+    fn solves(&self, h: usize) -> usize {
+        let filled = (self.closed + 1).saturating_sub(FORECAST_LAGS);
+        filled.saturating_sub(MIN_ROWS + h)
+    }
+
     /// Each lead's regression takes in the bin `value` that its regressor
-    /// of that many bins ago forecasts.
+    /// of that many bins ago forecasts; the leads solved so far score their
+    /// forecast of it.
     fn learn(&mut self, value: f64) {
         let lambda = self.config.forgetting;
-        let w = (1.0 - lambda).max(1.0 / (self.closed + 1) as f64);
         for h in 0..LEADS {
             let (phi, filled) = self.regressors[h];
             if !filled {
                 continue;
             }
-            let error = value - self.coefficients[h].dot(&phi);
             self.moments[h] = self.moments[h] * lambda + phi * value;
-            self.error_variance[h] += w * (error * error - self.error_variance[h]);
+            let solves = self.solves(h);
+            if solves > 0 {
+                let error = value - self.coefficients[h].dot(&phi);
+                let w = (1.0 - lambda).max(1.0 / solves as f64);
+                self.error_variance[h] += w * (error * error - self.error_variance[h]);
+            }
         }
         let (phi, filled) = self.regressors[0];
         if filled {
@@ -396,15 +410,16 @@ impl HeaveForecaster {
         }
     }
 
-    /// Each lead's coefficients from its weighted normal equations (those
+    /// The first `leads` leads' coefficients (the rest have too few rows
+    /// yet) from their weighted normal equations (those
     /// of the one-bin lead less the regressors too recent to have a target
     /// that far on), by Cholesky; a lead whose equations do not factor
     /// keeps its coefficients.
-    fn solve(&mut self) {
+    fn solve(&mut self, leads: usize) {
         let lambda = self.config.forgetting;
         let newest = self.regressors[0].0;
         let mut normal = self.normal;
-        for h in 0..LEADS {
+        for h in 0..leads {
             let scale = normal.trace() / REGRESSORS as f64;
             let ridged = normal + SMatrix::identity() * (RIDGE * scale).max(f64::MIN_POSITIVE);
             if let Some(c) = ridged.cholesky() {
@@ -439,7 +454,7 @@ impl HeaveForecaster {
         let mut sigma = [0.0; FORECAST_NODES];
         heights[0] = self.history[0];
         sigma[0] = self.error_variance[0].max(0.0).sqrt().min(spread);
-        for h in 0..LEADS {
+        for h in 0..leads {
             heights[h + 1] = self.coefficients[h].dot(&phi);
             let variance = self.error_variance[h].max(0.0) * (1.0 + self.leverage[h]);
             sigma[h + 1] = variance.sqrt().min(2.0 * spread);
@@ -462,7 +477,7 @@ impl HeaveForecaster {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimator::{DeckPredictor, DeckPredictorConfig};
+    use crate::estimator::{DeckPredictor, DeckPredictorConfig, Heave};
     use core::f64::consts::TAU;
 
     /// A pad on a deck: heave at 7 and 4.5 s, and a pitch at 2.2 s and
@@ -590,13 +605,18 @@ mod tests {
         assert!(heave.top_m() - truck(60.0) < 0.1, "{heave:?}");
     }
 
-    #[test]
-    fn the_table_is_a_smooth_curve_with_its_own_derivatives() {
-        let mut deck = DeckPredictor::new(&with_forecast(), 1.0).unwrap();
-        for k in 1..=3000 {
+    /// `deck` fed the noise-free seaway at 100 Hz for `seconds`.
+    fn feed(deck: &mut DeckPredictor, seconds: f64) {
+        for k in 1..=(seconds * 100.0) as usize {
             deck.predict(0.01).unwrap();
             deck.update(seaway(k as f64 * 0.01)).unwrap();
         }
+    }
+
+    #[test]
+    fn the_table_is_a_smooth_curve_with_its_own_derivatives() {
+        let mut deck = DeckPredictor::new(&with_forecast(), 1.0).unwrap();
+        feed(&mut deck, 30.0);
         let heave = deck.heave();
         let f = heave.forecast.expect("warm after 30 s");
         for t in [-0.05, 0.013, 0.37, 1.01, 2.55, 5.03] {
@@ -619,23 +639,22 @@ mod tests {
         // Beyond the table, the oscillators.
         let beyond = f.first_node_s + f.step_s * FORECAST_NODES as f64 + 1.0;
         assert!(f.ahead(beyond).is_none());
+        let oscillators = Heave {
+            forecast: None,
+            ..heave
+        };
+        assert_eq!(heave.ahead(beyond), oscillators.ahead(beyond));
     }
 
     #[test]
     fn a_long_gap_starts_the_record_again() {
         let mut deck = DeckPredictor::new(&with_forecast(), 1.0).unwrap();
-        for k in 1..=3000 {
-            deck.predict(0.01).unwrap();
-            deck.update(seaway(k as f64 * 0.01)).unwrap();
-        }
+        feed(&mut deck, 30.0);
         assert!(deck.heave().forecast.is_some());
         // A day without samples is one step, not half a million bins.
         deck.predict(86_400.0).unwrap();
         assert!(deck.heave().forecast.is_none());
-        for k in 1..=1500 {
-            deck.predict(0.01).unwrap();
-            deck.update(seaway(k as f64 * 0.01)).unwrap();
-        }
+        feed(&mut deck, 15.0);
         assert!(deck.heave().forecast.is_some());
     }
 

@@ -451,8 +451,9 @@ fn jacobian<const X: usize, const D: usize>(
     // A constant force enters the rigid body additively, so the vehicle's
     // Jacobian does not depend on it; a constant torque is part of the input.
     let scale = m.torque_scale(u);
-    let alpha = angular_disturbance(x, &m.layout) * scale;
-    let u = m.felt(u, &angular_disturbance(x, &m.layout));
+    let alpha_at_hover = angular_disturbance(x, &m.layout);
+    let alpha = alpha_at_hover * scale;
+    let u = m.felt(u, &alpha_at_hover);
     let j = m.quad.step_tangent_jacobians(&vehicle(x), &u, dt).ok()?;
     let mut f = SMatrix::<f64, D, D>::identity();
     f.fixed_view_mut::<12, 12>(0, 0).copy_from(&j.a);
